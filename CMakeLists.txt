@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(dogserve VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# AUTO: use when found. ON: required, configuration fails when missing. OFF: never.
+set(DOG_WITH_CUDA AUTO CACHE STRING "Build the CUDA backend (AUTO, ON, OFF)")
+set(DOG_WITH_ONEDNN AUTO CACHE STRING "Build the oneDNN CPU backend (AUTO, ON, OFF)")
+set_property(CACHE DOG_WITH_CUDA PROPERTY STRINGS AUTO ON OFF)
+set_property(CACHE DOG_WITH_ONEDNN PROPERTY STRINGS AUTO ON OFF)
+option(DOG_BUILD_TESTS "Build the tests" ON)
+option(DOG_BUILD_BENCHMARKS "Build the benchmarks" OFF)
+option(DOG_BUILD_FUZZERS "Build libFuzzer targets (needs clang); otherwise fuzz targets build as corpus replayers" OFF)
+set(DOG_SANITIZE "" CACHE STRING "Sanitizers: '', 'address,undefined' or 'thread'")
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+include(DogDependencies)
+include(DogHelpers)
+
+if(DOG_SANITIZE)
+  add_compile_options(-fsanitize=${DOG_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${DOG_SANITIZE})
+endif()
+
+add_subdirectory(proto)
+add_subdirectory(core)
+foreach(dir wire sim server client)
+  if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
+    add_subdirectory(${dir})
+  endif()
+endforeach()
+
+if(DOG_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+message(STATUS "dogserve: CUDA backend ${DOG_HAVE_CUDA}, oneDNN backend ${DOG_HAVE_ONEDNN}, "
+               "tests ${DOG_BUILD_TESTS}, benchmarks ${DOG_BUILD_BENCHMARKS}, fuzzers ${DOG_BUILD_FUZZERS}")

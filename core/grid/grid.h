@@ -1,0 +1,111 @@
+// In-memory dynamic occupancy grid (DOG) frame: geometry, time, ego pose and seven float32
+// channel planes (DESIGN §4). Value type; copying copies the planes.
+//
+// Grid frame: row-major, column index grows with world +x, row index grows with world -y (row 0
+// is the top edge). Cell (r, c) has its centre at
+//   x = origin_x_m + (c + 0.5) * cell_size_m,  y = origin_y_m - (r + 0.5) * cell_size_m.
+#ifndef DOG_CORE_GRID_GRID_H_
+#define DOG_CORE_GRID_GRID_H_
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+
+namespace dog {
+
+// The channels of a DOG cell, in wire order (dog.v1.DogGrid fields 10..16).
+enum class Channel : int {
+  kOccMass = 0,  // m(O), Dempster-Shafer occupied mass, [0, 1]
+  kFreeMass,     // m(F), Dempster-Shafer free mass, [0, 1], m(O) + m(F) <= 1
+  kVelX,         // mean particle velocity along world x, m/s
+  kVelY,         // mean particle velocity along world y, m/s
+  kVarVx,        // variance of particle velocity along x, (m/s)^2, >= 0
+  kVarVy,        // variance of particle velocity along y, (m/s)^2, >= 0
+  kCovVxy,       // covariance of particle velocities x/y, (m/s)^2
+};
+inline constexpr int kNumChannels = 7;
+
+// Wire/field name of a channel, e.g. "occ_mass" (used in error messages).
+std::string_view ChannelName(Channel channel);
+
+// Largest accepted rows or cols (keeps one plane under 64 MiB of float32).
+inline constexpr int kMaxGridDim = 4096;
+
+struct EgoPose {
+  double x_m = 0.0;
+  double y_m = 0.0;
+  double yaw_rad = 0.0;
+};
+
+struct GridGeometry {
+  int rows = 0;
+  int cols = 0;
+  float cell_size_m = 0.15f;
+  // World position of the outer top-left corner of cell (0, 0), metres.
+  double origin_x_m = 0.0;
+  double origin_y_m = 0.0;
+
+  std::size_t cell_count() const { return static_cast<std::size_t>(rows) * cols; }
+  // World coordinates of the centre of cell (row, col), metres.
+  double CellCenterX(double col) const { return origin_x_m + (col + 0.5) * cell_size_m; }
+  double CellCenterY(double row) const { return origin_y_m - (row + 0.5) * cell_size_m; }
+};
+
+class Grid {
+ public:
+  // An all-zero grid (every cell unknown: m(O) = m(F) = 0, no velocity). Fails with
+  // INVALID_ARGUMENT when rows/cols are outside 1..kMaxGridDim or cell_size_m is not > 0.
+  static absl::StatusOr<Grid> Create(const GridGeometry& geometry);
+
+  const GridGeometry& geometry() const { return geometry_; }
+  int rows() const { return geometry_.rows; }
+  int cols() const { return geometry_.cols; }
+  std::size_t cell_count() const { return geometry_.cell_count(); }
+
+  std::span<float> plane(Channel c) { return planes_[static_cast<int>(c)]; }
+  std::span<const float> plane(Channel c) const { return planes_[static_cast<int>(c)]; }
+  float& at(Channel c, int row, int col) {
+    return planes_[static_cast<int>(c)][static_cast<std::size_t>(row) * geometry_.cols + col];
+  }
+  float at(Channel c, int row, int col) const {
+    return planes_[static_cast<int>(c)][static_cast<std::size_t>(row) * geometry_.cols + col];
+  }
+
+  // Frame identity; not interpreted by core.
+  int64_t timestamp_us = 0;
+  uint64_t frame_index = 0;
+  std::string source_id;
+  EgoPose ego;
+
+  // Moves the grid origin (keeps cell contents); used by producers that track the ego vehicle.
+  void set_origin(double origin_x_m, double origin_y_m) {
+    geometry_.origin_x_m = origin_x_m;
+    geometry_.origin_y_m = origin_y_m;
+  }
+
+ private:
+  explicit Grid(const GridGeometry& geometry);
+
+  GridGeometry geometry_;
+  std::array<std::vector<float>, kNumChannels> planes_;
+};
+
+// Per-cell classes, numerically identical to dog.v1.CellClass.
+enum class CellLabel : uint8_t {
+  kFreeOrUnknown = 0,
+  kStatic = 1,
+  kDynamic = 2,
+};
+
+// Default pignistic occupancy threshold: a cell is "occupied" when BetP(O) >= 0.7 (DESIGN §4).
+inline constexpr float kDefaultOccupancyThreshold = 0.7f;
+
+}  // namespace dog
+
+#endif  // DOG_CORE_GRID_GRID_H_

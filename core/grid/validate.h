@@ -1,0 +1,28 @@
+// Validation of a decoded grid against the DOG invariants (DESIGN §4, §7). Every error is
+// INVALID_ARGUMENT and names the field, the first offending cell (row, col), the value found and
+// the value expected.
+#ifndef DOG_CORE_GRID_VALIDATE_H_
+#define DOG_CORE_GRID_VALIDATE_H_
+
+#include "absl/status/status.h"
+#include "core/grid/grid.h"
+
+namespace dog {
+
+struct ValidationOptions {
+  // Tolerance on the mass constraints: m in [-tol, 1 + tol] and m(O) + m(F) <= 1 + tol. Masses
+  // decoded from FLOAT16/UINT8 carry rounding error, hence the default.
+  float mass_tolerance = 1e-3f;
+  // Variances may be negative by at most this much ((m/s)^2; rounding of the producer).
+  float variance_tolerance = 1e-6f;
+};
+
+// Checks: every value finite (no NaN/Inf in any channel); m(O), m(F) in [0, 1]; m(O) + m(F) <= 1;
+// var_vx, var_vy >= 0 (within tolerances). `field_prefix` prefixes field names in messages
+// (e.g. "grid." -> "grid.occ_mass").
+absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options = {},
+                          std::string_view field_prefix = "grid.");
+
+}  // namespace dog
+
+#endif  // DOG_CORE_GRID_VALIDATE_H_

@@ -1,0 +1,59 @@
+// Dynamic objects from per-cell labels: DBSCAN clusters of dynamic cells (thesis §4.1.2, eps and
+// minPts in cells), convex hull in world metres, centroid, cell count, mean velocity and heading
+// from the mean velocity (thesis eq. 3.9). Stateless and thread-safe.
+#ifndef DOG_CORE_OBJECTS_OBJECTS_H_
+#define DOG_CORE_OBJECTS_OBJECTS_H_
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/grid/grid.h"
+
+namespace dog {
+
+struct ClusterParams {
+  float eps_cells = 2.0f;  // neighbourhood radius (Euclidean, in cells), > 0
+  int min_pts = 3;         // cells within eps (itself included) for a core cell, >= 1
+};
+
+struct Point2 {
+  double x = 0.0;
+  double y = 0.0;
+};
+
+struct DynamicObject {
+  uint32_t id = 0;                  // 1-based, ordered by first cell in row-major order
+  std::vector<int> cells;           // row-major cell indices of the cluster, ascending
+  std::vector<Point2> hull;         // convex hull of cell centres, world metres, CCW
+  Point2 centroid;                  // mean of cell centres, world metres
+  double mean_vx = 0.0, mean_vy = 0.0;  // mean DOG velocity, m/s
+  double heading_velocity_rad = 0.0;    // atan2(mean_vy, mean_vx)
+  std::optional<double> heading_cnn_rad;  // filled by callers that have CNN heads
+  float score = 0.0f;
+};
+
+// INVALID_ARGUMENT naming the parameter.
+absl::Status CheckClusterParams(const ClusterParams& params);
+
+// Cluster ids per cell (0 = noise / not dynamic, k = object k). DBSCAN over cells whose label is
+// CellLabel::kDynamic; for eps_cells in [1, sqrt(2)) with min_pts == 1 (or any case where DBSCAN
+// equals connected components) a connected-components fast path is taken.
+absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& geometry,
+                                                          std::span<const uint8_t> labels,
+                                                          const ClusterParams& params);
+
+// Objects from a cluster-id plane: hull, centroid, count, mean velocity, velocity heading.
+// `grid` supplies geometry and velocities.
+std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint32_t> cluster_ids);
+
+// Mean heading of a cluster from per-cell sin/cos planes: atan2(mean sin, mean cos) (thesis
+// §3.2.1). Returns nullopt for an empty cluster or when both means are 0.
+std::optional<double> MeanHeading(std::span<const int> cells, std::span<const float> sin_plane,
+                                  std::span<const float> cos_plane);
+
+}  // namespace dog
+
+#endif  // DOG_CORE_OBJECTS_OBJECTS_H_

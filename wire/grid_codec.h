@@ -1,0 +1,39 @@
+// Conversion between the wire messages (dog.v1) and the core types. The only place where
+// protobuf meets core; used by server/, client/ and sim/.
+#ifndef DOG_WIRE_GRID_CODEC_H_
+#define DOG_WIRE_GRID_CODEC_H_
+
+#include <cstdint>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/grid/grid.h"
+#include "core/grid/plane_codec.h"
+#include "core/grid/validate.h"
+#include "dog/v1/grid.pb.h"
+
+namespace dog::wire {
+
+// Largest rows * cols accepted before any allocation (4096 x 4096).
+inline constexpr uint64_t kMaxCells = 4096ull * 4096ull;
+
+// Decodes and validates a wire grid. INVALID_ARGUMENT naming the field ("grid.rows",
+// "grid.vel_x.data", ...) and the expected value for: rows/cols outside 1..4096, cell_size_m not
+// finite and > 0, a missing plane, wrong byte counts, bad UINT8 scale/offset, and every
+// ValidateGrid violation. Sizes are checked before anything is allocated.
+absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg,
+                                   const ValidationOptions& validation = {});
+
+// Encodes a grid. Float planes use `dtype`; for UINT8 each plane gets the affine map that covers
+// its [min, max] (masses always [0, 1]).
+v1::DogGrid GridToProto(const Grid& grid, PlaneDtype dtype = PlaneDtype::kFloat32);
+
+// Wire plane <-> floats, for single planes (labels use raw bytes instead).
+WirePlaneView ViewOf(const v1::Plane& plane);
+void SetPlane(std::span<const float> values, PlaneDtype dtype, v1::Plane* out);
+
+}  // namespace dog::wire
+
+#endif  // DOG_WIRE_GRID_CODEC_H_
