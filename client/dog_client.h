@@ -56,6 +56,10 @@ class DogClient {
 
   // Opens a Stream call (no deadline; cancel with StreamSession::Cancel).
   absl::StatusOr<std::unique_ptr<StreamSession>> OpenStream() const;
+  // Opens a Stream call that the server and client end with DEADLINE_EXCEEDED at `deadline`
+  // (none when nullopt). Carries the bearer token like the unary calls.
+  absl::StatusOr<std::unique_ptr<StreamSession>> OpenStream(
+      std::optional<std::chrono::system_clock::time_point> deadline) const;
 
   const ClientOptions& options() const { return options_; }
   v1::DogInference::Stub& stub() const { return *stub_; }
@@ -69,9 +73,19 @@ class DogClient {
   ClientOptions options_;
 };
 
-// One open Stream call. Write() and Read() may be called from two different threads.
+// One open Stream call. Write() and Read() may be called from two different threads. Cancel()
+// may be called from any thread at any time. Finish() is called once, after Read() returned
+// nullopt and after the writing thread stopped writing.
 class StreamSession {
  public:
+  // Only DogClient can make the key, so only DogClient::OpenStream creates sessions.
+  class Key {
+    friend class DogClient;
+    Key() = default;
+  };
+  explicit StreamSession(Key) {}
+  StreamSession(const StreamSession&) = delete;
+  StreamSession& operator=(const StreamSession&) = delete;
   ~StreamSession();  // cancels the call if it is still open
   // False when the stream is closed (read Finish() for why).
   bool Write(const v1::StreamRequest& request);
@@ -85,7 +99,6 @@ class StreamSession {
 
  private:
   friend class DogClient;
-  StreamSession() = default;
   std::unique_ptr<grpc::ClientContext> context_;
   std::unique_ptr<grpc::ClientReaderWriter<v1::StreamRequest, v1::StreamResponse>> stream_;
   bool finished_ = false;

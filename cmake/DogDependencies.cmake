@@ -75,3 +75,10 @@ endif()
 if(DOG_BUILD_BENCHMARKS)
   find_package(benchmark CONFIG REQUIRED)
 endif()
+
+# Python for tests, fixtures and training: Debian's interpreter, where python3-* packages live
+# (an interpreter earlier on PATH, e.g. from a version manager, would not see them).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for tests and tools")
+endif()
+find_package(Python3 COMPONENTS Interpreter)

@@ -17,13 +17,16 @@ inline float PignisticOccupancy(float occ_mass, float free_mass) {
 // with Sigma = [[var_vx, cov], [cov, var_vy]]. Defined behaviour: when Sigma is singular or not
 // positive definite (det <= kSingularDeterminant * max(var_vx*var_vy, tiny), or a non-positive
 // variance) the distance is 0 — no evidence of motion can be claimed from a degenerate spread.
+// Evaluated in double (det = var_vx*var_vy - cov^2 with one rounding; tiny = DBL_MIN); the result
+// saturates at FLT_MAX, and a NaN variance or covariance also gives 0. Thread-safe (pure).
 float MahalanobisSquared(float vx, float vy, float var_vx, float var_vy, float cov_vxy);
 inline constexpr float kSingularDeterminant = 1e-9f;
 
 // Normalised velocity v / sqrt(var) (thesis eq. 3.2); 0 when var <= 0.
 float NormalizedVelocity(float v, float var);
 
-// Whole-plane versions; `out` must have grid.cell_count() elements.
+// Whole-plane versions; `out` must have grid.cell_count() elements (otherwise the process aborts:
+// a caller bug, not an input error).
 void ComputePignisticOccupancy(const Grid& grid, std::span<float> out);
 void ComputeMahalanobisDistance(const Grid& grid, std::span<float> out);  // m, not m^2
 

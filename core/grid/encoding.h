@@ -11,10 +11,14 @@
 // m(O) / 2 in [0.5, 1]. v_overall = |v| = sqrt(vx^2 + vy^2). Var_overall = Var(vx) + 2 Cov + Var(vy)
 // (eq. 3.3). m = Mahalanobis distance. Channels 2 and 3 are clipped to [-t, t].
 //
-// Output scale: each channel is mapped to [0, 1] (occupancy as is; the others as
-// (clip(x, -t, t) + t) / (2t)). With discretize_8bit the value is then rounded to k / 255, exactly
-// as an 8-bit image scaled back by 1/255 would be — the network sees the same numbers whichever
-// path produced them.
+// Output scale: each channel is mapped to [0, 1] (occupancy as is, clamped to [0, 1] against mass
+// tolerances; the others as (clip(x, -t, t) + t) / (2t), all channels clipped, computed in float
+// in that order). With discretize_8bit the value is then rounded to k / 255 (k = x * 255 rounded
+// half to even, then divided by 255.0f), exactly as an 8-bit image scaled back by 1/255 would
+// be — the network sees the same numbers whichever path produced them. Clipping uses fmin/fmax
+// semantics (NaN -> lower bound); Mahalanobis distance is MahalanobisSquared (derived.h) then
+// sqrt. Implementations on other devices must follow EncodeCell (encoding.cc) operation by
+// operation.
 #ifndef DOG_CORE_GRID_ENCODING_H_
 #define DOG_CORE_GRID_ENCODING_H_
 
@@ -40,7 +44,8 @@ absl::Status CheckEncoding(const InputEncoding& encoding);
 absl::Status EncodeInput(const Grid& grid, const InputEncoding& encoding, std::span<float> out);
 
 // Single-cell form of EncodeInput, shared by every implementation of the encoding (CPU, CUDA
-// reference checks, tests). Writes 3 values.
+// reference checks, tests). Writes 3 values (B, G, R); all 0 when CheckEncoding would fail.
+// Thread-safe (pure).
 void EncodeCell(float occ, float free, float vx, float vy, float var_vx, float var_vy, float cov,
                 const InputEncoding& encoding, float out[kEncodedChannels]);
 

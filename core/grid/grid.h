@@ -60,7 +60,8 @@ struct GridGeometry {
 class Grid {
  public:
   // An all-zero grid (every cell unknown: m(O) = m(F) = 0, no velocity). Fails with
-  // INVALID_ARGUMENT when rows/cols are outside 1..kMaxGridDim or cell_size_m is not > 0.
+  // INVALID_ARGUMENT when rows/cols are outside 1..kMaxGridDim, cell_size_m is not finite and
+  // > 0, or an origin coordinate is not finite; the message names the field and the range.
   static absl::StatusOr<Grid> Create(const GridGeometry& geometry);
 
   const GridGeometry& geometry() const { return geometry_; }

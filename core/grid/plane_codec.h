@@ -40,14 +40,23 @@ struct WirePlaneView {
 // out.size() * DtypeSize(dtype), or (UINT8) scale is not finite and > 0 or offset not finite.
 // Does not check the decoded values (see ValidateGrid).
 absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, std::span<float> out);
+// Same, with the grid shape for the byte-count message, e.g. "grid.vel_x.data: expected 1440000
+// bytes (600 x 600 FLOAT32), got 1439996" (the overload above says "(360000 cells FLOAT32)").
+// `rows` x `cols` is only used in the message (out.size() is what counts). Both overloads are
+// thread-safe and leave `out` untouched on failure (every check precedes the first write).
+absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, int rows, int cols,
+                         std::span<float> out);
 
 // Encodes `values` as dtype. FLOAT16 rounds to nearest even (overflow -> +-inf). UINT8 uses
-// q = round((v - offset) / scale) clamped to [0, 255]; `scale` and `offset` must be set by the
-// caller (see Uint8RangeFor). Returns the raw bytes.
+// q = round((v - offset) / scale) clamped to [0, 255] (ties to even; NaN -> 0); `scale` and
+// `offset` must be set by the caller (see Uint8RangeFor). Returns the raw little-endian bytes;
+// empty for kUnspecified or unknown dtypes.
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale = 1.0f,
                         float offset = 0.0f);
 
-// Scale/offset mapping [lo, hi] onto [0, 255] (hi > lo).
+// Scale/offset mapping [lo, hi] onto [0, 255]: scale = (hi - lo) / 255, offset = lo. When the
+// range is not usable (hi <= lo, non-finite bounds, or a width that over/underflows) the result
+// is {scale 1, offset lo} ({1, 0} when lo is not finite), still a valid UINT8 map.
 struct AffineMap {
   float scale = 1.0f;
   float offset = 0.0f;

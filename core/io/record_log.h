@@ -35,7 +35,10 @@ struct Record {
   RecordType type;
   std::string payload;
   uint64_t record_index = 0;  // 0-based position in the file
-  uint64_t frame_index = 0;   // number of kGrid records before this one (a kGrid's own frame)
+  // Number of kGrid records before this one. For a kGrid that is its own 0-based frame; a
+  // kGroundTruth/kResult following grid k therefore carries k + 1 (pair it with the preceding
+  // kGrid, or through its payload's frame_index). In errors: every frame below it is intact.
+  uint64_t frame_index = 0;
   uint64_t byte_offset = 0;   // file offset of the record's length field
 };
 

@@ -1,0 +1,151 @@
+#include "core/grid/encoding.h"
+
+#include <cmath>
+#include <cstddef>
+
+#include "absl/strings/str_cat.h"
+#include "core/grid/derived.h"
+
+namespace dog {
+namespace {
+
+// fmin/fmax (not std::clamp): a NaN input goes to the lower bound instead of propagating, the
+// same as CUDA's fminf/fmaxf, so every implementation agrees on degenerate input too.
+float Clamp(float x, float lo, float hi) { return std::fmin(std::fmax(x, lo), hi); }
+
+// k / 255 with k = round-half-even(x * 255), x in [0, 1].
+float Quantize8(float x) { return std::nearbyint(x * 255.0f) / 255.0f; }
+
+// The one definition of the encoding; EncodeCell and EncodeInput both instantiate it.
+template <int kCombination>
+void EncodeCellImpl(float occ, float free_mass, float vx, float vy, float var_vx, float var_vy,
+                    float cov, float t, bool discretize, float out[kEncodedChannels]) {
+  float b;
+  float g;
+  float r;
+  if constexpr (kCombination == 3) {
+    b = 0.5f + 0.5f * occ;  // Occ_nonfree
+  } else {
+    b = PignisticOccupancy(occ, free_mass);  // Occ_free
+  }
+  if constexpr (kCombination == 1) {
+    g = vx;
+    r = vy;
+  } else if constexpr (kCombination == 2 || kCombination == 3) {
+    g = NormalizedVelocity(vx, var_vx);
+    r = NormalizedVelocity(vy, var_vy);
+  } else {
+    g = std::sqrt(vx * vx + vy * vy);  // v_overall
+    if constexpr (kCombination == 4) {
+      r = var_vx + 2.0f * cov + var_vy;  // Var_overall (eq. 3.3)
+    } else {
+      r = std::sqrt(MahalanobisSquared(vx, vy, var_vx, var_vy, cov));  // m
+    }
+  }
+  const float two_t = 2.0f * t;
+  b = Clamp(b, 0.0f, 1.0f);
+  g = (Clamp(g, -t, t) + t) / two_t;
+  r = (Clamp(r, -t, t) + t) / two_t;
+  if (discretize) {
+    b = Quantize8(b);
+    g = Quantize8(g);
+    r = Quantize8(r);
+  }
+  out[0] = b;
+  out[1] = g;
+  out[2] = r;
+}
+
+template <int kCombination>
+void EncodePlanes(const Grid& grid, float t, bool discretize, std::span<float> out) {
+  const std::size_t n = grid.cell_count();
+  const float* occ = grid.plane(Channel::kOccMass).data();
+  const float* free_mass = grid.plane(Channel::kFreeMass).data();
+  const float* vx = grid.plane(Channel::kVelX).data();
+  const float* vy = grid.plane(Channel::kVelY).data();
+  const float* var_x = grid.plane(Channel::kVarVx).data();
+  const float* var_y = grid.plane(Channel::kVarVy).data();
+  const float* cov = grid.plane(Channel::kCovVxy).data();
+  float* b = out.data();
+  float* g = b + n;
+  float* r = g + n;
+  for (std::size_t i = 0; i < n; ++i) {
+    float cell[kEncodedChannels];
+    EncodeCellImpl<kCombination>(occ[i], free_mass[i], vx[i], vy[i], var_x[i], var_y[i], cov[i],
+                                 t, discretize, cell);
+    b[i] = cell[0];
+    g[i] = cell[1];
+    r[i] = cell[2];
+  }
+}
+
+}  // namespace
+
+absl::Status CheckEncoding(const InputEncoding& encoding) {
+  if (encoding.combination < 1 || encoding.combination > 5) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("encoding.combination: expected 1..5, got ", encoding.combination));
+  }
+  if (!std::isfinite(encoding.range_t) || !(encoding.range_t > 0.0f)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "encoding.range_t: expected a finite value > 0, got ", encoding.range_t));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status EncodeInput(const Grid& grid, const InputEncoding& encoding, std::span<float> out) {
+  if (absl::Status status = CheckEncoding(encoding); !status.ok()) return status;
+  const std::size_t expected = kEncodedChannels * grid.cell_count();
+  if (out.size() != expected) {
+    return absl::InvalidArgumentError(absl::StrCat("encoded input: expected ", expected,
+                                                   " floats (3 x ", grid.rows(), " x ",
+                                                   grid.cols(), "), got ", out.size()));
+  }
+  const float t = encoding.range_t;
+  const bool q = encoding.discretize_8bit;
+  switch (encoding.combination) {
+    case 1:
+      EncodePlanes<1>(grid, t, q, out);
+      break;
+    case 2:
+      EncodePlanes<2>(grid, t, q, out);
+      break;
+    case 3:
+      EncodePlanes<3>(grid, t, q, out);
+      break;
+    case 4:
+      EncodePlanes<4>(grid, t, q, out);
+      break;
+    case 5:
+      EncodePlanes<5>(grid, t, q, out);
+      break;
+  }
+  return absl::OkStatus();
+}
+
+void EncodeCell(float occ, float free, float vx, float vy, float var_vx, float var_vy, float cov,
+                const InputEncoding& encoding, float out[kEncodedChannels]) {
+  const float t = encoding.range_t;
+  const bool q = encoding.discretize_8bit;
+  switch (encoding.combination) {
+    case 1:
+      EncodeCellImpl<1>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
+      return;
+    case 2:
+      EncodeCellImpl<2>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
+      return;
+    case 3:
+      EncodeCellImpl<3>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
+      return;
+    case 4:
+      EncodeCellImpl<4>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
+      return;
+    case 5:
+      EncodeCellImpl<5>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
+      return;
+  }
+  // Unchecked encoding (CheckEncoding fails): defined output rather than garbage.
+  out[0] = out[1] = out[2] = 0.0f;
+}
+
+}  // namespace dog

@@ -1,0 +1,214 @@
+#include "core/grid/plane_codec.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+#include "absl/strings/str_cat.h"
+
+namespace dog {
+namespace {
+
+constexpr bool kLittleEndian = std::endian::native == std::endian::little;
+
+uint32_t FloatBits(float f) { return std::bit_cast<uint32_t>(f); }
+float BitsFloat(uint32_t u) { return std::bit_cast<float>(u); }
+
+// Little-endian loads/stores that compile to plain moves on little-endian hosts.
+uint32_t LoadLe32(const unsigned char* p) {
+  return uint32_t{p[0]} | uint32_t{p[1]} << 8 | uint32_t{p[2]} << 16 | uint32_t{p[3]} << 24;
+}
+uint16_t LoadLe16(const unsigned char* p) {
+  return static_cast<uint16_t>(uint16_t{p[0]} | uint16_t{p[1]} << 8);
+}
+
+void DecodeFloat32(const unsigned char* src, std::span<float> out) {
+  if constexpr (kLittleEndian) {
+    if (!out.empty()) std::memcpy(out.data(), src, out.size() * sizeof(float));
+  } else {
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = BitsFloat(LoadLe32(src + 4 * i));
+  }
+}
+
+void DecodeFloat16(const unsigned char* src, std::span<float> out) {
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = HalfToFloat(LoadLe16(src + 2 * i));
+}
+
+void DecodeUint8(const unsigned char* src, float scale, float offset, std::span<float> out) {
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = offset + scale * static_cast<float>(src[i]);
+}
+
+std::string DtypeLabel(PlaneDtype dtype) {
+  const std::string_view name = DtypeName(dtype);
+  if (name == "UNKNOWN") return absl::StrCat("unknown dtype ", static_cast<int>(dtype));
+  return std::string(name);
+}
+
+}  // namespace
+
+std::size_t DtypeSize(PlaneDtype dtype) {
+  switch (dtype) {
+    case PlaneDtype::kFloat32:
+      return 4;
+    case PlaneDtype::kFloat16:
+      return 2;
+    case PlaneDtype::kUint8:
+      return 1;
+    case PlaneDtype::kUnspecified:
+      return 0;
+  }
+  return 0;
+}
+
+std::string_view DtypeName(PlaneDtype dtype) {
+  switch (dtype) {
+    case PlaneDtype::kFloat32:
+      return "FLOAT32";
+    case PlaneDtype::kFloat16:
+      return "FLOAT16";
+    case PlaneDtype::kUint8:
+      return "UINT8";
+    case PlaneDtype::kUnspecified:
+      return "UNSPECIFIED";
+  }
+  return "UNKNOWN";
+}
+
+// Round-to-nearest-even binary32 -> binary16 (after F. Giesen's float_to_half_fast3_rtne).
+// Requires the default FP environment (round to nearest, no flush-to-zero) for the subnormal
+// path, which uses one float addition to do the rounding.
+uint16_t FloatToHalf(float value) {
+  constexpr uint32_t kF32Infinity = 255u << 23;
+  constexpr uint32_t kF16Overflow = (127u + 16u) << 23;  // 65536.0f: anything >= is inf/NaN
+  constexpr uint32_t kF16MinNormal = 113u << 23;          // 2^-14
+  // 0.5f: adding it aligns a value < 2^-14 so its bits 0..9 are the half mantissa, rounded.
+  constexpr uint32_t kDenormMagic = ((127u - 15u) + (23u - 10u) + 1u) << 23;
+  uint32_t x = FloatBits(value);
+  const uint32_t sign = x & 0x80000000u;
+  x ^= sign;
+  uint32_t h;
+  if (x >= kF16Overflow) {
+    // NaN keeps its top mantissa bits and is forced quiet; inf and overflow give inf.
+    h = x > kF32Infinity ? (0x7e00u | ((x >> 13) & 0x3ffu)) : 0x7c00u;
+  } else if (x < kF16MinNormal) {
+    h = FloatBits(BitsFloat(x) + BitsFloat(kDenormMagic)) - kDenormMagic;
+  } else {
+    const uint32_t mantissa_odd = (x >> 13) & 1u;
+    x += ((15u - 127u) << 23) + 0xfffu;  // rebias exponent, add rounding bias (wraps; intended)
+    x += mantissa_odd;                   // ties to even
+    h = x >> 13;                         // carries into the exponent; 65520.. give inf
+  }
+  return static_cast<uint16_t>(h | (sign >> 16));
+}
+
+// Exact binary16 -> binary32 (after F. Giesen's half_to_float_fast4). NaN payloads are kept.
+float HalfToFloat(uint16_t half) {
+  constexpr uint32_t kShiftedExp = 0x7c00u << 13;  // exponent mask after the shift
+  const uint32_t magic = 113u << 23;               // 2^-14 as float bits
+  uint32_t o = (uint32_t{half} & 0x7fffu) << 13;
+  const uint32_t exp = o & kShiftedExp;
+  o += (127u - 15u) << 23;  // rebias
+  if (exp == kShiftedExp) {
+    o += (128u - 16u) << 23;  // inf/NaN: exponent 255
+  } else if (exp == 0) {
+    o += 1u << 23;  // zero/subnormal: renormalise through one exact float subtraction
+    o = FloatBits(BitsFloat(o) - BitsFloat(magic));
+  }
+  o |= (uint32_t{half} & 0x8000u) << 16;
+  return BitsFloat(o);
+}
+
+AffineMap Uint8RangeFor(float lo, float hi) {
+  if (!std::isfinite(lo)) return AffineMap{1.0f, 0.0f};
+  if (!(hi > lo) || !std::isfinite(hi)) return AffineMap{1.0f, lo};
+  const float scale = (hi - lo) / 255.0f;
+  if (!std::isfinite(scale) || !(scale > 0.0f)) return AffineMap{1.0f, lo};
+  return AffineMap{scale, lo};
+}
+
+absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field,
+                         std::span<float> out) {
+  return DecodePlane(plane, field, /*rows=*/-1, /*cols=*/-1, out);
+}
+
+absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, int rows, int cols,
+                         std::span<float> out) {
+  const std::size_t element = DtypeSize(plane.dtype);
+  if (element == 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".dtype: expected FLOAT32, FLOAT16 or UINT8, got ",
+                     DtypeLabel(plane.dtype)));
+  }
+  const std::size_t expected = out.size() * element;
+  if (plane.data.size() != expected) {
+    const std::string shape = rows >= 0 && cols >= 0
+                                  ? absl::StrCat(rows, " x ", cols)
+                                  : absl::StrCat(out.size(), " cells");
+    return absl::InvalidArgumentError(absl::StrCat(field, ".data: expected ", expected,
+                                                   " bytes (", shape, " ",
+                                                   DtypeName(plane.dtype), "), got ",
+                                                   plane.data.size()));
+  }
+  const auto* src = reinterpret_cast<const unsigned char*>(plane.data.data());
+  switch (plane.dtype) {
+    case PlaneDtype::kFloat32:
+      DecodeFloat32(src, out);
+      break;
+    case PlaneDtype::kFloat16:
+      DecodeFloat16(src, out);
+      break;
+    case PlaneDtype::kUint8:
+      if (!std::isfinite(plane.scale) || !(plane.scale > 0.0f)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            field, ".scale: expected a finite value > 0 for UINT8, got ", plane.scale));
+      }
+      if (!std::isfinite(plane.offset)) {
+        return absl::InvalidArgumentError(absl::StrCat(
+            field, ".offset: expected a finite value for UINT8, got ", plane.offset));
+      }
+      DecodeUint8(src, plane.scale, plane.offset, out);
+      break;
+    case PlaneDtype::kUnspecified:
+      break;  // rejected above
+  }
+  return absl::OkStatus();
+}
+
+std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale,
+                        float offset) {
+  std::string bytes(values.size() * DtypeSize(dtype), '\0');
+  auto* dst = reinterpret_cast<unsigned char*>(bytes.data());
+  switch (dtype) {
+    case PlaneDtype::kFloat32:
+      if constexpr (kLittleEndian) {
+        if (!values.empty()) std::memcpy(dst, values.data(), bytes.size());
+      } else {
+        for (std::size_t i = 0; i < values.size(); ++i) {
+          const uint32_t u = FloatBits(values[i]);
+          for (int b = 0; b < 4; ++b) dst[4 * i + b] = static_cast<unsigned char>(u >> (8 * b));
+        }
+      }
+      break;
+    case PlaneDtype::kFloat16:
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        const uint16_t h = FloatToHalf(values[i]);
+        dst[2 * i] = static_cast<unsigned char>(h);
+        dst[2 * i + 1] = static_cast<unsigned char>(h >> 8);
+      }
+      break;
+    case PlaneDtype::kUint8: {
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        // fmax/fmin send NaN to 0; nearbyint rounds half to even in the default FP mode.
+        const float q = std::fmin(std::fmax((values[i] - offset) / scale, 0.0f), 255.0f);
+        dst[i] = static_cast<unsigned char>(std::nearbyint(q));
+      }
+      break;
+    }
+    case PlaneDtype::kUnspecified:
+      break;  // DtypeSize 0: empty result
+  }
+  return bytes;
+}
+
+}  // namespace dog

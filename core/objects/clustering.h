@@ -1,0 +1,67 @@
+// The two clustering paths behind ClusterDynamicCells (objects.h), exposed so tests can check
+// that they agree wherever the fast path is taken. Inputs are assumed checked by the caller
+// (CheckClusterParams, labels.size() == rows * cols); both return one cluster id per cell,
+// 0 = noise / not dynamic, ids 1..K numbered by each cluster's first cell in row-major order.
+// Stateless and thread-safe.
+#ifndef DOG_CORE_OBJECTS_CLUSTERING_H_
+#define DOG_CORE_OBJECTS_CLUSTERING_H_
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "core/grid/grid.h"
+#include "core/objects/objects.h"
+
+namespace dog::objects_internal {
+
+// Cell offsets (drow, dcol) of the eps neighbourhood, the cell itself included: every offset
+// with drow^2 + dcol^2 <= eps^2, evaluated exactly (eps^2 in double is exact for a float eps).
+struct CellOffset {
+  int drow;
+  int dcol;
+};
+std::vector<CellOffset> NeighbourhoodOffsets(float eps_cells);
+
+// When DBSCAN over grid cells equals connected components of the dynamic cells, the pixel
+// connectivity (4 or 8) to use; nullopt otherwise.
+//
+// Exact condition: 1 <= eps^2 < 4 and min_pts <= 2.
+//  * With 1 <= eps^2 < 2 the eps neighbourhood is the 4-neighbourhood, with 2 <= eps^2 < 4 the
+//    8-neighbourhood (the next offsets, (0, +-2) and (+-2, 0), are at distance 2).
+//  * min_pts == 1: every dynamic cell is a core cell, so clusters are exactly the connected
+//    components of the neighbourhood graph and there is no noise.
+//  * min_pts == 2: a cell is core iff it has at least one dynamic neighbour. There are then no
+//    border cells (a non-core cell has no dynamic neighbour, so no core cell within eps); cells
+//    of a component with >= 2 cells are all core and form one cluster, and singleton components
+//    are noise. So clusters are the components of size >= 2.
+//  * min_pts >= 3 (or eps >= 2): core-ness depends on neighbour counts and border cells can join
+//    either of two clusters, which components cannot express; eps < 1 has no neighbours.
+struct FastPath {
+  int connectivity;   // 4 or 8
+  int min_component;  // smallest component size that is a cluster (1 or 2)
+};
+std::optional<FastPath> ConnectedComponentsFastPath(const ClusterParams& params);
+
+// Sequential DBSCAN (Ester et al. 1996) on the grid: cells are visited in row-major order; an
+// unassigned core cell seeds a cluster that grows breadth-first through core cells, and a border
+// cell joins the first cluster that reaches it, i.e. the one whose seed comes first in row-major
+// order among those with a core cell within eps. O(N * k) for N dynamic cells and k offsets.
+std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<const uint8_t> labels,
+                                     const ClusterParams& params);
+
+// Connected components of the dynamic cells (OpenCV, `path.connectivity`), components smaller
+// than path.min_component dropped as noise.
+std::vector<uint32_t> ConnectedComponentClusters(const GridGeometry& geometry,
+                                                 std::span<const uint8_t> labels,
+                                                 const FastPath& path);
+
+// Renumbers cluster ids in place so that ids are 1..K by first cell in row-major order; ids
+// listed in `drop` (indexed by old id, true = drop) become 0. `old_count` is the largest old id.
+void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count,
+                        std::span<const bool> drop = {});
+
+}  // namespace dog::objects_internal
+
+#endif  // DOG_CORE_OBJECTS_CLUSTERING_H_

@@ -1,0 +1,67 @@
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/objects/clustering.h"
+
+namespace dog::objects_internal {
+
+std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<const uint8_t> labels,
+                                     const ClusterParams& params) {
+  const int rows = geometry.rows;
+  const int cols = geometry.cols;
+  const std::size_t n = labels.size();
+  constexpr auto kDynamic = static_cast<uint8_t>(CellLabel::kDynamic);
+  const std::vector<CellOffset> offsets = NeighbourhoodOffsets(params.eps_cells);
+
+  // Dynamic cells in row-major order and, for each, whether it is a core cell (at least min_pts
+  // dynamic cells within eps, itself included).
+  std::vector<int> dynamic_cells;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (labels[i] == kDynamic) dynamic_cells.push_back(static_cast<int>(i));
+  }
+  std::vector<uint8_t> core(n, 0);
+  for (const int cell : dynamic_cells) {
+    const int r = cell / cols;
+    const int c = cell % cols;
+    int count = 0;
+    for (const CellOffset& o : offsets) {
+      const int rr = r + o.drow;
+      const int cc = c + o.dcol;
+      if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
+      if (labels[static_cast<std::size_t>(rr) * cols + cc] == kDynamic && ++count >= params.min_pts) {
+        core[cell] = 1;
+        break;
+      }
+    }
+  }
+
+  std::vector<uint32_t> ids(n, 0);
+  uint32_t cluster = 0;
+  std::vector<int> frontier;
+  for (const int seed : dynamic_cells) {
+    if (!core[seed] || ids[seed] != 0) continue;
+    ids[seed] = ++cluster;
+    frontier.assign(1, seed);
+    while (!frontier.empty()) {
+      const int cell = frontier.back();
+      frontier.pop_back();
+      const int r = cell / cols;
+      const int c = cell % cols;
+      for (const CellOffset& o : offsets) {
+        const int rr = r + o.drow;
+        const int cc = c + o.dcol;
+        if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
+        const int q = rr * cols + cc;
+        if (labels[q] != kDynamic || ids[q] != 0) continue;
+        ids[q] = cluster;             // core or border: first cluster to reach it keeps it
+        if (core[q]) frontier.push_back(q);  // only core cells expand the cluster
+      }
+    }
+  }
+  RelabelByFirstCell(ids, cluster);
+  return ids;
+}
+
+}  // namespace dog::objects_internal

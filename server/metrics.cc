@@ -1,0 +1,149 @@
+#include "server/metrics.h"
+
+#include <string>
+#include <vector>
+
+#include "prometheus/text_serializer.h"
+
+namespace dog::server {
+namespace {
+
+std::string Str(std::string_view s) { return std::string(s); }
+
+}  // namespace
+
+std::string_view RejectReasonName(RejectReason reason) {
+  switch (reason) {
+    case RejectReason::kNone:
+      return "none";
+    case RejectReason::kInvalidGrid:
+      return "invalid_grid";
+    case RejectReason::kInvalidParameters:
+      return "invalid_parameters";
+    case RejectReason::kUnknownModel:
+      return "unknown_model";
+    case RejectReason::kModelUnavailable:
+      return "model_unavailable";
+    case RejectReason::kQueueFull:
+      return "queue_full";
+    case RejectReason::kDeadlineExceeded:
+      return "deadline_exceeded";
+    case RejectReason::kCancelled:
+      return "cancelled";
+    case RejectReason::kSuperseded:
+      return "superseded";
+    case RejectReason::kInternal:
+      return "internal";
+  }
+  return "internal";
+}
+
+std::string_view GrpcCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED: return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    default: return "UNKNOWN";
+  }
+}
+
+ServerMetrics::ServerMetrics()
+    : registry_(std::make_shared<prometheus::Registry>()),
+      // Latency buckets in seconds: 50 us .. 10 s, roughly x2-2.5 per step.
+      duration_buckets_{50e-6, 100e-6, 250e-6, 500e-6, 1e-3,  2.5e-3, 5e-3, 10e-3, 25e-3,
+                        50e-3, 100e-3, 250e-3, 500e-3, 1.0,   2.5,    5.0,  10.0},
+      object_buckets_{0, 1, 2, 5, 10, 20, 50, 100, 200, 500},
+      ratio_buckets_{0.001, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0} {
+  requests_ = &prometheus::BuildCounter()
+                   .Name("dog_requests_total")
+                   .Help("Requests (unary calls and stream frames) answered, by model, RPC and "
+                         "gRPC status code.")
+                   .Register(*registry_);
+  rejected_ = &prometheus::BuildCounter()
+                   .Name("dog_rejected_requests_total")
+                   .Help("Requests answered without a result, by reason.")
+                   .Register(*registry_);
+  duration_ = &prometheus::BuildHistogram()
+                   .Name("dog_request_duration_seconds")
+                   .Help("Server-side time per request stage (decode, queue, preprocess, infer, "
+                         "postprocess, encode, total), seconds.")
+                   .Register(*registry_);
+  objects_ = &prometheus::BuildHistogram()
+                  .Name("dog_objects_per_frame")
+                  .Help("Dynamic objects found per answered frame.")
+                  .Register(*registry_);
+  dynamic_ratio_ = &prometheus::BuildHistogram()
+                        .Name("dog_dynamic_cell_ratio")
+                        .Help("Per answered frame: dynamic cells / occupied cells (frames with "
+                              "no occupied cell are not observed).")
+                        .Register(*registry_);
+  inflight_ = &prometheus::BuildGauge()
+                   .Name("dog_inflight_requests")
+                   .Help("Requests and stream frames received and not yet answered.")
+                   .Register(*registry_)
+                   .Add({});
+  streams_active_ = &prometheus::BuildGauge()
+                         .Name("dog_stream_active")
+                         .Help("Open Stream calls.")
+                         .Register(*registry_)
+                         .Add({});
+  queue_depth_ = &prometheus::BuildGauge()
+                      .Name("dog_queue_depth")
+                      .Help("Requests waiting in the worker queue.")
+                      .Register(*registry_)
+                      .Add({});
+}
+
+std::string ServerMetrics::SerializeText() const {
+  const prometheus::TextSerializer serializer;
+  return serializer.Serialize(registry_->Collect());
+}
+
+void ServerMetrics::CountRequest(std::string_view model, std::string_view rpc,
+                                 grpc::StatusCode code) {
+  requests_->Add({{"model", Str(model)}, {"rpc", Str(rpc)}, {"code", Str(GrpcCodeName(code))}})
+      .Increment();
+}
+
+void ServerMetrics::CountRejected(RejectReason reason) {
+  if (reason == RejectReason::kNone) return;
+  rejected_->Add({{"reason", Str(RejectReasonName(reason))}}).Increment();
+}
+
+void ServerMetrics::ObserveTiming(std::string_view model, std::string_view rpc,
+                                  const v1::StageTiming& timing) {
+  const std::pair<const char*, double> stages[] = {
+      {"decode", timing.decode_us()},           {"queue", timing.queue_us()},
+      {"preprocess", timing.preprocess_us()},   {"infer", timing.infer_us()},
+      {"postprocess", timing.postprocess_us()}, {"encode", timing.encode_us()},
+      {"total", timing.total_us()}};
+  for (const auto& [stage, us] : stages) {
+    duration_->Add({{"model", Str(model)}, {"rpc", Str(rpc)}, {"stage", stage}}, duration_buckets_)
+        .Observe(us * 1e-6);
+  }
+}
+
+void ServerMetrics::ObserveFrame(std::string_view model, std::size_t objects,
+                                 std::size_t dynamic_cells, std::size_t occupied_cells) {
+  objects_->Add({{"model", Str(model)}}, object_buckets_).Observe(static_cast<double>(objects));
+  if (occupied_cells > 0) {
+    dynamic_ratio_->Add({{"model", Str(model)}}, ratio_buckets_)
+        .Observe(static_cast<double>(dynamic_cells) / static_cast<double>(occupied_cells));
+  }
+}
+
+}  // namespace dog::server

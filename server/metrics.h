@@ -1,0 +1,77 @@
+// The server's Prometheus metrics (docs/metrics.md). Owns its registry; the Exposer (HTTP
+// endpoint) is separate so tests can read the text without a port. Label values come from
+// bounded sets only (model names of loaded models or "unknown", RPC names, status code names,
+// stage names, reject reasons) — never from request contents. Thread-safe.
+#ifndef DOG_SERVER_METRICS_H_
+#define DOG_SERVER_METRICS_H_
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "dog/v1/inference.pb.h"
+#include "grpcpp/support/status_code_enum.h"
+#include "prometheus/counter.h"
+#include "prometheus/family.h"
+#include "prometheus/gauge.h"
+#include "prometheus/histogram.h"
+#include "prometheus/registry.h"
+
+namespace dog::server {
+
+// Why a request got no result; the `reason` label of dog_rejected_requests_total.
+enum class RejectReason {
+  kNone,
+  kInvalidGrid,        // grid failed decoding or validation
+  kInvalidParameters,  // thresholds / clustering parameters out of range
+  kUnknownModel,       // named model or version is not loaded
+  kModelUnavailable,   // no model for the task is loaded
+  kQueueFull,          // worker queue full
+  kDeadlineExceeded,   // deadline passed before compute started
+  kCancelled,          // client cancelled before compute started
+  kSuperseded,         // stream latest_wins skipped the frame
+  kInternal,           // server bug
+};
+std::string_view RejectReasonName(RejectReason reason);
+
+// Name of a gRPC status code as used in the `code` label: "OK", "INVALID_ARGUMENT", ...
+std::string_view GrpcCodeName(grpc::StatusCode code);
+
+class ServerMetrics {
+ public:
+  ServerMetrics();
+
+  std::shared_ptr<prometheus::Registry> registry() const { return registry_; }
+  // The registry in the Prometheus text exposition format (what /metrics serves).
+  std::string SerializeText() const;
+
+  void CountRequest(std::string_view model, std::string_view rpc, grpc::StatusCode code);
+  void CountRejected(RejectReason reason);
+  // Observes every stage of `timing` (microseconds on the wire, seconds in the histogram).
+  void ObserveTiming(std::string_view model, std::string_view rpc, const v1::StageTiming& timing);
+  // Domain metrics of one answered frame.
+  void ObserveFrame(std::string_view model, std::size_t objects, std::size_t dynamic_cells,
+                    std::size_t occupied_cells);
+
+  prometheus::Gauge& inflight() { return *inflight_; }
+  prometheus::Gauge& streams_active() { return *streams_active_; }
+  prometheus::Gauge& queue_depth() { return *queue_depth_; }
+
+ private:
+  std::shared_ptr<prometheus::Registry> registry_;
+  const prometheus::Histogram::BucketBoundaries duration_buckets_;
+  const prometheus::Histogram::BucketBoundaries object_buckets_;
+  const prometheus::Histogram::BucketBoundaries ratio_buckets_;
+  prometheus::Family<prometheus::Counter>* requests_;
+  prometheus::Family<prometheus::Counter>* rejected_;
+  prometheus::Family<prometheus::Histogram>* duration_;
+  prometheus::Family<prometheus::Histogram>* objects_;
+  prometheus::Family<prometheus::Histogram>* dynamic_ratio_;
+  prometheus::Gauge* inflight_;
+  prometheus::Gauge* streams_active_;
+  prometheus::Gauge* queue_depth_;
+};
+
+}  // namespace dog::server
+
+#endif  // DOG_SERVER_METRICS_H_

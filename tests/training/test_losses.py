@@ -1,0 +1,33 @@
+import math
+import unittest
+
+import torch
+
+from dogtrain import losses
+
+
+class LossTest(unittest.TestCase):
+    def test_dynamic_weight_scales_dynamic_errors(self):
+        # One wrong dynamic cell and one wrong static cell with the same logit margin.
+        logits = torch.tensor([[[[2.0, -2.0]], [[-2.0, 2.0]]]])  # [1, 2, 1, 2]
+        target = torch.tensor([[[1, 0]]])
+        per_cell = math.log(1 + math.exp(4.0))
+        w = 40.0
+        loss = losses.weighted_segmentation_loss(logits, target, dynamic_weight=w)
+        self.assertAlmostEqual(float(loss), (w * per_cell + per_cell) / (w + 1), places=5)
+
+    def test_orientation_loss_only_on_dynamic_cells(self):
+        heading = torch.tensor([[0.0, 1.0]])
+        sin_pred = torch.tensor([[0.0, 5.0]], requires_grad=True)
+        cos_pred = torch.tensor([[1.0, 5.0]], requires_grad=True)
+        mask = torch.tensor([[True, False]])
+        loss = losses.orientation_loss(sin_pred, cos_pred, heading, mask)
+        self.assertAlmostEqual(float(loss), 0.0, places=6)
+        loss.backward()
+        self.assertEqual(float(sin_pred.grad[0, 1]), 0.0)
+        none = losses.orientation_loss(sin_pred, cos_pred, heading, torch.zeros_like(mask))
+        self.assertEqual(float(none), 0.0)
+
+
+if __name__ == "__main__":
+    unittest.main()

@@ -1,0 +1,22 @@
+"""Losses of the thesis: class-weighted multinomial logistic loss (§3.1.6, eq. 3.7) and the
+biternion regression of the orientation heads on ground-truth dynamic cells only (§3.2.1)."""
+import torch
+import torch.nn.functional as F
+
+
+def weighted_segmentation_loss(logits, target, dynamic_weight=40.0, ignore_index=255):
+    """logits [N, 2, H, W] (static, dynamic), target [N, H, W] in {0 static, 1 dynamic} or
+    ignore_index. The dynamic class is weighted by `dynamic_weight`, static by 1; the loss is
+    normalised by the summed weights so its scale does not depend on image size."""
+    weight = torch.tensor([1.0, float(dynamic_weight)], device=logits.device, dtype=logits.dtype)
+    return F.cross_entropy(logits, target.long(), weight=weight, ignore_index=ignore_index)
+
+
+def orientation_loss(sin_pred, cos_pred, heading, dynamic_mask):
+    """Mean squared error of (sin, cos) against the ground-truth heading, over dynamic cells.
+    Returns 0 (with gradient) when a batch has no dynamic cell."""
+    mask = dynamic_mask.to(sin_pred.dtype)
+    count = mask.sum()
+    err = (sin_pred - torch.sin(heading)) ** 2 + (cos_pred - torch.cos(heading)) ** 2
+    total = (err * mask).sum()
+    return total / count.clamp(min=1.0)
