@@ -15,7 +15,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev clang-14 libfuzzer-14-dev libclang-rt-14-dev
   # end-to-end tests: a real Prometheus and promtool, Python clients generated from proto/
   prometheus python3 python3-grpcio python3-grpc-tools python3-protobuf python3-numpy
-  python3-jsonschema python3-yaml python3-matplotlib
+  python3-jsonschema python3-yaml python3-matplotlib python3-scipy
   # training pipeline, engine fixtures and the LibTorch benchmark peer (CPU builds)
   python3-torch python3-onnx libtorch-dev
 )

@@ -8,11 +8,11 @@
 namespace dog::server {
 namespace {
 
-std::string Str(std::string_view s) { return std::string(s); }
+std::string Str(absl::string_view s) { return std::string(s); }
 
 }  // namespace
 
-std::string_view RejectReasonName(RejectReason reason) {
+absl::string_view RejectReasonName(RejectReason reason) {
   switch (reason) {
     case RejectReason::kNone:
       return "none";
@@ -38,7 +38,7 @@ std::string_view RejectReasonName(RejectReason reason) {
   return "internal";
 }
 
-std::string_view GrpcCodeName(grpc::StatusCode code) {
+absl::string_view GrpcCodeName(grpc::StatusCode code) {
   switch (code) {
     case grpc::StatusCode::OK: return "OK";
     case grpc::StatusCode::CANCELLED: return "CANCELLED";
@@ -113,7 +113,7 @@ std::string ServerMetrics::SerializeText() const {
   return serializer.Serialize(registry_->Collect());
 }
 
-void ServerMetrics::CountRequest(std::string_view model, std::string_view rpc,
+void ServerMetrics::CountRequest(absl::string_view model, absl::string_view rpc,
                                  grpc::StatusCode code) {
   requests_->Add({{"model", Str(model)}, {"rpc", Str(rpc)}, {"code", Str(GrpcCodeName(code))}})
       .Increment();
@@ -124,7 +124,7 @@ void ServerMetrics::CountRejected(RejectReason reason) {
   rejected_->Add({{"reason", Str(RejectReasonName(reason))}}).Increment();
 }
 
-void ServerMetrics::ObserveTiming(std::string_view model, std::string_view rpc,
+void ServerMetrics::ObserveTiming(absl::string_view model, absl::string_view rpc,
                                   const v1::StageTiming& timing) {
   const std::pair<const char*, double> stages[] = {
       {"decode", timing.decode_us()},           {"queue", timing.queue_us()},
@@ -137,7 +137,7 @@ void ServerMetrics::ObserveTiming(std::string_view model, std::string_view rpc,
   }
 }
 
-void ServerMetrics::ObserveFrame(std::string_view model, std::size_t objects,
+void ServerMetrics::ObserveFrame(absl::string_view model, std::size_t objects,
                                  std::size_t dynamic_cells, std::size_t occupied_cells) {
   objects_->Add({{"model", Str(model)}}, object_buckets_).Observe(static_cast<double>(objects));
   if (occupied_cells > 0) {

@@ -7,9 +7,10 @@
 
 #include <memory>
 #include <string>
-#include <string_view>
+
 
 #include "dog/v1/inference.pb.h"
+#include "absl/strings/string_view.h"
 #include "grpcpp/support/status_code_enum.h"
 #include "prometheus/counter.h"
 #include "prometheus/family.h"
@@ -32,10 +33,10 @@ enum class RejectReason {
   kSuperseded,         // stream latest_wins skipped the frame
   kInternal,           // server bug
 };
-std::string_view RejectReasonName(RejectReason reason);
+absl::string_view RejectReasonName(RejectReason reason);
 
 // Name of a gRPC status code as used in the `code` label: "OK", "INVALID_ARGUMENT", ...
-std::string_view GrpcCodeName(grpc::StatusCode code);
+absl::string_view GrpcCodeName(grpc::StatusCode code);
 
 class ServerMetrics {
  public:
@@ -45,12 +46,12 @@ class ServerMetrics {
   // The registry in the Prometheus text exposition format (what /metrics serves).
   std::string SerializeText() const;
 
-  void CountRequest(std::string_view model, std::string_view rpc, grpc::StatusCode code);
+  void CountRequest(absl::string_view model, absl::string_view rpc, grpc::StatusCode code);
   void CountRejected(RejectReason reason);
   // Observes every stage of `timing` (microseconds on the wire, seconds in the histogram).
-  void ObserveTiming(std::string_view model, std::string_view rpc, const v1::StageTiming& timing);
+  void ObserveTiming(absl::string_view model, absl::string_view rpc, const v1::StageTiming& timing);
   // Domain metrics of one answered frame.
-  void ObserveFrame(std::string_view model, std::size_t objects, std::size_t dynamic_cells,
+  void ObserveFrame(absl::string_view model, std::size_t objects, std::size_t dynamic_cells,
                     std::size_t occupied_cells);
 
   prometheus::Gauge& inflight() { return *inflight_; }

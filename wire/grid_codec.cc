@@ -87,7 +87,7 @@ absl::Status CheckPlane(const v1::Plane* plane, const std::string& field, uint32
   if (plane->data().size() != expected) {
     return absl::InvalidArgumentError(absl::StrCat(field, ".data: expected ", expected,
                                                    " bytes (", rows, " x ", cols, " ",
-                                                   DtypeName(pdtype), "), got ",
+                                                   std::string(DtypeName(pdtype)), "), got ",
                                                    plane->data().size()));
   }
   if (pdtype == PlaneDtype::kUint8) {
@@ -137,7 +137,7 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   }
   for (int c = 0; c < kNumChannels; ++c) {
     const auto channel = static_cast<Channel>(c);
-    const std::string field = absl::StrCat("grid.", ChannelName(channel));
+    const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
     if (absl::Status s = CheckPlane(PlaneOf(msg, channel), field, msg.rows(), msg.cols());
         !s.ok()) {
       return s;
@@ -155,7 +155,7 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
 
   for (int c = 0; c < kNumChannels; ++c) {
     const auto channel = static_cast<Channel>(c);
-    const std::string field = absl::StrCat("grid.", ChannelName(channel));
+    const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
     if (absl::Status s = DecodePlane(ViewOf(*PlaneOf(msg, channel)), field, grid->plane(channel));
         !s.ok()) {
       return s;

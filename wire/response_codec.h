@@ -12,6 +12,7 @@
 #include "absl/status/statusor.h"
 #include "core/objects/objects.h"
 #include "dog/v1/grid.pb.h"
+#include "dog/v1/ground_truth.pb.h"
 #include "dog/v1/inference.pb.h"
 
 namespace dog::wire {

@@ -16,9 +16,8 @@ absl::Status CheckBaselineParams(const BaselineParams& params) {
         "occupancy_threshold is %g, expected a value in [0, 1]", params.occupancy_threshold));
   }
   if (!std::isfinite(params.mahalanobis_threshold) || params.mahalanobis_threshold < 0.0f) {
-    return absl::InvalidArgumentError(
-        absl::StrFormat("mahalanobis_threshold is %g, expected a finite value >= 0",
-                        params.mahalanobis_threshold));
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "mahalanobis_threshold is %g, expected a finite value >= 0", params.mahalanobis_threshold));
   }
   return absl::OkStatus();
 }

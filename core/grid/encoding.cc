@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
+#include "core/grid/internal/cell_math.h"
 
 namespace dog {
 namespace {
@@ -13,13 +14,17 @@ namespace {
 // same as CUDA's fminf/fmaxf, so every implementation agrees on degenerate input too.
 float Clamp(float x, float lo, float hi) { return std::fmin(std::fmax(x, lo), hi); }
 
-// k / 255 with k = round-half-even(x * 255), x in [0, 1].
-float Quantize8(float x) { return std::nearbyint(x * 255.0f) / 255.0f; }
+// k / 255 with k = round-half-even(x * 255), x in [0, 1]. Adding and removing 2^23 rounds in the
+// default rounding mode exactly as nearbyint/rintf would for 0 <= x * 255 <= 255 (and, unlike
+// std::nearbyint without SSE4.1, is not a library call).
+float Quantize8(float x) { return ((x * 255.0f + 0x1p23f) - 0x1p23f) / 255.0f; }
 
-// The one definition of the encoding; EncodeCell and EncodeInput both instantiate it.
-template <int kCombination>
-void EncodeCellImpl(float occ, float free_mass, float vx, float vy, float var_vx, float var_vy,
-                    float cov, float t, bool discretize, float out[kEncodedChannels]) {
+// The one definition of the encoding; EncodeCell and EncodeInput both instantiate it. Forced
+// inline so the plane loop vectorises.
+template <int kCombination, bool kDiscretize>
+[[gnu::always_inline]] inline void EncodeCellImpl(float occ, float free_mass, float vx, float vy,
+                                                  float var_vx, float var_vy, float cov, float t,
+                                                  float out[kEncodedChannels]) {
   float b;
   float g;
   float r;
@@ -32,21 +37,22 @@ void EncodeCellImpl(float occ, float free_mass, float vx, float vy, float var_vx
     g = vx;
     r = vy;
   } else if constexpr (kCombination == 2 || kCombination == 3) {
-    g = NormalizedVelocity(vx, var_vx);
-    r = NormalizedVelocity(vy, var_vy);
+    g = internal::NormalizedVelocity(vx, var_vx);
+    r = internal::NormalizedVelocity(vy, var_vy);
   } else {
     g = std::sqrt(vx * vx + vy * vy);  // v_overall
     if constexpr (kCombination == 4) {
       r = var_vx + 2.0f * cov + var_vy;  // Var_overall (eq. 3.3)
     } else {
-      r = std::sqrt(MahalanobisSquared(vx, vy, var_vx, var_vy, cov));  // m
+      r = std::sqrt(internal::MahalanobisSquared(vx, vy, var_vx, var_vy, cov,
+                                                 kSingularDeterminant));  // m
     }
   }
   const float two_t = 2.0f * t;
   b = Clamp(b, 0.0f, 1.0f);
   g = (Clamp(g, -t, t) + t) / two_t;
   r = (Clamp(r, -t, t) + t) / two_t;
-  if (discretize) {
+  if constexpr (kDiscretize) {
     b = Quantize8(b);
     g = Quantize8(g);
     r = Quantize8(r);
@@ -56,8 +62,8 @@ void EncodeCellImpl(float occ, float free_mass, float vx, float vy, float var_vx
   out[2] = r;
 }
 
-template <int kCombination>
-void EncodePlanes(const Grid& grid, float t, bool discretize, std::span<float> out) {
+template <int kCombination, bool kDiscretize>
+void EncodePlanes(const Grid& grid, float t, std::span<float> out) {
   const std::size_t n = grid.cell_count();
   const float* occ = grid.plane(Channel::kOccMass).data();
   const float* free_mass = grid.plane(Channel::kFreeMass).data();
@@ -71,13 +77,37 @@ void EncodePlanes(const Grid& grid, float t, bool discretize, std::span<float> o
   float* r = g + n;
   for (std::size_t i = 0; i < n; ++i) {
     float cell[kEncodedChannels];
-    EncodeCellImpl<kCombination>(occ[i], free_mass[i], vx[i], vy[i], var_x[i], var_y[i], cov[i],
-                                 t, discretize, cell);
+    EncodeCellImpl<kCombination, kDiscretize>(occ[i], free_mass[i], vx[i], vy[i], var_x[i],
+                                              var_y[i], cov[i], t, cell);
     b[i] = cell[0];
     g[i] = cell[1];
     r[i] = cell[2];
   }
 }
+
+template <int kCombination, bool kDiscretize>
+void EncodeOneCell(float occ, float free_mass, float vx, float vy, float var_vx, float var_vy,
+                   float cov, float t, float out[kEncodedChannels]) {
+  EncodeCellImpl<kCombination, kDiscretize>(occ, free_mass, vx, vy, var_vx, var_vy, cov, t, out);
+}
+
+// Dispatch tables indexed [combination - 1][discretize_8bit] (constant, not mutable state).
+using PlaneFn = void (*)(const Grid&, float, std::span<float>);
+using CellFn = void (*)(float, float, float, float, float, float, float, float, float*);
+constexpr PlaneFn kPlaneFns[5][2] = {
+    {&EncodePlanes<1, false>, &EncodePlanes<1, true>},
+    {&EncodePlanes<2, false>, &EncodePlanes<2, true>},
+    {&EncodePlanes<3, false>, &EncodePlanes<3, true>},
+    {&EncodePlanes<4, false>, &EncodePlanes<4, true>},
+    {&EncodePlanes<5, false>, &EncodePlanes<5, true>},
+};
+constexpr CellFn kCellFns[5][2] = {
+    {&EncodeOneCell<1, false>, &EncodeOneCell<1, true>},
+    {&EncodeOneCell<2, false>, &EncodeOneCell<2, true>},
+    {&EncodeOneCell<3, false>, &EncodeOneCell<3, true>},
+    {&EncodeOneCell<4, false>, &EncodeOneCell<4, true>},
+    {&EncodeOneCell<5, false>, &EncodeOneCell<5, true>},
+};
 
 }  // namespace
 
@@ -87,8 +117,8 @@ absl::Status CheckEncoding(const InputEncoding& encoding) {
         absl::StrCat("encoding.combination: expected 1..5, got ", encoding.combination));
   }
   if (!std::isfinite(encoding.range_t) || !(encoding.range_t > 0.0f)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "encoding.range_t: expected a finite value > 0, got ", encoding.range_t));
+    return absl::InvalidArgumentError(
+        absl::StrCat("encoding.range_t: expected a finite value > 0, got ", encoding.range_t));
   }
   return absl::OkStatus();
 }
@@ -98,51 +128,20 @@ absl::Status EncodeInput(const Grid& grid, const InputEncoding& encoding, std::s
   const std::size_t expected = kEncodedChannels * grid.cell_count();
   if (out.size() != expected) {
     return absl::InvalidArgumentError(absl::StrCat("encoded input: expected ", expected,
-                                                   " floats (3 x ", grid.rows(), " x ",
-                                                   grid.cols(), "), got ", out.size()));
+                                                   " floats (3 x ", grid.rows(), " x ", grid.cols(),
+                                                   "), got ", out.size()));
   }
-  const float t = encoding.range_t;
-  const bool q = encoding.discretize_8bit;
-  switch (encoding.combination) {
-    case 1:
-      EncodePlanes<1>(grid, t, q, out);
-      break;
-    case 2:
-      EncodePlanes<2>(grid, t, q, out);
-      break;
-    case 3:
-      EncodePlanes<3>(grid, t, q, out);
-      break;
-    case 4:
-      EncodePlanes<4>(grid, t, q, out);
-      break;
-    case 5:
-      EncodePlanes<5>(grid, t, q, out);
-      break;
-  }
+  kPlaneFns[encoding.combination - 1][encoding.discretize_8bit ? 1 : 0](grid, encoding.range_t,
+                                                                        out);
   return absl::OkStatus();
 }
 
 void EncodeCell(float occ, float free, float vx, float vy, float var_vx, float var_vy, float cov,
                 const InputEncoding& encoding, float out[kEncodedChannels]) {
-  const float t = encoding.range_t;
-  const bool q = encoding.discretize_8bit;
-  switch (encoding.combination) {
-    case 1:
-      EncodeCellImpl<1>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
-      return;
-    case 2:
-      EncodeCellImpl<2>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
-      return;
-    case 3:
-      EncodeCellImpl<3>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
-      return;
-    case 4:
-      EncodeCellImpl<4>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
-      return;
-    case 5:
-      EncodeCellImpl<5>(occ, free, vx, vy, var_vx, var_vy, cov, t, q, out);
-      return;
+  if (encoding.combination >= 1 && encoding.combination <= 5) {
+    kCellFns[encoding.combination - 1][encoding.discretize_8bit ? 1 : 0](
+        occ, free, vx, vy, var_vx, var_vy, cov, encoding.range_t, out);
+    return;
   }
   // Unchecked encoding (CheckEncoding fails): defined output rather than garbage.
   out[0] = out[1] = out[2] = 0.0f;

@@ -8,8 +8,8 @@
 //   5: Occ_free    - v_overall      - m
 //
 // Occ_free = BetP(O) in [0, 1]. Occ_nonfree = occupancy without free-space information: 0.5 +
-// m(O) / 2 in [0.5, 1]. v_overall = |v| = sqrt(vx^2 + vy^2). Var_overall = Var(vx) + 2 Cov + Var(vy)
-// (eq. 3.3). m = Mahalanobis distance. Channels 2 and 3 are clipped to [-t, t].
+// m(O) / 2 in [0.5, 1]. v_overall = |v| = sqrt(vx^2 + vy^2). Var_overall = Var(vx) + 2 Cov +
+// Var(vy) (eq. 3.3). m = Mahalanobis distance. Channels 2 and 3 are clipped to [-t, t].
 //
 // Output scale: each channel is mapped to [0, 1] (occupancy as is, clamped to [0, 1] against mass
 // tolerances; the others as (clip(x, -t, t) + t) / (2t), all channels clipped, computed in float
@@ -30,7 +30,7 @@
 namespace dog {
 
 struct InputEncoding {
-  int combination = 1;   // 1..5
+  int combination = 1;    // 1..5
   float range_t = 10.0f;  // t > 0
   bool discretize_8bit = true;
 };

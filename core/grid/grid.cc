@@ -29,24 +29,24 @@ std::string_view ChannelName(Channel channel) {
 
 absl::StatusOr<Grid> Grid::Create(const GridGeometry& geometry) {
   if (geometry.rows < 1 || geometry.rows > kMaxGridDim) {
-    return absl::InvalidArgumentError(absl::StrCat("rows: expected 1..", kMaxGridDim, ", got ",
-                                                   geometry.rows));
+    return absl::InvalidArgumentError(
+        absl::StrCat("rows: expected 1..", kMaxGridDim, ", got ", geometry.rows));
   }
   if (geometry.cols < 1 || geometry.cols > kMaxGridDim) {
-    return absl::InvalidArgumentError(absl::StrCat("cols: expected 1..", kMaxGridDim, ", got ",
-                                                   geometry.cols));
+    return absl::InvalidArgumentError(
+        absl::StrCat("cols: expected 1..", kMaxGridDim, ", got ", geometry.cols));
   }
   if (!std::isfinite(geometry.cell_size_m) || !(geometry.cell_size_m > 0.0f)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "cell_size_m: expected a finite value > 0 (metres), got ", geometry.cell_size_m));
   }
   if (!std::isfinite(geometry.origin_x_m)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "origin.x_m: expected a finite value (metres), got ", geometry.origin_x_m));
+    return absl::InvalidArgumentError(
+        absl::StrCat("origin.x_m: expected a finite value (metres), got ", geometry.origin_x_m));
   }
   if (!std::isfinite(geometry.origin_y_m)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "origin.y_m: expected a finite value (metres), got ", geometry.origin_y_m));
+    return absl::InvalidArgumentError(
+        absl::StrCat("origin.y_m: expected a finite value (metres), got ", geometry.origin_y_m));
   }
   return Grid(geometry);
 }

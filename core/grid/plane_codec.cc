@@ -12,6 +12,9 @@ namespace {
 
 constexpr bool kLittleEndian = std::endian::native == std::endian::little;
 
+// Debian's abseil is built with its own absl::string_view (not std::string_view).
+absl::string_view Sv(std::string_view s) { return absl::string_view(s.data(), s.size()); }
+
 uint32_t FloatBits(float f) { return std::bit_cast<uint32_t>(f); }
 float BitsFloat(uint32_t u) { return std::bit_cast<float>(u); }
 
@@ -23,6 +26,45 @@ uint16_t LoadLe16(const unsigned char* p) {
   return static_cast<uint16_t>(uint16_t{p[0]} | uint16_t{p[1]} << 8);
 }
 
+// Round-to-nearest-even binary32 -> binary16 (after F. Giesen's float_to_half_fast3_rtne),
+// written branch-free (all three paths computed, one selected) so plane loops vectorise.
+// Requires the default FP environment (round to nearest, no flush-to-zero): the subnormal path
+// rounds through one float addition.
+inline uint16_t FloatToHalfImpl(float value) {
+  constexpr uint32_t kF32Infinity = 255u << 23;
+  constexpr uint32_t kF16Overflow = (127u + 16u) << 23;  // 65536.0f: anything >= is inf/NaN
+  constexpr uint32_t kF16MinNormal = 113u << 23;         // 2^-14
+  // 0.5f: adding it aligns a value < 2^-14 so its bits 0..9 are the half mantissa, rounded.
+  constexpr uint32_t kDenormMagic = ((127u - 15u) + (23u - 10u) + 1u) << 23;
+  const uint32_t bits = FloatBits(value);
+  const uint32_t sign = bits & 0x80000000u;
+  const uint32_t x = bits ^ sign;
+  // Inf/NaN/overflow: NaN keeps its top mantissa bits and is forced quiet; the rest give inf.
+  const uint32_t special = x > kF32Infinity ? (0x7e00u | ((x >> 13) & 0x3ffu)) : 0x7c00u;
+  // Below 2^-14: subnormal half or zero.
+  const uint32_t subnormal = FloatBits(BitsFloat(x) + BitsFloat(kDenormMagic)) - kDenormMagic;
+  // Normal: rebias the exponent, add the rounding bias plus the ties-to-even bit, truncate
+  // (the unsigned wrap is intended; a carry into the exponent turns 65520.. into inf).
+  const uint32_t normal = (x + ((15u - 127u) << 23) + 0xfffu + ((x >> 13) & 1u)) >> 13;
+  const uint32_t h = x >= kF16Overflow ? special : x < kF16MinNormal ? subnormal : normal;
+  return static_cast<uint16_t>(h | (sign >> 16));
+}
+
+// Exact binary16 -> binary32 (after F. Giesen's half_to_float_fast4), branch-free. NaN payloads
+// are kept.
+inline float HalfToFloatImpl(uint16_t half) {
+  constexpr uint32_t kShiftedExp = 0x7c00u << 13;  // exponent mask after the shift
+  constexpr uint32_t kMagic = 113u << 23;          // 2^-14 as float bits
+  const uint32_t shifted = (uint32_t{half} & 0x7fffu) << 13;
+  const uint32_t exp = shifted & kShiftedExp;
+  const uint32_t rebiased = shifted + ((127u - 15u) << 23);
+  const uint32_t special = rebiased + ((128u - 16u) << 23);  // inf/NaN: exponent 255
+  // Zero/subnormal: renormalise through one exact float subtraction.
+  const uint32_t subnormal = FloatBits(BitsFloat(rebiased + (1u << 23)) - BitsFloat(kMagic));
+  const uint32_t o = exp == kShiftedExp ? special : exp == 0 ? subnormal : rebiased;
+  return BitsFloat(o | ((uint32_t{half} & 0x8000u) << 16));
+}
+
 void DecodeFloat32(const unsigned char* src, std::span<float> out) {
   if constexpr (kLittleEndian) {
     if (!out.empty()) std::memcpy(out.data(), src, out.size() * sizeof(float));
@@ -31,12 +73,34 @@ void DecodeFloat32(const unsigned char* src, std::span<float> out) {
   }
 }
 
-void DecodeFloat16(const unsigned char* src, std::span<float> out) {
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = HalfToFloat(LoadLe16(src + 2 * i));
+void DecodeFloat16(const unsigned char* __restrict src, std::size_t n, float* __restrict out) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = HalfToFloatImpl(LoadLe16(src + 2 * i));
 }
 
-void DecodeUint8(const unsigned char* src, float scale, float offset, std::span<float> out) {
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = offset + scale * static_cast<float>(src[i]);
+void DecodeUint8(const unsigned char* __restrict src, std::size_t n, float scale, float offset,
+                 float* __restrict out) {
+  for (std::size_t i = 0; i < n; ++i) out[i] = offset + scale * static_cast<float>(src[i]);
+}
+
+// Round half to even for 0 <= x <= 2^22 in the default rounding mode: adding and removing 2^23
+// leaves no fraction bits. (std::nearbyint is a library call without SSE4.1.)
+inline float RoundHalfEvenSmall(float x) { return (x + 0x1p23f) - 0x1p23f; }
+
+void EncodeFloat16(const float* __restrict values, std::size_t n, unsigned char* __restrict dst) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const uint16_t h = FloatToHalfImpl(values[i]);
+    dst[2 * i] = static_cast<unsigned char>(h);
+    dst[2 * i + 1] = static_cast<unsigned char>(h >> 8);
+  }
+}
+
+void EncodeUint8(const float* __restrict values, std::size_t n, float scale, float offset,
+                 unsigned char* __restrict dst) {
+  for (std::size_t i = 0; i < n; ++i) {
+    // fmax/fmin send NaN to 0; the clamp keeps the rounding trick in its range.
+    const float q = std::fmin(std::fmax((values[i] - offset) / scale, 0.0f), 255.0f);
+    dst[i] = static_cast<unsigned char>(static_cast<int>(RoundHalfEvenSmall(q)));
+  }
 }
 
 std::string DtypeLabel(PlaneDtype dtype) {
@@ -75,49 +139,9 @@ std::string_view DtypeName(PlaneDtype dtype) {
   return "UNKNOWN";
 }
 
-// Round-to-nearest-even binary32 -> binary16 (after F. Giesen's float_to_half_fast3_rtne).
-// Requires the default FP environment (round to nearest, no flush-to-zero) for the subnormal
-// path, which uses one float addition to do the rounding.
-uint16_t FloatToHalf(float value) {
-  constexpr uint32_t kF32Infinity = 255u << 23;
-  constexpr uint32_t kF16Overflow = (127u + 16u) << 23;  // 65536.0f: anything >= is inf/NaN
-  constexpr uint32_t kF16MinNormal = 113u << 23;          // 2^-14
-  // 0.5f: adding it aligns a value < 2^-14 so its bits 0..9 are the half mantissa, rounded.
-  constexpr uint32_t kDenormMagic = ((127u - 15u) + (23u - 10u) + 1u) << 23;
-  uint32_t x = FloatBits(value);
-  const uint32_t sign = x & 0x80000000u;
-  x ^= sign;
-  uint32_t h;
-  if (x >= kF16Overflow) {
-    // NaN keeps its top mantissa bits and is forced quiet; inf and overflow give inf.
-    h = x > kF32Infinity ? (0x7e00u | ((x >> 13) & 0x3ffu)) : 0x7c00u;
-  } else if (x < kF16MinNormal) {
-    h = FloatBits(BitsFloat(x) + BitsFloat(kDenormMagic)) - kDenormMagic;
-  } else {
-    const uint32_t mantissa_odd = (x >> 13) & 1u;
-    x += ((15u - 127u) << 23) + 0xfffu;  // rebias exponent, add rounding bias (wraps; intended)
-    x += mantissa_odd;                   // ties to even
-    h = x >> 13;                         // carries into the exponent; 65520.. give inf
-  }
-  return static_cast<uint16_t>(h | (sign >> 16));
-}
+uint16_t FloatToHalf(float value) { return FloatToHalfImpl(value); }
 
-// Exact binary16 -> binary32 (after F. Giesen's half_to_float_fast4). NaN payloads are kept.
-float HalfToFloat(uint16_t half) {
-  constexpr uint32_t kShiftedExp = 0x7c00u << 13;  // exponent mask after the shift
-  const uint32_t magic = 113u << 23;               // 2^-14 as float bits
-  uint32_t o = (uint32_t{half} & 0x7fffu) << 13;
-  const uint32_t exp = o & kShiftedExp;
-  o += (127u - 15u) << 23;  // rebias
-  if (exp == kShiftedExp) {
-    o += (128u - 16u) << 23;  // inf/NaN: exponent 255
-  } else if (exp == 0) {
-    o += 1u << 23;  // zero/subnormal: renormalise through one exact float subtraction
-    o = FloatBits(BitsFloat(o) - BitsFloat(magic));
-  }
-  o |= (uint32_t{half} & 0x8000u) << 16;
-  return BitsFloat(o);
-}
+float HalfToFloat(uint16_t half) { return HalfToFloatImpl(half); }
 
 AffineMap Uint8RangeFor(float lo, float hi) {
   if (!std::isfinite(lo)) return AffineMap{1.0f, 0.0f};
@@ -127,8 +151,7 @@ AffineMap Uint8RangeFor(float lo, float hi) {
   return AffineMap{scale, lo};
 }
 
-absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field,
-                         std::span<float> out) {
+absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, std::span<float> out) {
   return DecodePlane(plane, field, /*rows=*/-1, /*cols=*/-1, out);
 }
 
@@ -136,19 +159,16 @@ absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, int
                          std::span<float> out) {
   const std::size_t element = DtypeSize(plane.dtype);
   if (element == 0) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(field, ".dtype: expected FLOAT32, FLOAT16 or UINT8, got ",
-                     DtypeLabel(plane.dtype)));
+    return absl::InvalidArgumentError(absl::StrCat(
+        Sv(field), ".dtype: expected FLOAT32, FLOAT16 or UINT8, got ", DtypeLabel(plane.dtype)));
   }
   const std::size_t expected = out.size() * element;
   if (plane.data.size() != expected) {
-    const std::string shape = rows >= 0 && cols >= 0
-                                  ? absl::StrCat(rows, " x ", cols)
-                                  : absl::StrCat(out.size(), " cells");
-    return absl::InvalidArgumentError(absl::StrCat(field, ".data: expected ", expected,
-                                                   " bytes (", shape, " ",
-                                                   DtypeName(plane.dtype), "), got ",
-                                                   plane.data.size()));
+    const std::string shape = rows >= 0 && cols >= 0 ? absl::StrCat(rows, " x ", cols)
+                                                     : absl::StrCat(out.size(), " cells");
+    return absl::InvalidArgumentError(
+        absl::StrCat(Sv(field), ".data: expected ", expected, " bytes (", shape, " ",
+                     Sv(DtypeName(plane.dtype)), "), got ", plane.data.size()));
   }
   const auto* src = reinterpret_cast<const unsigned char*>(plane.data.data());
   switch (plane.dtype) {
@@ -156,18 +176,18 @@ absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, int
       DecodeFloat32(src, out);
       break;
     case PlaneDtype::kFloat16:
-      DecodeFloat16(src, out);
+      DecodeFloat16(src, out.size(), out.data());
       break;
     case PlaneDtype::kUint8:
       if (!std::isfinite(plane.scale) || !(plane.scale > 0.0f)) {
         return absl::InvalidArgumentError(absl::StrCat(
-            field, ".scale: expected a finite value > 0 for UINT8, got ", plane.scale));
+            Sv(field), ".scale: expected a finite value > 0 for UINT8, got ", plane.scale));
       }
       if (!std::isfinite(plane.offset)) {
         return absl::InvalidArgumentError(absl::StrCat(
-            field, ".offset: expected a finite value for UINT8, got ", plane.offset));
+            Sv(field), ".offset: expected a finite value for UINT8, got ", plane.offset));
       }
-      DecodeUint8(src, plane.scale, plane.offset, out);
+      DecodeUint8(src, out.size(), plane.scale, plane.offset, out.data());
       break;
     case PlaneDtype::kUnspecified:
       break;  // rejected above
@@ -191,20 +211,11 @@ std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float s
       }
       break;
     case PlaneDtype::kFloat16:
-      for (std::size_t i = 0; i < values.size(); ++i) {
-        const uint16_t h = FloatToHalf(values[i]);
-        dst[2 * i] = static_cast<unsigned char>(h);
-        dst[2 * i + 1] = static_cast<unsigned char>(h >> 8);
-      }
+      EncodeFloat16(values.data(), values.size(), dst);
       break;
-    case PlaneDtype::kUint8: {
-      for (std::size_t i = 0; i < values.size(); ++i) {
-        // fmax/fmin send NaN to 0; nearbyint rounds half to even in the default FP mode.
-        const float q = std::fmin(std::fmax((values[i] - offset) / scale, 0.0f), 255.0f);
-        dst[i] = static_cast<unsigned char>(std::nearbyint(q));
-      }
+    case PlaneDtype::kUint8:
+      EncodeUint8(values.data(), values.size(), scale, offset, dst);
       break;
-    }
     case PlaneDtype::kUnspecified:
       break;  // DtypeSize 0: empty result
   }

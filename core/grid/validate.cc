@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -14,20 +15,37 @@
 namespace dog {
 namespace {
 
-// Index of the first cell for which bad(i) holds, or nullopt. Scans in blocks with a branch-free
-// OR-reduction (vectorised by the compiler), and only searches a block once it is known to
-// contain an offender, so valid grids cost one streaming pass.
-template <typename Bad>
-std::optional<std::size_t> FirstBad(std::size_t n, Bad bad) {
-  constexpr std::size_t kBlock = 2048;
-  for (std::size_t start = 0; start < n; start += kBlock) {
-    const std::size_t end = std::min(n, start + kBlock);
-    bool any = false;
-    for (std::size_t i = start; i < end; ++i) any |= bad(i);
-    if (!any) continue;
-    for (std::size_t i = start; i < end; ++i) {
-      if (bad(i)) return i;
-    }
+// Debian's abseil is built with its own absl::string_view (not std::string_view).
+absl::string_view Sv(std::string_view s) { return absl::string_view(s.data(), s.size()); }
+
+// Index of the first value outside [lo, hi] (NaN counts as outside), or nullopt. A branch-free
+// OR-reduction (which the compiler vectorises) decides whether there is one at all, so a valid
+// plane costs one streaming pass; only a failing plane is searched a second time.
+std::optional<std::size_t> FirstOutside(std::span<const float> plane, float lo, float hi) {
+  const float* p = plane.data();
+  const std::size_t n = plane.size();
+  int bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    bad |= static_cast<int>(!(p[i] >= lo)) | static_cast<int>(!(p[i] <= hi));
+  }
+  if (bad == 0) return std::nullopt;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(p[i] >= lo) || !(p[i] <= hi)) return i;
+  }
+  return std::nullopt;
+}
+
+// Index of the first cell with a[i] + b[i] > hi (float sum), or nullopt. Same scheme.
+std::optional<std::size_t> FirstSumAbove(std::span<const float> a, std::span<const float> b,
+                                         float hi) {
+  const float* pa = a.data();
+  const float* pb = b.data();
+  const std::size_t n = a.size();
+  int bad = 0;
+  for (std::size_t i = 0; i < n; ++i) bad |= static_cast<int>(pa[i] + pb[i] > hi);
+  if (bad == 0) return std::nullopt;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pa[i] + pb[i] > hi) return i;
   }
   return std::nullopt;
 }
@@ -45,25 +63,20 @@ std::string CellName(const Grid& grid, std::size_t index) {
 }
 
 std::string FieldName(std::string_view prefix, Channel channel) {
-  return absl::StrCat(prefix, ChannelName(channel));
+  return absl::StrCat(Sv(prefix), Sv(ChannelName(channel)));
 }
-
-bool NotFinite(float v) { return !(std::fabs(v) <= FLT_MAX); }  // NaN compares false
 
 }  // namespace
 
 absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
                           std::string_view field_prefix) {
-  const std::size_t n = grid.cell_count();
-
   for (int c = 0; c < kNumChannels; ++c) {
     const Channel channel = static_cast<Channel>(c);
     const std::span<const float> plane = grid.plane(channel);
-    if (auto i = FirstBad(n, [&](std::size_t k) { return NotFinite(plane[k]); })) {
-      return absl::InvalidArgumentError(absl::StrCat(FieldName(field_prefix, channel), ": ",
-                                                     CellName(grid, *i), " is ",
-                                                     FormatValue(plane[*i]),
-                                                     "; expected a finite value"));
+    if (auto i = FirstOutside(plane, -FLT_MAX, FLT_MAX)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(FieldName(field_prefix, channel), ": ", CellName(grid, *i), " is ",
+                       FormatValue(plane[*i]), "; expected a finite value"));
     }
   }
 
@@ -71,34 +84,33 @@ absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
   const float mass_hi = 1.0f + options.mass_tolerance;
   for (Channel channel : {Channel::kOccMass, Channel::kFreeMass}) {
     const std::span<const float> plane = grid.plane(channel);
-    auto out_of_range = [&](std::size_t k) { return plane[k] < mass_lo || plane[k] > mass_hi; };
-    if (auto i = FirstBad(n, out_of_range)) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          FieldName(field_prefix, channel), ": ", CellName(grid, *i), " is ",
-          FormatValue(plane[*i]), "; expected a mass in [0, 1] (tolerance ",
-          FormatValue(options.mass_tolerance), ")"));
+    if (auto i = FirstOutside(plane, mass_lo, mass_hi)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(FieldName(field_prefix, channel), ": ", CellName(grid, *i), " is ",
+                       FormatValue(plane[*i]), "; expected a mass in [0, 1] (tolerance ",
+                       FormatValue(options.mass_tolerance), ")"));
     }
   }
 
   const std::span<const float> occ = grid.plane(Channel::kOccMass);
   const std::span<const float> free_mass = grid.plane(Channel::kFreeMass);
-  if (auto i = FirstBad(n, [&](std::size_t k) { return occ[k] + free_mass[k] > mass_hi; })) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        FieldName(field_prefix, Channel::kOccMass), " + ",
-        FieldName(field_prefix, Channel::kFreeMass), ": ", CellName(grid, *i), " sums to ",
-        FormatValue(occ[*i] + free_mass[*i]), " (", FormatValue(occ[*i]), " + ",
-        FormatValue(free_mass[*i]), "); expected m(O) + m(F) <= 1 (tolerance ",
-        FormatValue(options.mass_tolerance), ")"));
+  if (auto i = FirstSumAbove(occ, free_mass, mass_hi)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(FieldName(field_prefix, Channel::kOccMass), " + ",
+                     FieldName(field_prefix, Channel::kFreeMass), ": ", CellName(grid, *i),
+                     " sums to ", FormatValue(occ[*i] + free_mass[*i]), " (", FormatValue(occ[*i]),
+                     " + ", FormatValue(free_mass[*i]), "); expected m(O) + m(F) <= 1 (tolerance ",
+                     FormatValue(options.mass_tolerance), ")"));
   }
 
   const float var_lo = -options.variance_tolerance;
   for (Channel channel : {Channel::kVarVx, Channel::kVarVy}) {
     const std::span<const float> plane = grid.plane(channel);
-    if (auto i = FirstBad(n, [&](std::size_t k) { return plane[k] < var_lo; })) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          FieldName(field_prefix, channel), ": ", CellName(grid, *i), " is ",
-          FormatValue(plane[*i]), "; expected a variance >= 0 (m/s)^2 (tolerance ",
-          FormatValue(options.variance_tolerance), ")"));
+    if (auto i = FirstOutside(plane, var_lo, std::numeric_limits<float>::infinity())) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(FieldName(field_prefix, channel), ": ", CellName(grid, *i), " is ",
+                       FormatValue(plane[*i]), "; expected a variance >= 0 (m/s)^2 (tolerance ",
+                       FormatValue(options.variance_tolerance), ")"));
     }
   }
   return absl::OkStatus();

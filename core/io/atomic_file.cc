@@ -9,13 +9,14 @@
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
 
 namespace dog::io {
 namespace {
 
 constexpr std::size_t kWriteBufferBytes = 1 << 20;
 
-absl::Status ErrnoError(int err, std::string_view what, std::string_view path) {
+absl::Status ErrnoError(int err, absl::string_view what, absl::string_view path) {
   return absl::ErrnoToStatus(err, absl::StrCat(what, " ", path));
 }
 

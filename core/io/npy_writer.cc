@@ -81,7 +81,7 @@ absl::StatusOr<std::string> NpyPreamble(NpyDtype dtype, std::span<const int64_t>
                     i + 1 < shape.size() ? ", " : "");
   }
   shape_text += ")";
-  std::string dict = absl::StrCat("{'descr': '", NpyDescr(dtype),
+  std::string dict = absl::StrCat("{'descr': '", std::string(NpyDescr(dtype)),
                                   "', 'fortran_order': False, 'shape': ", shape_text, ", }");
   // Pad with spaces and end with '\n' so that the data offset is a multiple of 64.
   const std::size_t unpadded = kPreambleFixedBytes + dict.size() + 1;
@@ -93,7 +93,7 @@ absl::StatusOr<std::string> NpyPreamble(NpyDtype dtype, std::span<const int64_t>
     return absl::InvalidArgumentError(
         absl::StrFormat("npy header of %d bytes does not fit format 1.0", header_len));
   }
-  std::string preamble(kNpyMagic);
+  std::string preamble(kNpyMagic.data(), kNpyMagic.size());
   preamble.push_back('\x01');  // major version
   preamble.push_back('\x00');  // minor version
   preamble.push_back(static_cast<char>(header_len & 0xff));
@@ -110,7 +110,7 @@ absl::Status WriteNpy(const std::string& path, NpyDtype dtype, std::span<const i
   if (data.size() / NpyItemSize(dtype) != count || data.size() % NpyItemSize(dtype) != 0) {
     return absl::InvalidArgumentError(
         absl::StrFormat("npy data has %d bytes, expected %d (%d elements of %s)", data.size(),
-                        count * NpyItemSize(dtype), count, NpyDescr(dtype)));
+                        count * NpyItemSize(dtype), count, std::string(NpyDescr(dtype))));
   }
   absl::StatusOr<AtomicFile> file = AtomicFile::Create(path);
   if (!file.ok()) return file.status();

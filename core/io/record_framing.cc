@@ -33,9 +33,9 @@ absl::StatusOr<std::size_t> ReadFully(ByteSource& source, char* dst, std::size_t
 
 // Records `message` as the sticky DATA_LOSS error of the record starting at `record_offset`.
 absl::Status Damage(DecoderState& state, uint64_t record_offset, const std::string& message) {
-  state.error = absl::DataLossError(absl::StrFormat("record %d (frame %d) at byte %d: %s",
-                                                    state.record_index, state.frame_index,
-                                                    record_offset, message));
+  state.error =
+      absl::DataLossError(absl::StrFormat("record %d (frame %d) at byte %d: %s", state.record_index,
+                                          state.frame_index, record_offset, message));
   return state.error;
 }
 
@@ -110,17 +110,17 @@ absl::StatusOr<std::optional<Record>> DecodeNext(ByteSource& source, DecoderStat
   if (!got.ok()) return got.status();
   if (*got == 0) return std::nullopt;  // clean end of data
   if (*got < sizeof(header)) {
-    return Damage(state, record_offset,
-                  absl::StrFormat("truncated record header (%d of %d bytes)", *got,
-                                  kRecordHeaderBytes));
+    return Damage(
+        state, record_offset,
+        absl::StrFormat("truncated record header (%d of %d bytes)", *got, kRecordHeaderBytes));
   }
   const uint32_t length = LoadLe32(header);
   const uint32_t stored_crc = LoadLe32(header + 4);
   const uint8_t type = header[8];
   if (length > kMaxRecordBytes) {
-    return Damage(state, record_offset,
-                  absl::StrFormat("length %d exceeds the limit of %d bytes", length,
-                                  kMaxRecordBytes));
+    return Damage(
+        state, record_offset,
+        absl::StrFormat("length %d exceeds the limit of %d bytes", length, kMaxRecordBytes));
   }
 
   std::string payload;
@@ -140,8 +140,8 @@ absl::StatusOr<std::optional<Record>> DecodeNext(ByteSource& source, DecoderStat
   const uint32_t computed_crc = RecordChecksum(type, payload);
   if (computed_crc != stored_crc) {
     return Damage(state, record_offset,
-                  absl::StrFormat("checksum mismatch (stored 0x%08x, computed 0x%08x)",
-                                  stored_crc, computed_crc));
+                  absl::StrFormat("checksum mismatch (stored 0x%08x, computed 0x%08x)", stored_crc,
+                                  computed_crc));
   }
   if (!IsKnownRecordType(type)) {
     return Damage(state, record_offset, absl::StrFormat("unknown record type %d", type));

@@ -32,15 +32,16 @@ absl::StatusOr<RecordWriter> RecordWriter::Create(const std::string& path) {
 }
 
 absl::Status RecordWriter::Append(RecordType type, std::string_view payload) {
-  if (state_ == nullptr) return absl::FailedPreconditionError("append to a moved-from RecordWriter");
+  if (state_ == nullptr)
+    return absl::FailedPreconditionError("append to a moved-from RecordWriter");
   const auto type_byte = static_cast<uint8_t>(type);
   if (!internal::IsKnownRecordType(type_byte)) {
     return absl::InvalidArgumentError(absl::StrFormat("unknown record type %d", type_byte));
   }
   if (payload.size() > kMaxRecordBytes) {
-    return absl::InvalidArgumentError(absl::StrFormat(
-        "record payload of %d bytes exceeds the limit of %d bytes", payload.size(),
-        kMaxRecordBytes));
+    return absl::InvalidArgumentError(
+        absl::StrFormat("record payload of %d bytes exceeds the limit of %d bytes", payload.size(),
+                        kMaxRecordBytes));
   }
   const auto header = internal::EncodeRecordHeader(type_byte, payload);
   if (absl::Status status = state_->file.Write({header.data(), header.size()}); !status.ok()) {
@@ -104,7 +105,8 @@ absl::StatusOr<RecordReader> RecordReader::Open(const std::string& path) {
 }
 
 absl::StatusOr<std::optional<Record>> RecordReader::Next() {
-  if (state_ == nullptr) return absl::FailedPreconditionError("read from a moved-from RecordReader");
+  if (state_ == nullptr)
+    return absl::FailedPreconditionError("read from a moved-from RecordReader");
   return internal::DecodeNext(state_->source, state_->decoder);
 }
 

@@ -39,7 +39,7 @@ struct Record {
   // kGroundTruth/kResult following grid k therefore carries k + 1 (pair it with the preceding
   // kGrid, or through its payload's frame_index). In errors: every frame below it is intact.
   uint64_t frame_index = 0;
-  uint64_t byte_offset = 0;   // file offset of the record's length field
+  uint64_t byte_offset = 0;  // file offset of the record's length field
 };
 
 // Appends records to a new file. Not thread-safe. Writes go to "<path>.partial" and the file is
@@ -82,9 +82,11 @@ class RecordReader {
 };
 
 // Parses records from an in-memory buffer (used by the fuzz target and tests); same semantics.
+// The parser does not own the bytes: they must outlive it (hence no temporary std::string).
 class RecordParser {
  public:
   explicit RecordParser(std::string_view bytes);
+  explicit RecordParser(std::string&& bytes) = delete;
   absl::StatusOr<std::optional<Record>> Next();
 
  private:

@@ -27,12 +27,13 @@ std::optional<FastPath> ConnectedComponentsFastPath(const ClusterParams& params)
   return FastPath{.connectivity = eps2 < 2.0 ? 4 : 8, .min_component = params.min_pts};
 }
 
-void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count, std::span<const bool> drop) {
+void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count,
+                        std::span<const uint8_t> drop) {
   constexpr uint32_t kUnseen = std::numeric_limits<uint32_t>::max();
   std::vector<uint32_t> new_id(static_cast<std::size_t>(old_count) + 1, kUnseen);
   new_id[0] = 0;
   for (std::size_t k = 1; k < drop.size() && k <= old_count; ++k) {
-    if (drop[k]) new_id[k] = 0;
+    if (drop[k] != 0) new_id[k] = 0;
   }
   uint32_t next = 1;
   for (uint32_t& id : ids) {

@@ -58,9 +58,9 @@ std::vector<uint32_t> ConnectedComponentClusters(const GridGeometry& geometry,
                                                  const FastPath& path);
 
 // Renumbers cluster ids in place so that ids are 1..K by first cell in row-major order; ids
-// listed in `drop` (indexed by old id, true = drop) become 0. `old_count` is the largest old id.
+// flagged in `drop` (indexed by old id, nonzero = drop) become 0. Every id must be <= old_count.
 void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count,
-                        std::span<const bool> drop = {});
+                        std::span<const uint8_t> drop = {});
 
 }  // namespace dog::objects_internal
 

@@ -1,10 +1,9 @@
 #include <cstddef>
 #include <cstdint>
-#include <span>
-#include <vector>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <span>
+#include <vector>
 
 #include "core/objects/clustering.h"
 
@@ -27,13 +26,10 @@ std::vector<uint32_t> ConnectedComponentClusters(const GridGeometry& geometry,
   cv::Mat centroids;
   const int count = cv::connectedComponentsWithStats(mask, components, stats, centroids,
                                                      path.connectivity, CV_32S);
-  std::vector<bool> drop_storage(static_cast<std::size_t>(count), false);
+  std::vector<uint8_t> drop(static_cast<std::size_t>(count), 0);
   for (int k = 1; k < count; ++k) {
-    drop_storage[k] = stats.at<int>(k, cv::CC_STAT_AREA) < path.min_component;
+    drop[k] = stats.at<int>(k, cv::CC_STAT_AREA) < path.min_component ? 1 : 0;
   }
-  // std::vector<bool> is not contiguous bools; copy into a plain array for the span.
-  std::vector<uint8_t> drop_bytes(drop_storage.begin(), drop_storage.end());
-  std::span<const bool> drop(reinterpret_cast<const bool*>(drop_bytes.data()), drop_bytes.size());
   RelabelByFirstCell(ids, static_cast<uint32_t>(count - 1), drop);
   return ids;
 }

@@ -30,7 +30,8 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
       const int rr = r + o.drow;
       const int cc = c + o.dcol;
       if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
-      if (labels[static_cast<std::size_t>(rr) * cols + cc] == kDynamic && ++count >= params.min_pts) {
+      if (labels[static_cast<std::size_t>(rr) * cols + cc] == kDynamic &&
+          ++count >= params.min_pts) {
         core[cell] = 1;
         break;
       }
@@ -55,7 +56,7 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
         if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
         const int q = rr * cols + cc;
         if (labels[q] != kDynamic || ids[q] != 0) continue;
-        ids[q] = cluster;             // core or border: first cluster to reach it keeps it
+        ids[q] = cluster;                    // core or border: first cluster to reach it keeps it
         if (core[q]) frontier.push_back(q);  // only core cells expand the cluster
       }
     }

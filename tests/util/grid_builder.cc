@@ -33,14 +33,12 @@ Grid CreateOrDie(int rows, int cols, float cell_size_m) {
 }
 
 bool ValidValues(const CellValues& v) {
-  const float all[] = {v.occ_mass, v.free_mass, v.vel_x,  v.vel_y,
-                       v.var_vx,   v.var_vy,    v.cov_vxy};
+  const float all[] = {v.occ_mass, v.free_mass, v.vel_x, v.vel_y, v.var_vx, v.var_vy, v.cov_vxy};
   for (float x : all) {
     if (!std::isfinite(x)) return false;
   }
-  return v.occ_mass >= 0.0f && v.occ_mass <= 1.0f && v.free_mass >= 0.0f &&
-         v.free_mass <= 1.0f && v.occ_mass + v.free_mass <= 1.0f && v.var_vx >= 0.0f &&
-         v.var_vy >= 0.0f;
+  return v.occ_mass >= 0.0f && v.occ_mass <= 1.0f && v.free_mass >= 0.0f && v.free_mass <= 1.0f &&
+         v.occ_mass + v.free_mass <= 1.0f && v.var_vx >= 0.0f && v.var_vy >= 0.0f;
 }
 
 float Distance(const CellValues& v) {
@@ -63,8 +61,7 @@ GridBuilder& GridBuilder::Origin(double origin_x_m, double origin_y_m) {
   return *this;
 }
 
-GridBuilder& GridBuilder::Frame(int64_t timestamp_us, uint64_t frame_index,
-                                std::string source_id) {
+GridBuilder& GridBuilder::Frame(int64_t timestamp_us, uint64_t frame_index, std::string source_id) {
   grid_.timestamp_us = timestamp_us;
   grid_.frame_index = frame_index;
   grid_.source_id = std::move(source_id);
@@ -79,8 +76,12 @@ GridBuilder& GridBuilder::Ego(double x_m, double y_m, double yaw_rad) {
 GridBuilder& GridBuilder::Free(float free_mass) {
   Require(free_mass >= 0.0f && free_mass <= 1.0f, "Free: free_mass must be in [0, 1]");
   CellValues values{.free_mass = free_mass};
-  BoxSpec box{.row0 = 0, .col0 = 0, .rows = rows(), .cols = cols(),
-              .label = CellLabel::kFreeOrUnknown, .values = values};
+  BoxSpec box{.row0 = 0,
+              .col0 = 0,
+              .rows = rows(),
+              .cols = cols(),
+              .label = CellLabel::kFreeOrUnknown,
+              .values = values};
   Paint(box);  // not recorded in boxes_
   return *this;
 }
@@ -93,7 +94,11 @@ GridBuilder& GridBuilder::AddMovingBox(int row0, int col0, int h, int w, float v
           "AddMovingBox: BetP(O) < 0.7, the box would not be occupied");
   Require(Distance(values) >= 3.0f,
           "AddMovingBox: Mahalanobis distance < 3, the box would not read as moving");
-  BoxSpec box{.row0 = row0, .col0 = col0, .rows = h, .cols = w, .label = CellLabel::kDynamic,
+  BoxSpec box{.row0 = row0,
+              .col0 = col0,
+              .rows = h,
+              .cols = w,
+              .label = CellLabel::kDynamic,
               .values = values};
   Paint(box);
   boxes_.push_back(box);
@@ -108,7 +113,11 @@ GridBuilder& GridBuilder::AddStaticBox(int row0, int col0, int h, int w, float o
   Require(ValidValues(values), "AddStaticBox: occ_mass must be in [0, 1]");
   Require(PignisticOccupancy(values.occ_mass, values.free_mass) >= kDefaultOccupancyThreshold,
           "AddStaticBox: BetP(O) < 0.7, the box would not be occupied");
-  BoxSpec box{.row0 = row0, .col0 = col0, .rows = h, .cols = w, .label = CellLabel::kStatic,
+  BoxSpec box{.row0 = row0,
+              .col0 = col0,
+              .rows = h,
+              .cols = w,
+              .label = CellLabel::kStatic,
               .values = values};
   Paint(box);
   boxes_.push_back(box);
@@ -123,16 +132,25 @@ GridBuilder& GridBuilder::AddClutter(int row0, int col0, int h, int w, float vx,
           "AddClutter: BetP(O) < 0.7, the patch would not be occupied");
   Require(Distance(values) < 3.0f,
           "AddClutter: Mahalanobis distance >= 3, the patch would read as moving");
-  BoxSpec box{.row0 = row0, .col0 = col0, .rows = h, .cols = w, .label = CellLabel::kStatic,
-              .clutter = true, .values = values};
+  BoxSpec box{.row0 = row0,
+              .col0 = col0,
+              .rows = h,
+              .cols = w,
+              .label = CellLabel::kStatic,
+              .clutter = true,
+              .values = values};
   Paint(box);
   boxes_.push_back(box);
   return *this;
 }
 
 GridBuilder& GridBuilder::AddUnknown(int row0, int col0, int h, int w) {
-  BoxSpec box{.row0 = row0, .col0 = col0, .rows = h, .cols = w,
-              .label = CellLabel::kFreeOrUnknown, .values = CellValues{}};
+  BoxSpec box{.row0 = row0,
+              .col0 = col0,
+              .rows = h,
+              .cols = w,
+              .label = CellLabel::kFreeOrUnknown,
+              .values = CellValues{}};
   Paint(box);
   boxes_.push_back(box);
   return *this;
@@ -141,8 +159,7 @@ GridBuilder& GridBuilder::AddUnknown(int row0, int col0, int h, int w) {
 GridBuilder& GridBuilder::AddBox(int row0, int col0, int h, int w, const CellValues& values,
                                  CellLabel label) {
   Require(ValidValues(values), "AddBox: values are not a valid DOG cell");
-  BoxSpec box{.row0 = row0, .col0 = col0, .rows = h, .cols = w, .label = label,
-              .values = values};
+  BoxSpec box{.row0 = row0, .col0 = col0, .rows = h, .cols = w, .label = label, .values = values};
   Paint(box);
   boxes_.push_back(box);
   return *this;
@@ -182,8 +199,8 @@ void GridBuilder::Paint(const BoxSpec& box) {
 Grid GridBuilder::Build() const {
   Grid grid = grid_;
   if (noise_enabled_) ApplyNoise(noise_, grid);
-  const absl::Status valid = ValidateGrid(grid, ValidationOptions{.mass_tolerance = 0.0f,
-                                                                  .variance_tolerance = 0.0f});
+  const absl::Status valid =
+      ValidateGrid(grid, ValidationOptions{.mass_tolerance = 0.0f, .variance_tolerance = 0.0f});
   Require(valid.ok(), "Build: the grid does not validate (builder bug)");
   return grid;
 }
@@ -244,17 +261,17 @@ GridBuilder MakeDemoScene(int rows, int cols, uint64_t seed) {
   auto speed = [&](float v) { return v * (1.0f + 0.1f * UniformSigned(rng)); };
 
   builder.Free();
-  builder.AddUnknown(0, 0, cells(0.05, rows), cols);                                // far band
+  builder.AddUnknown(0, 0, cells(0.05, rows), cols);  // far band
   builder.AddStaticBox(cells(0.1, rows), cells(0.03, cols), cells(0.8, rows),
-                       cells(0.03, cols));                                          // wall
+                       cells(0.03, cols));  // wall
   builder.AddStaticBox(at(0.6, rows), at(0.12, cols), cells(0.12, rows),
-                       cells(0.05, cols));                                          // parked car
+                       cells(0.05, cols));  // parked car
   builder.AddMovingBox(at(0.2, rows), at(0.3, cols), cells(0.04, rows), cells(0.1, cols),
-                       speed(8.0f), 0.0f);                                          // +x
+                       speed(8.0f), 0.0f);  // +x
   builder.AddMovingBox(at(0.4, rows), at(0.55, cols), cells(0.04, rows), cells(0.1, cols),
-                       speed(-6.0f), 0.0f);                                         // -x
+                       speed(-6.0f), 0.0f);  // -x
   builder.AddMovingBox(at(0.6, rows), at(0.8, cols), cells(0.1, rows), cells(0.04, cols), 0.0f,
-                       speed(5.0f));                                                // +y
+                       speed(5.0f));  // +y
   builder.AddClutter(at(0.85, rows), at(0.4, cols), cells(0.04, rows), cells(0.06, cols),
                      speed(4.0f), speed(-3.0f));
   builder.AddClutter(at(0.3, rows), at(0.75, cols), cells(0.05, rows), cells(0.04, cols),

@@ -32,13 +32,13 @@
 namespace dog::testing {
 
 // Default statistics of the profiles (masses unitless, velocities m/s, variances (m/s)^2).
-inline constexpr float kObjectOccMass = 0.95f;      // moving and static boxes
-inline constexpr float kClutterOccMass = 0.85f;     // clutter patches
-inline constexpr float kFreeMass = 0.9f;            // free background
-inline constexpr float kMovingVariance = 0.1f;      // converged particle velocities
-inline constexpr float kStaticVariance = 0.1f;      // static objects: converged at ~0
-inline constexpr float kStaticSpeed = 0.05f;        // residual |v| of static objects
-inline constexpr float kClutterVariance = 25.0f;    // particles disagree wildly
+inline constexpr float kObjectOccMass = 0.95f;    // moving and static boxes
+inline constexpr float kClutterOccMass = 0.85f;   // clutter patches
+inline constexpr float kFreeMass = 0.9f;          // free background
+inline constexpr float kMovingVariance = 0.1f;    // converged particle velocities
+inline constexpr float kStaticVariance = 0.1f;    // static objects: converged at ~0
+inline constexpr float kStaticSpeed = 0.05f;      // residual |v| of static objects
+inline constexpr float kClutterVariance = 25.0f;  // particles disagree wildly
 
 // The values of one cell, in channel order.
 struct CellValues {

@@ -1,0 +1,97 @@
+#include "core/engine/frame_path.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "absl/strings/str_cat.h"
+#include "core/grid/derived.h"
+
+namespace dog::engine {
+
+std::array<float, kEncodedChannels> PaddingValue(const InputEncoding& encoding) {
+  std::array<float, kEncodedChannels> v{};
+  EncodeCell(0.f, 0.f, 0.f, 0.f, 0.f, 0.f, 0.f, encoding, v.data());
+  return v;
+}
+
+absl::Status EncodePadded(const Grid& grid, const InputEncoding& encoding, int padded_rows,
+                          int padded_cols, std::span<float> out, std::vector<float>& scratch) {
+  const int rows = grid.rows(), cols = grid.cols();
+  const std::size_t plane = static_cast<std::size_t>(padded_rows) * padded_cols;
+  if (rows > padded_rows || cols > padded_cols || out.size() != kEncodedChannels * plane) {
+    return absl::InvalidArgumentError(absl::StrCat("cannot pad a ", rows, " x ", cols,
+                                                   " grid into ", padded_rows, " x ",
+                                                   padded_cols));
+  }
+  scratch.resize(kEncodedChannels * grid.cell_count());
+  if (absl::Status s = EncodeInput(grid, encoding, scratch); !s.ok()) return s;
+  const auto pad = PaddingValue(encoding);
+  for (int ch = 0; ch < kEncodedChannels; ++ch) {
+    float* dst = out.data() + ch * plane;
+    const float* src = scratch.data() + ch * grid.cell_count();
+    for (int r = 0; r < rows; ++r) {
+      std::copy_n(src + static_cast<std::size_t>(r) * cols, cols,
+                  dst + static_cast<std::size_t>(r) * padded_cols);
+      std::fill(dst + static_cast<std::size_t>(r) * padded_cols + cols,
+                dst + static_cast<std::size_t>(r + 1) * padded_cols, pad[ch]);
+    }
+    std::fill(dst + static_cast<std::size_t>(rows) * padded_cols, dst + plane, pad[ch]);
+  }
+  return absl::OkStatus();
+}
+
+float DecodeAngle(float s, float c) {
+  const float a = std::atan2(s, c);
+  return a <= -std::numbers::pi_v<float> ? std::numbers::pi_v<float> : a;
+}
+
+void Postprocess(const NetworkPlanes& planes, const Grid& grid, const ModelDescription& desc,
+                 const FrameOptions& options, FrameResult& result) {
+  const int rows = grid.rows(), cols = grid.cols();
+  const std::size_t cells = grid.cell_count();
+  const std::size_t plane = static_cast<std::size_t>(planes.height) * planes.width;
+  result.rows = rows;
+  result.cols = cols;
+  result.dynamic_probability.resize(cells);
+  result.labels.resize(cells);
+  const bool orient = options.want_orientation && !planes.sin.empty() && !planes.cos.empty();
+  result.orientation.resize(orient ? cells : 0);
+  const float threshold = options.decision_threshold.value_or(desc.decision_threshold);
+  const auto occ = grid.plane(Channel::kOccMass);
+  const auto free = grid.plane(Channel::kFreeMass);
+  const int dyn = desc.dynamic_class;
+  for (int r = 0; r < rows; ++r) {
+    const std::size_t src_row = static_cast<std::size_t>(r) * planes.width;
+    const std::size_t dst_row = static_cast<std::size_t>(r) * cols;
+    float* prob = result.dynamic_probability.data() + dst_row;
+    if (planes.are_probabilities) {
+      std::copy_n(planes.scores.data() + dyn * plane + src_row, cols, prob);
+    } else {
+      for (int c = 0; c < cols; ++c) {
+        float m = -INFINITY;
+        for (int k = 0; k < planes.classes; ++k) m = std::max(m, planes.scores[k * plane + src_row + c]);
+        float sum = 0.f, mine = 0.f;
+        for (int k = 0; k < planes.classes; ++k) {
+          const float e = std::exp(planes.scores[k * plane + src_row + c] - m);
+          sum += e;
+          if (k == dyn) mine = e;
+        }
+        prob[c] = mine / sum;
+      }
+    }
+    for (int c = 0; c < cols; ++c) {
+      const float betp = PignisticOccupancy(occ[dst_row + c], free[dst_row + c]);
+      result.labels[dst_row + c] =
+          RefineCell(prob[c], betp, threshold, options.occupancy_threshold);
+    }
+    if (orient) {
+      for (int c = 0; c < cols; ++c) {
+        result.orientation[dst_row + c] =
+            DecodeAngle(planes.sin[src_row + c], planes.cos[src_row + c]);
+      }
+    }
+  }
+}
+
+}  // namespace dog::engine

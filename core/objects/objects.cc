@@ -1,0 +1,132 @@
+#include "core/objects/objects.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_format.h"
+#include "core/objects/clustering.h"
+#include "core/objects/hull.h"
+
+namespace dog {
+namespace {
+
+// A violated precondition of a non-Status function is a programming error of the caller.
+void Require(bool condition, const char* function, const char* what) {
+  if (!condition) {
+    std::fprintf(stderr, "%s: precondition violated: %s\n", function, what);
+    std::abort();
+  }
+}
+
+struct Accumulator {
+  DynamicObject object;
+  double sum_col = 0.0;
+  double sum_row = 0.0;
+  double sum_vx = 0.0;
+  double sum_vy = 0.0;
+};
+
+}  // namespace
+
+absl::Status CheckClusterParams(const ClusterParams& params) {
+  if (!std::isfinite(params.eps_cells) || params.eps_cells <= 0.0f ||
+      params.eps_cells > kMaxClusterEpsCells) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "eps_cells is %g, expected a value in (0, %g]", params.eps_cells, kMaxClusterEpsCells));
+  }
+  if (params.min_pts < 1) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("min_pts is %d, expected >= 1", params.min_pts));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& geometry,
+                                                          std::span<const uint8_t> labels,
+                                                          const ClusterParams& params) {
+  if (absl::Status status = CheckClusterParams(params); !status.ok()) return status;
+  if (geometry.rows < 1 || geometry.rows > kMaxGridDim || geometry.cols < 1 ||
+      geometry.cols > kMaxGridDim) {
+    return absl::InvalidArgumentError(
+        absl::StrFormat("geometry is %d x %d cells, expected rows and cols in [1, %d]",
+                        geometry.rows, geometry.cols, kMaxGridDim));
+  }
+  if (labels.size() != geometry.cell_count()) {
+    return absl::InvalidArgumentError(absl::StrFormat(
+        "labels has %d elements, expected %d (rows * cols)", labels.size(), geometry.cell_count()));
+  }
+  if (const auto fast = objects_internal::ConnectedComponentsFastPath(params)) {
+    return objects_internal::ConnectedComponentClusters(geometry, labels, *fast);
+  }
+  return objects_internal::DbscanClusters(geometry, labels, params);
+}
+
+std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint32_t> cluster_ids) {
+  Require(cluster_ids.size() == grid.cell_count(), "ExtractObjects",
+          "cluster_ids.size() == grid.cell_count()");
+  const int cols = grid.cols();
+  const auto vx = grid.plane(Channel::kVelX);
+  const auto vy = grid.plane(Channel::kVelY);
+
+  // Objects in order of their first cell; cells are visited in ascending (row-major) order.
+  std::vector<Accumulator> acc;
+  absl::flat_hash_map<uint32_t, std::size_t> slot_of;
+  for (std::size_t i = 0; i < cluster_ids.size(); ++i) {
+    const uint32_t id = cluster_ids[i];
+    if (id == 0) continue;
+    auto [it, inserted] = slot_of.try_emplace(id, acc.size());
+    if (inserted) {
+      acc.emplace_back();
+      acc.back().object.id = id;
+    }
+    Accumulator& a = acc[it->second];
+    const int cell = static_cast<int>(i);
+    a.object.cells.push_back(cell);
+    a.sum_col += cell % cols;
+    a.sum_row += cell / cols;
+    a.sum_vx += vx[i];
+    a.sum_vy += vy[i];
+  }
+
+  std::vector<DynamicObject> objects;
+  objects.reserve(acc.size());
+  for (Accumulator& a : acc) {
+    DynamicObject& o = a.object;
+    const double count = static_cast<double>(o.cells.size());
+    o.centroid = {grid.geometry().CellCenterX(a.sum_col / count),
+                  grid.geometry().CellCenterY(a.sum_row / count)};
+    o.mean_vx = a.sum_vx / count;
+    o.mean_vy = a.sum_vy / count;
+    o.heading_velocity_rad = std::atan2(o.mean_vy, o.mean_vx);
+    o.hull = CellHullWorld(grid.geometry(), o.cells);
+    objects.push_back(std::move(o));
+  }
+  std::sort(objects.begin(), objects.end(),
+            [](const DynamicObject& a, const DynamicObject& b) { return a.id < b.id; });
+  return objects;
+}
+
+std::optional<double> MeanHeading(std::span<const int> cells, std::span<const float> sin_plane,
+                                  std::span<const float> cos_plane) {
+  Require(sin_plane.size() == cos_plane.size(), "MeanHeading",
+          "sin_plane.size() == cos_plane.size()");
+  if (cells.empty()) return std::nullopt;
+  double sum_sin = 0.0;
+  double sum_cos = 0.0;
+  for (const int cell : cells) {
+    Require(cell >= 0 && static_cast<std::size_t>(cell) < sin_plane.size(), "MeanHeading",
+            "every cell index is inside the planes");
+    sum_sin += sin_plane[cell];
+    sum_cos += cos_plane[cell];
+  }
+  const double count = static_cast<double>(cells.size());
+  const double mean_sin = sum_sin / count;
+  const double mean_cos = sum_cos / count;
+  if (mean_sin == 0.0 && mean_cos == 0.0) return std::nullopt;
+  return std::atan2(mean_sin, mean_cos);
+}
+
+}  // namespace dog

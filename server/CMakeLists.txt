@@ -1,0 +1,22 @@
+# dog_server: the gRPC adapter over core — model registry, worker pool, callback service, metrics,
+# health, reflection, configuration. Nothing depends on it except the dogserve binary and tests.
+add_library(dog_server
+  baseline_servable.cc
+  config.cc
+  dog_server.cc
+  inference_handler.cc
+  inference_service.cc
+  metrics.cc
+  model_registry.cc
+  registry_setup.cc
+  status_map.cc
+  stream_reactor.cc
+  worker_pool.cc)
+target_include_directories(dog_server PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(dog_server
+  PUBLIC dog_wire dog_proto dog_core_grid dog_core_baseline dog_core_objects
+         gRPC::grpc++ prometheus-cpp::core prometheus-cpp::pull
+         absl::status absl::statusor absl::any_invocable Threads::Threads
+  PRIVATE gRPC::grpc++_reflection yaml-cpp absl::strings absl::str_format)
+
+add_subdirectory(bin)

@@ -1,0 +1,242 @@
+#include "server/config.h"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <string>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/string_view.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/strip.h"
+#include "yaml-cpp/yaml.h"
+
+namespace dog::server {
+namespace {
+
+// One configurable key: its name (YAML path joined with '.', also accepted as --name) and how
+// a textual value is stored.
+struct Key {
+  const char* name;
+  const char* help;
+  std::function<absl::Status(absl::string_view value, ServerConfig* config)> set;
+};
+
+absl::Status BadValue(absl::string_view key, absl::string_view value, absl::string_view expected) {
+  return absl::InvalidArgumentError(
+      absl::StrCat(key, ": expected ", expected, ", got \"", value, "\""));
+}
+
+template <typename Field>
+std::function<absl::Status(absl::string_view, ServerConfig*)> IntKey(const char* name,
+                                                                    Field field) {
+  return [name, field](absl::string_view value, ServerConfig* config) -> absl::Status {
+    int v = 0;
+    if (!absl::SimpleAtoi(value, &v)) return BadValue(name, value, "an integer");
+    field(config) = v;
+    return absl::OkStatus();
+  };
+}
+
+template <typename Field>
+std::function<absl::Status(absl::string_view, ServerConfig*)> FloatKey(const char* name,
+                                                                      Field field) {
+  return [name, field](absl::string_view value, ServerConfig* config) -> absl::Status {
+    double v = 0;
+    if (!absl::SimpleAtod(value, &v) || !std::isfinite(v)) {
+      return BadValue(name, value, "a finite number");
+    }
+    field(config) = static_cast<std::remove_reference_t<decltype(field(config))>>(v);
+    return absl::OkStatus();
+  };
+}
+
+template <typename Field>
+std::function<absl::Status(absl::string_view, ServerConfig*)> StringKey(Field field) {
+  return [field](absl::string_view value, ServerConfig* config) -> absl::Status {
+    field(config) = std::string(value);
+    return absl::OkStatus();
+  };
+}
+
+const std::vector<Key>& Keys() {
+  // Built once; immutable afterwards.
+  static const std::vector<Key> keys = {
+      {"listen", "gRPC listen address host:port (port 0: any free port)",
+       StringKey([](ServerConfig* c) -> std::string& { return c->listen; })},
+      {"metrics-listen", "Prometheus endpoint host:port, served at /metrics (\"\": off)",
+       StringKey([](ServerConfig* c) -> std::string& { return c->metrics_listen; })},
+      {"workers", "worker threads (1..256)",
+       IntKey("workers", [](ServerConfig* c) -> int& { return c->workers; })},
+      {"queue-size", "frames waiting for a worker before UNAVAILABLE (1..100000)",
+       IntKey("queue-size", [](ServerConfig* c) -> int& { return c->queue_size; })},
+      {"max-receive-mib", "largest request message in MiB (1..2047)",
+       IntKey("max-receive-mib", [](ServerConfig* c) -> int& { return c->max_receive_mib; })},
+      {"drain-timeout-s", "on SIGTERM/SIGINT, longest wait for in-flight work (0..3600 s)",
+       FloatKey("drain-timeout-s", [](ServerConfig* c) -> double& { return c->drain_timeout_s; })},
+      {"stream-window", "frames of one stream in flight at once (1..1024)",
+       IntKey("stream-window", [](ServerConfig* c) -> int& { return c->stream_window; })},
+      {"baseline.occupancy-threshold", "default BetP(O) occupancy threshold ([0, 1])",
+       FloatKey("baseline.occupancy-threshold",
+                [](ServerConfig* c) -> float& { return c->baseline.occupancy_threshold; })},
+      {"baseline.mahalanobis-threshold", "default Mahalanobis distance threshold (>= 0)",
+       FloatKey("baseline.mahalanobis-threshold",
+                [](ServerConfig* c) -> float& { return c->baseline.mahalanobis_threshold; })},
+      {"clustering.eps-cells", "default DBSCAN radius in cells (> 0)",
+       FloatKey("clustering.eps-cells",
+                [](ServerConfig* c) -> float& { return c->clustering.eps_cells; })},
+      {"clustering.min-pts", "default DBSCAN minPts (>= 1)",
+       IntKey("clustering.min-pts", [](ServerConfig* c) -> int& { return c->clustering.min_pts; })},
+  };
+  return keys;
+}
+
+const Key* FindKey(absl::string_view name) {
+  for (const Key& key : Keys()) {
+    if (name == key.name) return &key;
+  }
+  return nullptr;
+}
+
+std::string KnownKeys() {
+  return absl::StrJoin(Keys(), ", ", [](std::string* out, const Key& k) { out->append(k.name); });
+}
+
+absl::Status ApplyNode(const YAML::Node& node, const std::string& prefix, ServerConfig* config) {
+  if (!node.IsMap()) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        prefix.empty() ? "config" : prefix, ": expected a mapping of keys to values"));
+  }
+  for (const auto& entry : node) {
+    const std::string name = prefix + entry.first.as<std::string>();
+    if (entry.second.IsMap()) {
+      if (absl::Status s = ApplyNode(entry.second, name + ".", config); !s.ok()) return s;
+      continue;
+    }
+    const Key* key = FindKey(name);
+    if (key == nullptr) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("unknown config key \"", name, "\"; known keys: ", KnownKeys()));
+    }
+    if (!entry.second.IsScalar() && !entry.second.IsNull()) {
+      return absl::InvalidArgumentError(absl::StrCat(name, ": expected a single value"));
+    }
+    const std::string value = entry.second.IsNull() ? "" : entry.second.Scalar();
+    if (absl::Status s = key->set(value, config); !s.ok()) return s;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckRange(absl::string_view key, double value, double lo, double hi) {
+  if (!(value >= lo && value <= hi)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(key, ": expected ", lo, "..", hi, ", got ", value));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status CheckConfig(const ServerConfig& c) {
+  if (c.listen.empty()) return absl::InvalidArgumentError("listen: expected host:port, got \"\"");
+  absl::Status s = CheckRange("workers", c.workers, 1, 256);
+  if (s.ok()) s = CheckRange("queue-size", c.queue_size, 1, 100000);
+  if (s.ok()) s = CheckRange("max-receive-mib", c.max_receive_mib, 1, 2047);
+  if (s.ok()) s = CheckRange("drain-timeout-s", c.drain_timeout_s, 0, 3600);
+  if (s.ok()) s = CheckRange("stream-window", c.stream_window, 1, 1024);
+  if (s.ok()) s = CheckBaselineParams(c.baseline);
+  if (s.ok()) s = CheckClusterParams(c.clustering);
+  return s;
+}
+
+absl::Status ApplyYamlConfig(absl::string_view yaml_text, ServerConfig* config) {
+  try {
+    const YAML::Node root = YAML::Load(std::string(yaml_text));
+    if (root.IsNull()) return absl::OkStatus();  // empty file: all defaults
+    return ApplyNode(root, "", config);
+  } catch (const YAML::Exception& e) {
+    return absl::InvalidArgumentError(absl::StrCat("config: invalid YAML: ", e.what()));
+  }
+}
+
+absl::StatusOr<CommandLine> ParseCommandLine(const std::vector<std::string>& args) {
+  CommandLine out;
+  std::vector<std::pair<const Key*, std::string>> flags;
+  std::string config_path;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    absl::string_view arg = args[i];
+    if (arg == "--help" || arg == "-h") {
+      out.help = true;
+      return out;
+    }
+    if (!absl::ConsumePrefix(&arg, "--")) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("unexpected argument \"", arg, "\" (see --help)"));
+    }
+    std::string name(arg);
+    std::string value;
+    bool has_value = false;
+    if (const std::size_t eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name.resize(eq);
+      has_value = true;
+    }
+    const Key* key = name == "config" ? nullptr : FindKey(name);
+    if (name != "config" && key == nullptr) {
+      return absl::InvalidArgumentError(absl::StrCat("unknown flag --", name, " (see --help)"));
+    }
+    if (!has_value) {
+      if (i + 1 >= args.size()) {
+        return absl::InvalidArgumentError(absl::StrCat("--", name, ": missing value"));
+      }
+      value = args[++i];
+    }
+    if (key == nullptr) {
+      config_path = value;
+    } else {
+      flags.emplace_back(key, value);
+    }
+  }
+  if (!config_path.empty()) {
+    std::ifstream in(config_path);
+    if (!in) {
+      return absl::NotFoundError(absl::StrCat("--config: cannot read \"", config_path, "\""));
+    }
+    std::stringstream text;
+    text << in.rdbuf();
+    if (absl::Status s = ApplyYamlConfig(text.str(), &out.config); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(config_path, ": ", s.message()));
+    }
+  }
+  for (const auto& [key, value] : flags) {
+    if (absl::Status s = key->set(value, &out.config); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("--", s.message()));
+    }
+  }
+  if (absl::Status s = CheckConfig(out.config); !s.ok()) return s;
+  return out;
+}
+
+std::string UsageText() {
+  std::string text =
+      "Usage: dogserve [--config FILE] [--KEY VALUE | --KEY=VALUE]...\n"
+      "Serves dog.v1.DogInference over gRPC and Prometheus metrics over HTTP.\n"
+      "Flags override the YAML file; YAML keys are the flag names (nested for baseline.* and\n"
+      "clustering.*).\n\n"
+      "  --config FILE              YAML configuration file\n";
+  const ServerConfig defaults;
+  for (const Key& key : Keys()) {
+    absl::StrAppend(&text, "  --", key.name, std::string(key.name).size() < 25
+                                                 ? std::string(25 - std::string(key.name).size(), ' ')
+                                                 : " ",
+                    key.help, "\n");
+  }
+  absl::StrAppend(&text, "  --help                     this text\n",
+                  "\nExit status: 0 after a clean shutdown (SIGTERM/SIGINT), 1 when serving "
+                  "fails, 2 for a bad command line or configuration.\n");
+  return text;
+}
+
+}  // namespace dog::server

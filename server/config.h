@@ -1,0 +1,69 @@
+// dogserve configuration: one plain struct, filled from an optional YAML file and command-line
+// flags (flags override the file). No global flag objects. Keys in the YAML file are the flag
+// names without the leading dashes (configs/dogserve.yaml):
+//
+//   listen: 0.0.0.0:50051           --listen
+//   metrics-listen: 0.0.0.0:9464    --metrics-listen ("" disables the endpoint)
+//   workers: 2                      --workers
+//   queue-size: 64                  --queue-size
+//   max-receive-mib: 64             --max-receive-mib
+//   drain-timeout-s: 10             --drain-timeout-s
+//   stream-window: 8                --stream-window
+//   baseline:                       (file only)
+//     occupancy-threshold: 0.7
+//     mahalanobis-threshold: 3.0
+//   clustering:                     (file only)
+//     eps-cells: 2.0
+//     min-pts: 3
+#ifndef DOG_SERVER_CONFIG_H_
+#define DOG_SERVER_CONFIG_H_
+
+#include <string>
+
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/string_view.h"
+#include "absl/status/statusor.h"
+#include "core/baseline/nuss_baseline.h"
+#include "core/objects/objects.h"
+
+namespace dog::server {
+
+struct ServerConfig {
+  // gRPC listen address host:port; port 0 picks a free port.
+  std::string listen = "0.0.0.0:50051";
+  // Prometheus endpoint host:port (served at /metrics); empty: no endpoint.
+  std::string metrics_listen = "0.0.0.0:9464";
+  int workers = 2;               // worker threads, 1..256
+  int queue_size = 64;           // frames waiting for a worker, 1..100000
+  int max_receive_mib = 64;      // largest accepted request message, 1..2047 MiB
+  double drain_timeout_s = 10;   // SIGTERM: longest wait for in-flight work, 0..3600 s
+  int stream_window = 8;         // frames of one stream in flight at once, 1..1024
+  BaselineParams baseline;       // defaults for requests that leave thresholds unset
+  ClusterParams clustering;
+};
+
+// INVALID_ARGUMENT naming the key when a value is out of range.
+absl::Status CheckConfig(const ServerConfig& config);
+
+// Applies a YAML document to `config` (only keys present change). INVALID_ARGUMENT naming the key
+// for unknown keys, wrong types or out-of-range values, and for YAML syntax errors.
+absl::Status ApplyYamlConfig(absl::string_view yaml_text, ServerConfig* config);
+
+struct CommandLine {
+  bool help = false;
+  ServerConfig config;
+};
+
+// Parses argv (argv[0] skipped): --flag VALUE or --flag=VALUE, --config FILE, --help/-h.
+// Loads the --config file first, then applies the other flags, then CheckConfig().
+// INVALID_ARGUMENT for unknown flags, missing or bad values; NOT_FOUND for an unreadable file.
+absl::StatusOr<CommandLine> ParseCommandLine(const std::vector<std::string>& args);
+
+// Usage text for --help.
+std::string UsageText();
+
+}  // namespace dog::server
+
+#endif  // DOG_SERVER_CONFIG_H_

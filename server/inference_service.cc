@@ -1,0 +1,110 @@
+#include "server/inference_service.h"
+
+#include <chrono>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "server/status_map.h"
+#include "server/stream_reactor.h"
+
+namespace dog::server {
+
+grpc::ServerUnaryReactor* InferenceService::Segment(grpc::CallbackServerContext* context,
+                                                    const v1::InferenceRequest* request,
+                                                    v1::InferenceResponse* response) {
+  return Unary(v1::TASK_SEGMENT, "Segment", context, request, response);
+}
+
+grpc::ServerUnaryReactor* InferenceService::Orient(grpc::CallbackServerContext* context,
+                                                   const v1::InferenceRequest* request,
+                                                   v1::InferenceResponse* response) {
+  return Unary(v1::TASK_ORIENT, "Orient", context, request, response);
+}
+
+grpc::ServerUnaryReactor* InferenceService::Baseline(grpc::CallbackServerContext* context,
+                                                     const v1::InferenceRequest* request,
+                                                     v1::InferenceResponse* response) {
+  return Unary(v1::TASK_BASELINE, "Baseline", context, request, response);
+}
+
+grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_view rpc,
+                                                  grpc::CallbackServerContext* context,
+                                                  const v1::InferenceRequest* request,
+                                                  v1::InferenceResponse* response) {
+  const SteadyTime received = std::chrono::steady_clock::now();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  deps_.metrics->inflight().Increment();
+  // The context, request, response and reactor stay valid until Finish() is called.
+  const bool queued = deps_.pool->TrySubmit([this, task, rpc, context, request, response,
+                                             reactor, received] {
+    const SteadyTime started = std::chrono::steady_clock::now();
+    absl::Status status;
+    // A passed deadline also cancels the call, so it is tested first (the better reason).
+    if (context->deadline() <= std::chrono::system_clock::now()) {
+      status = absl::DeadlineExceededError(absl::StrFormat(
+          "the deadline passed while the request waited %.1f ms in the queue; no work was done",
+          MicrosBetween(received, started) / 1000.0));
+      deps_.handler->CountUnhandled(rpc, status, RejectReason::kDeadlineExceeded);
+    } else if (context->IsCancelled()) {
+      status = absl::CancelledError("the call was cancelled before compute started");
+      deps_.handler->CountUnhandled(rpc, status, RejectReason::kCancelled);
+    } else {
+      status = deps_.handler->Handle(task, rpc, *request, received, started, response).status;
+    }
+    deps_.metrics->inflight().Decrement();
+    reactor->Finish(ToGrpcStatus(status));
+  });
+  if (!queued) {
+    const absl::Status status = absl::UnavailableError(absl::StrCat(
+        "server busy: the worker queue is full (", deps_.pool->capacity(),
+        " frames waiting); retry after ", kRetryPushbackMs, " ms with backoff"));
+    deps_.handler->CountUnhandled(rpc, status, RejectReason::kQueueFull);
+    deps_.metrics->inflight().Decrement();
+    context->AddTrailingMetadata(kRetryPushbackKey, kRetryPushbackMs);
+    reactor->Finish(ToGrpcStatus(status));
+  }
+  return reactor;
+}
+
+grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>* InferenceService::Stream(
+    grpc::CallbackServerContext* context) {
+  // gRPC's reactor contract: the service allocates the reactor; it deletes itself in OnDone().
+  return new StreamReactor(context, deps_);
+}
+
+grpc::ServerUnaryReactor* InferenceService::ListModels(grpc::CallbackServerContext* context,
+                                                       const v1::ListModelsRequest* /*request*/,
+                                                       v1::ListModelsResponse* response) {
+  *response = deps_.registry->List();
+  deps_.metrics->CountRequest("all", "ListModels", grpc::StatusCode::OK);
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  reactor->Finish(grpc::Status::OK);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* InferenceService::GetModelInfo(grpc::CallbackServerContext* context,
+                                                         const v1::GetModelInfoRequest* request,
+                                                         v1::ModelInfo* response) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  absl::Status status;
+  std::string model = "unknown";
+  if (request->name().empty()) {
+    status = absl::InvalidArgumentError("name: required (see ListModels for loaded models)");
+  } else if (auto servable = deps_.registry->Find(request->name(), request->version());
+             servable.ok()) {
+    *response = (*servable)->info();
+    model = response->name();
+  } else {
+    status = servable.status();
+  }
+  if (!status.ok()) {
+    deps_.metrics->CountRejected(absl::IsNotFound(status) ? RejectReason::kUnknownModel
+                                                          : RejectReason::kInvalidParameters);
+  }
+  deps_.metrics->CountRequest(model, "GetModelInfo", ToGrpcCode(status.code()));
+  reactor->Finish(ToGrpcStatus(status));
+  return reactor;
+}
+
+}  // namespace dog::server

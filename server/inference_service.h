@@ -1,0 +1,67 @@
+// dog.v1.DogInference on gRPC's callback API. Unary inference calls are queued on the worker
+// pool (never computed on gRPC's callback threads); a full queue is answered UNAVAILABLE at
+// once, a deadline that passed while queued DEADLINE_EXCEEDED and a cancelled call CANCELLED,
+// both without doing the work. ListModels/GetModelInfo are cheap and answered inline.
+#ifndef DOG_SERVER_INFERENCE_SERVICE_H_
+#define DOG_SERVER_INFERENCE_SERVICE_H_
+
+
+
+#include "absl/strings/string_view.h"
+#include "dog/v1/inference.grpc.pb.h"
+#include "server/inference_handler.h"
+#include "server/metrics.h"
+#include "server/model_registry.h"
+#include "server/stage_clock.h"
+#include "server/worker_pool.h"
+
+namespace dog::server {
+
+// What the service and its stream reactors share; all outlive the gRPC server.
+struct ServiceDeps {
+  const ModelRegistry* registry = nullptr;
+  const InferenceHandler* handler = nullptr;
+  WorkerPool* pool = nullptr;
+  ServerMetrics* metrics = nullptr;
+  int stream_window = 8;
+};
+
+class InferenceService final : public v1::DogInference::CallbackService {
+ public:
+  explicit InferenceService(const ServiceDeps& deps) : deps_(deps) {}
+
+  grpc::ServerUnaryReactor* Segment(grpc::CallbackServerContext* context,
+                                    const v1::InferenceRequest* request,
+                                    v1::InferenceResponse* response) override;
+  grpc::ServerUnaryReactor* Orient(grpc::CallbackServerContext* context,
+                                   const v1::InferenceRequest* request,
+                                   v1::InferenceResponse* response) override;
+  grpc::ServerUnaryReactor* Baseline(grpc::CallbackServerContext* context,
+                                     const v1::InferenceRequest* request,
+                                     v1::InferenceResponse* response) override;
+  grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>* Stream(
+      grpc::CallbackServerContext* context) override;
+  grpc::ServerUnaryReactor* ListModels(grpc::CallbackServerContext* context,
+                                       const v1::ListModelsRequest* request,
+                                       v1::ListModelsResponse* response) override;
+  grpc::ServerUnaryReactor* GetModelInfo(grpc::CallbackServerContext* context,
+                                         const v1::GetModelInfoRequest* request,
+                                         v1::ModelInfo* response) override;
+
+ private:
+  grpc::ServerUnaryReactor* Unary(v1::Task task, absl::string_view rpc,
+                                  grpc::CallbackServerContext* context,
+                                  const v1::InferenceRequest* request,
+                                  v1::InferenceResponse* response);
+
+  ServiceDeps deps_;
+};
+
+// The retry hint attached to queue-full answers (trailing metadata, milliseconds), honoured by
+// gRPC clients with a retry policy.
+inline constexpr char kRetryPushbackKey[] = "grpc-retry-pushback-ms";
+inline constexpr char kRetryPushbackMs[] = "50";
+
+}  // namespace dog::server
+
+#endif  // DOG_SERVER_INFERENCE_SERVICE_H_

@@ -1,0 +1,144 @@
+#include "server/model_registry.h"
+
+#include <algorithm>
+#include <utility>
+
+#include "absl/strings/ascii.h"
+#include "absl/strings/string_view.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+
+namespace dog::server {
+namespace {
+
+bool IsDecimal(absl::string_view s) {
+  return !s.empty() && s.size() <= 18 &&
+         std::all_of(s.begin(), s.end(), [](char c) { return absl::ascii_isdigit(c); });
+}
+
+absl::string_view TaskNoun(v1::Task task) {
+  switch (task) {
+    case v1::TASK_SEGMENT:
+      return "segmentation";
+    case v1::TASK_ORIENT:
+      return "orientation";
+    case v1::TASK_BASELINE:
+      return "baseline";
+    default:
+      return "task";
+  }
+}
+
+std::string QuotedNames(const std::vector<std::string>& names) {
+  return absl::StrJoin(names, ", ", [](std::string* out, const std::string& n) {
+    absl::StrAppend(out, "\"", n, "\"");
+  });
+}
+
+}  // namespace
+
+bool VersionNewer(absl::string_view a, absl::string_view b) {
+  if (IsDecimal(a) && IsDecimal(b)) return std::stoll(std::string(a)) > std::stoll(std::string(b));
+  return a > b;
+}
+
+bool Serves(const Servable& servable, v1::Task task) {
+  const auto& tasks = servable.info().tasks();
+  return std::find(tasks.begin(), tasks.end(), task) != tasks.end();
+}
+
+absl::Status ModelRegistry::Register(std::shared_ptr<const Servable> servable) {
+  if (servable == nullptr) return absl::InvalidArgumentError("servable is null");
+  const v1::ModelInfo& info = servable->info();
+  if (info.name().empty() || info.version().empty()) {
+    return absl::InvalidArgumentError("a servable needs a non-empty name and version");
+  }
+  if (info.tasks().empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("model \"", info.name(), "\" serves no task"));
+  }
+  for (const auto& s : servables_) {
+    if (s->info().name() == info.name() && s->info().version() == info.version()) {
+      return absl::AlreadyExistsError(absl::StrCat("model \"", info.name(), "\" version \"",
+                                                   info.version(), "\" is already registered"));
+    }
+  }
+  servables_.push_back(std::move(servable));
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Find(
+    absl::string_view name, absl::string_view version) const {
+  std::shared_ptr<const Servable> best;
+  std::vector<std::string> versions;
+  for (const auto& s : servables_) {
+    if (s->info().name() != name) continue;
+    versions.push_back(s->info().version());
+    if (!version.empty()) {
+      if (s->info().version() == version) return s;
+    } else if (best == nullptr || VersionNewer(s->info().version(), best->info().version())) {
+      best = s;
+    }
+  }
+  if (best != nullptr) return best;
+  if (versions.empty()) {
+    return absl::NotFoundError(absl::StrCat("model \"", name, "\" is not loaded; loaded models: ",
+                                            QuotedNames(Names())));
+  }
+  return absl::NotFoundError(absl::StrCat("model \"", name, "\" version \"", version,
+                                          "\" is not loaded; loaded versions: ",
+                                          QuotedNames(versions)));
+}
+
+absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Resolve(
+    v1::Task task, absl::string_view name, absl::string_view version) const {
+  std::shared_ptr<const Servable> default_for_task;
+  for (const auto& s : servables_) {
+    if (Serves(*s, task)) {
+      default_for_task = s;
+      break;
+    }
+  }
+  if (default_for_task == nullptr) {
+    return absl::UnavailableError(absl::StrCat(
+        "no ", TaskNoun(task), " model is loaded (requested \"",
+        name.empty() ? absl::string_view("default") : name, "\"); this server serves only ",
+        QuotedNames(Names())));
+  }
+  if (task == v1::TASK_BASELINE) {
+    // Baseline ignores model_name (inference.proto); newest version of the default baseline.
+    return Find(default_for_task->info().name(), "");
+  }
+  if (name.empty()) return Find(default_for_task->info().name(), version);
+  absl::StatusOr<std::shared_ptr<const Servable>> found = Find(name, version);
+  if (!found.ok()) return found.status();
+  if (!Serves(**found, task)) {
+    return absl::InvalidArgumentError(absl::StrCat("model_name: model \"", name,
+                                                   "\" does not serve the ", TaskNoun(task),
+                                                   " task"));
+  }
+  return found;
+}
+
+v1::ListModelsResponse ModelRegistry::List() const {
+  v1::ListModelsResponse response;
+  for (const auto& s : servables_) *response.add_models() = s->info();
+  for (v1::Task task : {v1::TASK_SEGMENT, v1::TASK_BASELINE}) {
+    for (const auto& s : servables_) {
+      if (Serves(*s, task)) {
+        response.set_default_model(s->info().name());
+        return response;
+      }
+    }
+  }
+  return response;
+}
+
+std::vector<std::string> ModelRegistry::Names() const {
+  std::vector<std::string> names;
+  for (const auto& s : servables_) names.push_back(s->info().name());
+  std::sort(names.begin(), names.end());
+  names.erase(std::unique(names.begin(), names.end()), names.end());
+  return names;
+}
+
+}  // namespace dog::server

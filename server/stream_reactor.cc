@@ -1,0 +1,162 @@
+#include "server/stream_reactor.h"
+
+#include <chrono>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "server/status_map.h"
+
+namespace dog::server {
+
+StreamReactor::StreamReactor(grpc::CallbackServerContext* context, const ServiceDeps& deps)
+    : context_(context), deps_(deps) {
+  deps_.metrics->streams_active().Increment();
+  read_outstanding_ = true;
+  StartRead(&incoming_);
+}
+
+void StreamReactor::OnReadDone(bool ok) {
+  Actions actions;
+  Slot* to_compute = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    read_outstanding_ = false;
+    if (!ok || cancelled_) {
+      reads_done_ = true;
+    } else {
+      auto slot = std::make_unique<Slot>();
+      slot->request = std::move(incoming_);
+      incoming_.Clear();
+      slot->received = std::chrono::steady_clock::now();
+      slot->response.set_sequence(slot->request.sequence());
+      deps_.metrics->inflight().Increment();
+      if (slot->request.latest_wins()) {
+        for (auto& older : pending_) {
+          SlotState expected = SlotState::kQueued;
+          if (older->state.compare_exchange_strong(expected, SlotState::kSuperseded)) {
+            ToFrameStatus(absl::AbortedError(absl::StrCat(
+                              "superseded by frame ", slot->request.sequence(),
+                              " (latest_wins) before compute started")),
+                          older->response.mutable_status());
+            older->ready = true;
+            deps_.metrics->inflight().Decrement();
+            deps_.handler->CountUnhandled("Stream", absl::AbortedError(""),
+                                          RejectReason::kSuperseded);
+          }
+        }
+      }
+      to_compute = slot.get();
+      pending_.push_back(std::move(slot));
+      ++running_;
+    }
+    actions = NextActionsLocked();
+  }
+  if (to_compute != nullptr &&
+      !deps_.pool->TrySubmit([this, to_compute] { Compute(to_compute); })) {
+    Complete(to_compute,
+             absl::UnavailableError(absl::StrCat(
+                 "server busy: the worker queue is full (", deps_.pool->capacity(),
+                 " frames waiting); resend this frame after ", kRetryPushbackMs, " ms")));
+    deps_.handler->CountUnhandled("Stream", absl::UnavailableError(""), RejectReason::kQueueFull);
+  }
+  Perform(actions);
+}
+
+void StreamReactor::Compute(Slot* slot) {
+  SlotState expected = SlotState::kQueued;
+  if (!slot->state.compare_exchange_strong(expected, SlotState::kRunning)) {
+    // Superseded: already answered; only release the reference.
+    Actions actions;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      --running_;
+      actions = NextActionsLocked();
+    }
+    Perform(actions);
+    return;
+  }
+  const SteadyTime started = std::chrono::steady_clock::now();
+  if (context_->IsCancelled()) {
+    Complete(slot, absl::CancelledError("the stream was cancelled"));
+    return;
+  }
+  const FrameOutcome outcome =
+      deps_.handler->Handle(slot->request.task(), "Stream", slot->request.request(),
+                            slot->received, started, slot->response.mutable_response());
+  if (!outcome.status.ok()) slot->response.clear_response();
+  Complete(slot, outcome.status);
+}
+
+void StreamReactor::Complete(Slot* slot, const absl::Status& status) {
+  ToFrameStatus(status, slot->response.mutable_status());
+  slot->request.Clear();  // release the grid early
+  deps_.metrics->inflight().Decrement();
+  Actions actions;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    slot->ready = true;
+    --running_;
+    actions = NextActionsLocked();
+  }
+  Perform(actions);
+}
+
+StreamReactor::Actions StreamReactor::NextActionsLocked() {
+  Actions actions;
+  if (finished_) return actions;
+  if (!cancelled_ && !write_outstanding_ && !pending_.empty() && pending_.front()->ready) {
+    write_outstanding_ = true;
+    actions.write = &pending_.front()->response;
+  }
+  if (!cancelled_ && !reads_done_ && !read_outstanding_ &&
+      pending_.size() < static_cast<std::size_t>(deps_.stream_window)) {
+    read_outstanding_ = true;
+    actions.read = true;
+  }
+  const bool drained = reads_done_ && pending_.empty();
+  if ((cancelled_ || drained) && running_ == 0 && !write_outstanding_ && !read_outstanding_) {
+    finished_ = true;
+    actions.finish = true;
+    actions.finish_status =
+        cancelled_ ? grpc::Status(grpc::StatusCode::CANCELLED, "stream cancelled")
+                   : grpc::Status::OK;
+  }
+  return actions;
+}
+
+void StreamReactor::Perform(const Actions& actions) {
+  // Finish is decided only when no write or read is outstanding, so it never races them; after
+  // Finish this object may be deleted at any time, so it is the last thing done.
+  if (actions.write != nullptr) StartWrite(actions.write);
+  if (actions.read) StartRead(&incoming_);
+  if (actions.finish) Finish(actions.finish_status);
+}
+
+void StreamReactor::OnWriteDone(bool ok) {
+  Actions actions;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    write_outstanding_ = false;
+    pending_.pop_front();
+    if (!ok) cancelled_ = true;  // the client is gone
+    actions = NextActionsLocked();
+  }
+  Perform(actions);
+}
+
+void StreamReactor::OnCancel() {
+  Actions actions;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    cancelled_ = true;
+    actions = NextActionsLocked();
+  }
+  Perform(actions);
+}
+
+void StreamReactor::OnDone() {
+  deps_.metrics->streams_active().Decrement();
+  delete this;
+}
+
+}  // namespace dog::server

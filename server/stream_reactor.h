@@ -1,0 +1,78 @@
+// One Stream call (bidirectional, callback API). Contract:
+//   - every StreamRequest gets exactly one StreamResponse with the request's sequence number and
+//     its own FrameStatus; responses are written in request order;
+//   - a bad frame is answered in band (FrameStatus with the gRPC code and message) and the stream
+//     goes on; frames are computed on the worker pool, a full queue is answered in band with
+//     UNAVAILABLE;
+//   - at most `stream_window` frames are in flight; reading pauses while the window is full
+//     (flow control back to the client);
+//   - latest_wins: a newer frame supersedes frames of this stream still waiting in the queue
+//     (answered ABORTED "superseded");
+//   - the call finishes OK after the client half-closes and every response is written, CANCELLED
+//     when the client cancels (no further work is started).
+// Owns itself: created by InferenceService::Stream, deleted in OnDone (gRPC's contract).
+#ifndef DOG_SERVER_STREAM_REACTOR_H_
+#define DOG_SERVER_STREAM_REACTOR_H_
+
+#include <atomic>
+#include <deque>
+#include <memory>
+#include <mutex>
+
+#include "dog/v1/inference.grpc.pb.h"
+#include "server/inference_service.h"
+#include "server/stage_clock.h"
+
+namespace dog::server {
+
+class StreamReactor final : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse> {
+ public:
+  StreamReactor(grpc::CallbackServerContext* context, const ServiceDeps& deps);
+
+  void OnReadDone(bool ok) override;
+  void OnWriteDone(bool ok) override;
+  void OnCancel() override;
+  void OnDone() override;
+
+ private:
+  enum class SlotState { kQueued, kRunning, kSuperseded };
+  struct Slot {
+    v1::StreamRequest request;
+    v1::StreamResponse response;
+    SteadyTime received;
+    std::atomic<SlotState> state{SlotState::kQueued};
+    bool ready = false;  // response filled (guarded by mu_)
+  };
+  // What to do after releasing mu_ (gRPC operations are started outside the lock).
+  struct Actions {
+    v1::StreamResponse* write = nullptr;
+    bool read = false;
+    bool finish = false;
+    grpc::Status finish_status;
+  };
+
+  ~StreamReactor() override = default;
+
+  void Compute(Slot* slot);
+  void Complete(Slot* slot, const absl::Status& status);
+  // Decides the next write / read / finish; call with mu_ held.
+  Actions NextActionsLocked();
+  void Perform(const Actions& actions);
+
+  grpc::CallbackServerContext* const context_;
+  const ServiceDeps deps_;
+  v1::StreamRequest incoming_;  // buffer of the outstanding read
+
+  std::mutex mu_;
+  std::deque<std::unique_ptr<Slot>> pending_;  // request order; front is written next
+  int running_ = 0;                            // pool tasks that still reference this
+  bool read_outstanding_ = false;
+  bool reads_done_ = false;
+  bool write_outstanding_ = false;
+  bool cancelled_ = false;
+  bool finished_ = false;
+};
+
+}  // namespace dog::server
+
+#endif  // DOG_SERVER_STREAM_REACTOR_H_

@@ -1,0 +1,118 @@
+#include "core/grid/grid.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "absl/status/status.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+
+namespace dog {
+namespace {
+
+using ::testing::HasSubstr;
+
+GridGeometry Geometry(int rows, int cols, float cell = 0.15f) {
+  return GridGeometry{.rows = rows, .cols = cols, .cell_size_m = cell};
+}
+
+std::string Message(const absl::Status& status) { return std::string(status.message()); }
+
+TEST(GridCreate, AllZeroPlanesOfTheRightSize) {
+  absl::StatusOr<Grid> grid = Grid::Create(Geometry(3, 5));
+  ASSERT_TRUE(grid.ok()) << grid.status();
+  EXPECT_EQ(grid->rows(), 3);
+  EXPECT_EQ(grid->cols(), 5);
+  EXPECT_EQ(grid->cell_count(), 15u);
+  for (int c = 0; c < kNumChannels; ++c) {
+    const auto plane = grid->plane(static_cast<Channel>(c));
+    ASSERT_EQ(plane.size(), 15u);
+    for (float v : plane) EXPECT_EQ(v, 0.0f);
+  }
+}
+
+TEST(GridCreate, AtIsRowMajor) {
+  Grid grid = *Grid::Create(Geometry(2, 3));
+  grid.at(Channel::kVelY, 1, 2) = 7.0f;
+  EXPECT_EQ(grid.plane(Channel::kVelY)[1 * 3 + 2], 7.0f);
+  EXPECT_EQ(grid.plane(Channel::kVelX)[5], 0.0f);
+}
+
+TEST(GridCreate, LimitsAccepted) {
+  EXPECT_TRUE(Grid::Create(Geometry(1, 1)).ok());
+  EXPECT_TRUE(Grid::Create(Geometry(kMaxGridDim, 1)).ok());
+  EXPECT_TRUE(Grid::Create(Geometry(1, kMaxGridDim)).ok());
+}
+
+TEST(GridCreate, RejectsRowsOutOfRange) {
+  for (int rows : {0, -1, kMaxGridDim + 1}) {
+    const absl::Status status = Grid::Create(Geometry(rows, 10)).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(Message(status), HasSubstr("rows: expected 1..4096, got " + std::to_string(rows)));
+  }
+}
+
+TEST(GridCreate, RejectsColsOutOfRange) {
+  for (int cols : {0, -7, kMaxGridDim + 1}) {
+    const absl::Status status = Grid::Create(Geometry(10, cols)).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(Message(status), HasSubstr("cols: expected 1..4096, got " + std::to_string(cols)));
+  }
+}
+
+TEST(GridCreate, RejectsBadCellSize) {
+  for (float cell : {0.0f, -0.15f, std::numeric_limits<float>::infinity(),
+                     std::numeric_limits<float>::quiet_NaN()}) {
+    const absl::Status status = Grid::Create(Geometry(10, 10, cell)).status();
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument) << cell;
+    EXPECT_THAT(Message(status), HasSubstr("cell_size_m: expected a finite value > 0"));
+  }
+}
+
+TEST(GridCreate, RejectsNonFiniteOrigin) {
+  GridGeometry g = Geometry(4, 4);
+  g.origin_x_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THAT(Message(Grid::Create(g).status()), HasSubstr("origin.x_m"));
+  g.origin_x_m = 0.0;
+  g.origin_y_m = -std::numeric_limits<double>::infinity();
+  EXPECT_THAT(Message(Grid::Create(g).status()), HasSubstr("origin.y_m"));
+}
+
+TEST(GridGeometry, CellCentres) {
+  GridGeometry g = Geometry(600, 600);
+  g.origin_x_m = -45.0;
+  g.origin_y_m = 45.0;
+  EXPECT_DOUBLE_EQ(g.CellCenterX(0), -45.0 + 0.5 * double{0.15f});
+  EXPECT_DOUBLE_EQ(g.CellCenterY(0), 45.0 - 0.5 * double{0.15f});
+  EXPECT_DOUBLE_EQ(g.CellCenterX(599), -45.0 + 599.5 * double{0.15f});
+  EXPECT_DOUBLE_EQ(g.CellCenterY(599), 45.0 - 599.5 * double{0.15f});
+}
+
+TEST(GridCopy, CopiesPlanesAndMetadata) {
+  Grid a = *Grid::Create(Geometry(2, 2));
+  a.at(Channel::kOccMass, 0, 1) = 0.5f;
+  a.timestamp_us = 42;
+  a.source_id = "cam";
+  a.set_origin(1.0, 2.0);
+  Grid b = a;
+  a.at(Channel::kOccMass, 0, 1) = 0.9f;
+  EXPECT_EQ(b.at(Channel::kOccMass, 0, 1), 0.5f);
+  EXPECT_EQ(b.timestamp_us, 42);
+  EXPECT_EQ(b.source_id, "cam");
+  EXPECT_EQ(b.geometry().origin_x_m, 1.0);
+  EXPECT_EQ(b.geometry().origin_y_m, 2.0);
+}
+
+TEST(ChannelName, WireNames) {
+  EXPECT_EQ(ChannelName(Channel::kOccMass), "occ_mass");
+  EXPECT_EQ(ChannelName(Channel::kFreeMass), "free_mass");
+  EXPECT_EQ(ChannelName(Channel::kVelX), "vel_x");
+  EXPECT_EQ(ChannelName(Channel::kVelY), "vel_y");
+  EXPECT_EQ(ChannelName(Channel::kVarVx), "var_vx");
+  EXPECT_EQ(ChannelName(Channel::kVarVy), "var_vy");
+  EXPECT_EQ(ChannelName(Channel::kCovVxy), "cov_vxy");
+}
+
+}  // namespace
+}  // namespace dog

@@ -1,0 +1,147 @@
+#include "core/grid/validate.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <tuple>
+
+#include "absl/status/status.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+
+namespace dog {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+std::string Message(const absl::Status& status) { return std::string(status.message()); }
+
+// A valid grid: free space with a little velocity spread everywhere.
+Grid ValidGrid(int rows = 4, int cols = 5) {
+  Grid grid = *Grid::Create(GridGeometry{.rows = rows, .cols = cols});
+  for (float& v : grid.plane(Channel::kOccMass)) v = 0.3f;
+  for (float& v : grid.plane(Channel::kFreeMass)) v = 0.7f;  // sum exactly 1
+  for (float& v : grid.plane(Channel::kVelX)) v = -2.0f;
+  for (float& v : grid.plane(Channel::kVarVx)) v = 0.5f;
+  for (float& v : grid.plane(Channel::kCovVxy)) v = -0.25f;
+  return grid;
+}
+
+TEST(ValidateGrid, AcceptsValidGrids) {
+  EXPECT_TRUE(ValidateGrid(ValidGrid()).ok());
+  EXPECT_TRUE(ValidateGrid(*Grid::Create(GridGeometry{.rows = 1, .cols = 1})).ok());
+}
+
+class NonFiniteTest : public ::testing::TestWithParam<std::tuple<int, float>> {};
+
+TEST_P(NonFiniteTest, EveryChannelRejectsNanAndInf) {
+  const auto [channel_index, bad] = GetParam();
+  const Channel channel = static_cast<Channel>(channel_index);
+  Grid grid = ValidGrid();
+  grid.at(channel, 2, 3) = bad;
+  const absl::Status status = ValidateGrid(grid);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  const std::string value = std::isnan(bad) ? "nan" : bad > 0 ? "inf" : "-inf";
+  EXPECT_EQ(Message(status), "grid." + std::string(ChannelName(channel)) +
+                                 ": cell (row 2, col 3) is " + value + "; expected a finite value");
+}
+
+INSTANTIATE_TEST_SUITE_P(AllChannels, NonFiniteTest,
+                         ::testing::Combine(::testing::Range(0, kNumChannels),
+                                            ::testing::Values(kNaN, kInf, -kInf)));
+
+TEST(ValidateGrid, NamesTheFirstOffendingCellInRowMajorOrder) {
+  Grid grid = ValidGrid();
+  grid.at(Channel::kVelY, 3, 0) = kNaN;
+  grid.at(Channel::kVelY, 1, 4) = kNaN;
+  EXPECT_THAT(Message(ValidateGrid(grid)), HasSubstr("grid.vel_y: cell (row 1, col 4) is nan"));
+}
+
+TEST(ValidateGrid, FindsOffendersBeyondTheFirstBlock) {
+  Grid grid = ValidGrid(100, 100);
+  grid.at(Channel::kCovVxy, 99, 99) = kInf;
+  EXPECT_THAT(Message(ValidateGrid(grid)), HasSubstr("grid.cov_vxy: cell (row 99, col 99)"));
+  grid.at(Channel::kCovVxy, 99, 99) = 0.0f;
+  grid.at(Channel::kOccMass, 57, 3) = 2.0f;
+  grid.at(Channel::kOccMass, 80, 3) = 3.0f;
+  EXPECT_THAT(Message(ValidateGrid(grid)), HasSubstr("grid.occ_mass: cell (row 57, col 3) is 2"));
+}
+
+TEST(ValidateGrid, MassesOutOfRange) {
+  for (Channel channel : {Channel::kOccMass, Channel::kFreeMass}) {
+    for (float bad : {-0.01f, 1.01f, -5.0f, 1e20f}) {
+      Grid grid = *Grid::Create(GridGeometry{.rows = 3, .cols = 3});
+      grid.at(channel, 1, 2) = bad;
+      const absl::Status status = ValidateGrid(grid);
+      EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+      EXPECT_THAT(Message(status), HasSubstr("grid." + std::string(ChannelName(channel)) +
+                                             ": cell (row 1, col 2) is "));
+      EXPECT_THAT(Message(status), HasSubstr("expected a mass in [0, 1] (tolerance 0.001)"));
+    }
+  }
+}
+
+TEST(ValidateGrid, MassToleranceIsInclusiveAndConfigurable) {
+  Grid grid = *Grid::Create(GridGeometry{.rows = 2, .cols = 2});
+  grid.at(Channel::kOccMass, 0, 0) = 1.0009f;
+  grid.at(Channel::kFreeMass, 1, 1) = -0.0009f;
+  EXPECT_TRUE(ValidateGrid(grid).ok());
+  const absl::Status strict = ValidateGrid(grid, ValidationOptions{.mass_tolerance = 0.0f});
+  EXPECT_EQ(Message(strict),
+            "grid.occ_mass: cell (row 0, col 0) is 1.0009; expected a mass in [0, 1] "
+            "(tolerance 0)");
+}
+
+TEST(ValidateGrid, MassSumAboveOne) {
+  Grid grid = ValidGrid();
+  grid.at(Channel::kOccMass, 3, 1) = 0.6f;
+  grid.at(Channel::kFreeMass, 3, 1) = 0.5f;
+  const absl::Status status = ValidateGrid(grid);
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(Message(status),
+            "grid.occ_mass + grid.free_mass: cell (row 3, col 1) sums to 1.1 (0.6 + 0.5); "
+            "expected m(O) + m(F) <= 1 (tolerance 0.001)");
+  // Within tolerance passes.
+  grid.at(Channel::kFreeMass, 3, 1) = 0.4005f;
+  EXPECT_TRUE(ValidateGrid(grid).ok());
+}
+
+TEST(ValidateGrid, NegativeVariance) {
+  for (Channel channel : {Channel::kVarVx, Channel::kVarVy}) {
+    Grid grid = ValidGrid();
+    grid.at(channel, 0, 4) = -0.5f;
+    const absl::Status status = ValidateGrid(grid);
+    EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_EQ(Message(status), "grid." + std::string(ChannelName(channel)) +
+                                   ": cell (row 0, col 4) is -0.5; expected a variance >= 0 "
+                                   "(m/s)^2 (tolerance 1e-06)");
+    grid.at(channel, 0, 4) = -5e-7f;  // within the default tolerance
+    EXPECT_TRUE(ValidateGrid(grid).ok());
+  }
+}
+
+TEST(ValidateGrid, NegativeCovarianceIsFine) {
+  Grid grid = ValidGrid();
+  grid.at(Channel::kCovVxy, 1, 1) = -100.0f;
+  EXPECT_TRUE(ValidateGrid(grid).ok());
+}
+
+TEST(ValidateGrid, FieldPrefix) {
+  Grid grid = ValidGrid();
+  grid.at(Channel::kVelX, 0, 0) = kNaN;
+  EXPECT_THAT(Message(ValidateGrid(grid, {}, "request.grid.")),
+              HasSubstr("request.grid.vel_x: cell (row 0, col 0)"));
+}
+
+TEST(ValidateGrid, NonFiniteIsReportedBeforeRangeErrors) {
+  Grid grid = ValidGrid();
+  grid.at(Channel::kOccMass, 0, 0) = 5.0f;
+  grid.at(Channel::kVarVy, 3, 4) = kNaN;
+  EXPECT_THAT(Message(ValidateGrid(grid)), HasSubstr("grid.var_vy: cell (row 3, col 4) is nan"));
+}
+
+}  // namespace
+}  // namespace dog

@@ -1,0 +1,81 @@
+// Checks that a record's length field never drives an allocation by itself: a length above
+// kMaxRecordBytes is rejected before any payload allocation, and a length within the limit but
+// beyond the end of the data allocates at most one read chunk. The global operator new of this
+// test binary records the largest request.
+#include <atomic>
+#include <cstdint>
+#include <cstdlib>
+#include <new>
+#include <string>
+
+#include "core/io/record_log.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/core/io/test_files.h"
+
+namespace {
+std::atomic<std::size_t> largest_request{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  std::size_t seen = largest_request.load(std::memory_order_relaxed);
+  while (size > seen && !largest_request.compare_exchange_weak(seen, size)) {
+  }
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return ::operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace dog::io {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr std::size_t kChunkLimit = 8u << 20;  // documented payload read chunk
+
+std::string RecordingWithLength(uint32_t length) {
+  std::string bytes(kRecordingMagic);
+  for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<char>((length >> (8 * i)) & 0xffu));
+  bytes.append(4, '\0');  // CRC
+  bytes.push_back(2);     // kGrid
+  bytes.append(100, 'p');
+  return bytes;
+}
+
+TEST(RecordLogAllocTest, OversizedLengthIsRejectedWithoutAllocating) {
+  for (uint32_t length : {kMaxRecordBytes + 1, 0xffffffffu}) {
+    const std::string bytes = RecordingWithLength(length);
+    largest_request = 0;
+    RecordParser parser(bytes);
+    absl::StatusOr<std::optional<Record>> r = parser.Next();
+    const std::size_t largest = largest_request.load();
+    EXPECT_EQ(r.status().code(), absl::StatusCode::kDataLoss);
+    EXPECT_THAT(r.status().message(), HasSubstr("exceeds the limit"));
+    EXPECT_LT(largest, 4096u) << "an allocation followed the length field";
+  }
+}
+
+TEST(RecordLogAllocTest, LengthBeyondTheDataAllocatesAtMostOneChunk) {
+  const std::string bytes = RecordingWithLength(kMaxRecordBytes);
+  largest_request = 0;
+  RecordParser parser(bytes);
+  absl::StatusOr<std::optional<Record>> r = parser.Next();
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_THAT(r.status().message(), HasSubstr("truncated payload (100 of 268435456 bytes)"));
+  EXPECT_LE(largest_request.load(), kChunkLimit + 64);
+
+  const std::string path = io::testing::ScratchPath("huge_length.dogrec");
+  io::testing::WriteAll(path, bytes);
+  absl::StatusOr<RecordReader> reader = RecordReader::Open(path);
+  ASSERT_TRUE(reader.ok()) << reader.status();
+  largest_request = 0;
+  EXPECT_EQ(reader->Next().status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_LE(largest_request.load(), kChunkLimit + 64);
+}
+
+}  // namespace
+}  // namespace dog::io

@@ -1,0 +1,15 @@
+# Server tests: unit tests of the server's parts, in-process servers on port 0 called through the
+# real client, and tests of the built dogserve binary.
+add_library(dog_server_test_support STATIC server_fixture.cc grpc_probe.cc)
+target_link_libraries(dog_server_test_support
+  PUBLIC dog_server dog_client dog_wire dog_test_util GTest::gtest gRPC::grpc++)
+target_include_directories(dog_server_test_support PUBLIC ${CMAKE_SOURCE_DIR})
+
+dog_test(server_unit_test SOURCES unit_test.cc config_test.cc LIBS dog_server)
+dog_test(server_rpc_test
+  SOURCES baseline_rpc_test.cc service_rpc_test.cc stream_rpc_test.cc bad_input_test.cc
+          scheduling_test.cc
+  LIBS dog_server_test_support dog_core_baseline dog_core_objects)
+dog_test(dogserve_binary_test SOURCES dogserve_binary_test.cc LIBS dog_server_test_support)
+target_compile_definitions(dogserve_binary_test PRIVATE DOGSERVE_PATH="$<TARGET_FILE:dogserve>")
+add_dependencies(dogserve_binary_test dogserve)

@@ -1,0 +1,147 @@
+#include "wire/grid_codec.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/util/grid_builder.h"
+
+namespace dog::wire {
+namespace {
+
+using ::testing::HasSubstr;
+
+Grid Demo(int rows = 40, int cols = 50) { return dog::testing::MakeDemoGrid(rows, cols, 3); }
+
+TEST(GridCodecTest, Float32RoundTripIsExact) {
+  Grid grid = Demo();
+  grid.timestamp_us = 123456789;
+  grid.frame_index = 42;
+  grid.source_id = "unit";
+  grid.ego = {1.5, -2.5, 0.25};
+  grid.set_origin(-3.0, 3.0);
+  const v1::DogGrid msg = GridToProto(grid, PlaneDtype::kFloat32);
+  EXPECT_EQ(msg.vel_x().data().size(), 40u * 50u * 4u);
+  const absl::StatusOr<Grid> back = GridFromProto(msg);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(back->rows(), 40);
+  EXPECT_EQ(back->cols(), 50);
+  EXPECT_EQ(back->timestamp_us, 123456789);
+  EXPECT_EQ(back->frame_index, 42u);
+  EXPECT_EQ(back->source_id, "unit");
+  EXPECT_DOUBLE_EQ(back->ego.yaw_rad, 0.25);
+  EXPECT_DOUBLE_EQ(back->geometry().origin_x_m, -3.0);
+  EXPECT_DOUBLE_EQ(back->geometry().origin_y_m, 3.0);
+  for (int c = 0; c < kNumChannels; ++c) {
+    const auto ch = static_cast<Channel>(c);
+    const auto a = grid.plane(ch);
+    const auto b = back->plane(ch);
+    ASSERT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << ChannelName(ch);
+  }
+}
+
+TEST(GridCodecTest, LossyDtypesRoundTripWithinTheirResolution) {
+  const Grid grid = Demo();
+  for (PlaneDtype dtype : {PlaneDtype::kFloat16, PlaneDtype::kUint8}) {
+    const v1::DogGrid msg = GridToProto(grid, dtype);
+    EXPECT_EQ(msg.occ_mass().data().size(), 40u * 50u * DtypeSize(dtype));
+    const absl::StatusOr<Grid> back = GridFromProto(msg);
+    ASSERT_TRUE(back.ok()) << back.status();
+    for (int c = 0; c < kNumChannels; ++c) {
+      const auto ch = static_cast<Channel>(c);
+      const auto a = grid.plane(ch);
+      const auto b = back->plane(ch);
+      float lo = a[0], hi = a[0];
+      for (float v : a) lo = std::min(lo, v), hi = std::max(hi, v);
+      // FLOAT16: 11 significant bits; UINT8: half a step of the plane's [min, max] map.
+      const float range = ch == Channel::kOccMass || ch == Channel::kFreeMass
+                              ? 1.0f
+                              : std::max(hi - lo, 1.0f);
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const float tol = dtype == PlaneDtype::kFloat16 ? std::abs(a[i]) * 1e-3f + 1e-6f
+                                                        : range / 255.0f * 0.5f + 1e-5f;
+        ASSERT_NEAR(a[i], b[i], tol) << ChannelName(ch) << " cell " << i;
+      }
+    }
+  }
+}
+
+TEST(GridCodecTest, ByteCountMessageNamesFieldShapeAndDtype) {
+  v1::DogGrid msg = GridToProto(dog::testing::MakeDemoGrid(600, 600, 1));
+  msg.mutable_vel_x()->set_data("123456789012");
+  const absl::StatusOr<Grid> r = GridFromProto(msg);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(r.status().message(),
+            "grid.vel_x.data: expected 1440000 bytes (600 x 600 FLOAT32), got 12");
+}
+
+TEST(GridCodecTest, MissingPlaneIsNamed) {
+  v1::DogGrid msg = GridToProto(Demo());
+  msg.clear_cov_vxy();
+  EXPECT_EQ(GridFromProto(msg).status().message(), "grid.cov_vxy: required plane is missing");
+}
+
+TEST(GridCodecTest, GeometryIsCheckedBeforeAnyAllocation) {
+  // A 4096 x 4096 header with tiny planes must fail on the byte count, not allocate 470 MB.
+  v1::DogGrid msg = GridToProto(Demo(2, 2));
+  msg.set_rows(4096);
+  msg.set_cols(4096);
+  const absl::StatusOr<Grid> r = GridFromProto(msg);
+  EXPECT_THAT(std::string(r.status().message()),
+              HasSubstr("grid.occ_mass.data: expected 67108864 bytes (4096 x 4096 FLOAT32)"));
+  msg.set_rows(4097);
+  EXPECT_EQ(GridFromProto(msg).status().message(), "grid.rows: expected 1..4096, got 4097");
+  msg.set_rows(2);
+  msg.set_cols(2);
+  msg.set_cell_size_m(-1.0f);
+  EXPECT_THAT(std::string(GridFromProto(msg).status().message()),
+              HasSubstr("grid.cell_size_m: expected a finite value > 0"));
+  msg.set_cell_size_m(std::numeric_limits<float>::infinity());
+  EXPECT_THAT(std::string(GridFromProto(msg).status().message()), HasSubstr("grid.cell_size_m"));
+}
+
+TEST(GridCodecTest, DtypeAndUint8MapAreChecked) {
+  v1::DogGrid msg = GridToProto(Demo(), PlaneDtype::kUint8);
+  v1::DogGrid bad = msg;
+  bad.mutable_vel_y()->set_dtype(static_cast<v1::PlaneDtype>(7));
+  EXPECT_EQ(GridFromProto(bad).status().message(),
+            "grid.vel_y.dtype: expected FLOAT32 (1), FLOAT16 (2) or UINT8 (3), got 7 (unknown)");
+  bad = msg;
+  bad.mutable_var_vx()->set_scale(0.0f);
+  EXPECT_THAT(std::string(GridFromProto(bad).status().message()),
+              HasSubstr("grid.var_vx.scale: expected a finite value > 0 for UINT8"));
+  bad = msg;
+  bad.mutable_var_vx()->set_offset(std::numeric_limits<float>::quiet_NaN());
+  EXPECT_THAT(std::string(GridFromProto(bad).status().message()), HasSubstr("grid.var_vx.offset"));
+}
+
+TEST(GridCodecTest, ValuesAreValidated) {
+  Grid grid = Demo();
+  grid.at(Channel::kVelX, 3, 4) = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THAT(std::string(GridFromProto(GridToProto(grid)).status().message()),
+              HasSubstr("grid.vel_x"));
+  grid = Demo();
+  grid.at(Channel::kVarVy, 1, 1) = -1.0f;
+  EXPECT_THAT(std::string(GridFromProto(GridToProto(grid)).status().message()),
+              HasSubstr("grid.var_vy"));
+}
+
+TEST(GridCodecTest, SetPlaneAndViewOfRoundTrip) {
+  const std::vector<float> values = {-2.0f, 0.0f, 1.25f, 7.5f};
+  for (PlaneDtype dtype : {PlaneDtype::kFloat32, PlaneDtype::kFloat16, PlaneDtype::kUint8}) {
+    v1::Plane plane;
+    SetPlane(values, dtype, &plane);
+    EXPECT_EQ(static_cast<int>(plane.dtype()), static_cast<int>(dtype));
+    std::vector<float> out(values.size());
+    ASSERT_TRUE(DecodePlane(ViewOf(plane), "p", out).ok());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      EXPECT_NEAR(out[i], values[i], dtype == PlaneDtype::kUint8 ? 9.5f / 255 : 1e-3f);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace dog::wire

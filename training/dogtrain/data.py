@@ -1,0 +1,141 @@
+"""Dataset shards written by `dogctl dataset` and the PyTorch dataset that reads them
+memory-mapped.
+
+A dataset directory holds `manifest.json` (see `load_manifest`) and one folder per recording:
+  planes.npy   float16 [N, 7, H, W]  raw DOG channels (dogtrain.channels order)
+  labels.npy   uint8   [N, H, W]     ground-truth CellClass per cell
+  heading.npy  float16 [N, H, W]     ground-truth heading of dynamic cells (radians), 0 elsewhere
+  occupied.npy uint8   [N, H, W]     1 where BetP(O) >= the dataset's occupancy threshold
+  meta.json    recording name, scenario, seed, split, frames, rows, cols, cell_size_m
+Splits come from the simulator's manifest: by scenario and seed, never by frames.
+"""
+import json
+import os
+import random
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset
+
+from . import augment, encoding
+from . import channels as ch
+
+
+def load_manifest(root):
+    with open(os.path.join(root, "manifest.json"), encoding="utf-8") as f:
+        manifest = json.load(f)
+    if "recordings" not in manifest:
+        raise ValueError(f"{root}/manifest.json: expected a 'recordings' list")
+    return manifest
+
+
+class Shard:
+    """One recording's arrays, memory-mapped (read-only)."""
+
+    def __init__(self, folder):
+        self.folder = folder
+        with open(os.path.join(folder, "meta.json"), encoding="utf-8") as f:
+            self.meta = json.load(f)
+        self.planes = np.load(os.path.join(folder, "planes.npy"), mmap_mode="r")
+        self.labels = np.load(os.path.join(folder, "labels.npy"), mmap_mode="r")
+        self.heading = np.load(os.path.join(folder, "heading.npy"), mmap_mode="r")
+        self.occupied = np.load(os.path.join(folder, "occupied.npy"), mmap_mode="r")
+        n = self.planes.shape[0]
+        for name, arr in (("labels", self.labels), ("heading", self.heading),
+                          ("occupied", self.occupied)):
+            if arr.shape[0] != n or arr.shape[1:] != self.planes.shape[2:]:
+                raise ValueError(f"{folder}/{name}.npy: expected shape {(n,) + self.planes.shape[2:]},"
+                                 f" got {arr.shape}")
+
+    def __len__(self):
+        return self.planes.shape[0]
+
+
+def open_split(root, split):
+    manifest = load_manifest(root)
+    shards = [Shard(os.path.join(root, r["name"])) for r in manifest["recordings"]
+              if r["split"] == split]
+    if not shards:
+        raise ValueError(f"{root}: no recording in split {split!r}")
+    return shards
+
+
+class DogDataset(Dataset):
+    """Frames of one split, encoded for the network, with optional augmentation.
+
+    Each item: dict(input [3, h, w] float32, target [h, w] int64 (1 dynamic, 0 otherwise),
+    heading [h, w] float32, dynamic [h, w] bool, occupied [h, w] bool, scenario str).
+    `crop` (multiple of 32) takes a random window (training) — or the top-left-aligned padded
+    full frame when None; `rotate` draws one of the 36 thesis angles per sample; `zoom` crops a
+    centred window of that many cells and resizes it (nearest) to the full size (§3.1.4).
+    """
+
+    def __init__(self, shards, combination=2, range_t=20.0, discretize=True, crop=None,
+                 rotate=False, zoom=None, seed=0):
+        self.shards = shards
+        self.index = [(s, i) for s, shard in enumerate(shards) for i in range(len(shard))]
+        self.combination, self.range_t, self.discretize = combination, range_t, discretize
+        self.crop, self.rotate, self.zoom = crop, rotate, zoom
+        self.seed = seed
+        self.angles = augment.rotation_angles()
+
+    def __len__(self):
+        return len(self.index)
+
+    def _rng(self, item):
+        return random.Random(hash((self.seed, item, torch.initial_seed())))
+
+    def __getitem__(self, item):
+        s, i = self.index[item]
+        shard = self.shards[s]
+        planes = np.asarray(shard.planes[i], dtype=np.float32)
+        labels = np.asarray(shard.labels[i])
+        heading = np.asarray(shard.heading[i], dtype=np.float32)
+        rng = self._rng(item)
+        if self.zoom:
+            planes, labels, heading = zoom_frame(planes, labels, heading, self.zoom)
+        if self.rotate:
+            planes, labels, heading = augment.rotate_frame(planes, labels, heading,
+                                                           rng.choice(self.angles))
+        occupied = encoding.pignistic_occupancy(planes[ch.OCC_MASS], planes[ch.FREE_MASS]) >= \
+            ch.DEFAULT_OCCUPANCY_THRESHOLD
+        x = encoding.encode(planes, self.combination, self.range_t, self.discretize)
+        rows, cols = labels.shape
+        if self.crop:
+            r0 = rng.randrange(0, max(rows - self.crop, 0) + 1)
+            c0 = rng.randrange(0, max(cols - self.crop, 0) + 1)
+            sl = (slice(r0, r0 + self.crop), slice(c0, c0 + self.crop))
+            x, labels, heading, occupied = x[(slice(None),) + sl], labels[sl], heading[sl], \
+                occupied[sl]
+        x, labels, heading, occupied = pad_to_stride(x, labels, heading, occupied, 32)
+        dynamic = labels == ch.DYNAMIC
+        return {"input": torch.from_numpy(np.ascontiguousarray(x)),
+                "target": torch.from_numpy(dynamic.astype(np.int64)),
+                "heading": torch.from_numpy(np.ascontiguousarray(heading)),
+                "dynamic": torch.from_numpy(dynamic),
+                "occupied": torch.from_numpy(np.ascontiguousarray(occupied)),
+                "scenario": shard.meta.get("scenario", "")}
+
+
+def pad_to_stride(x, labels, heading, occupied, stride):
+    """Pads bottom/right to a multiple of `stride`: input with the encoding of an unknown cell
+    is not needed for training, zeros suffice; padded cells are static and unoccupied."""
+    rows, cols = labels.shape
+    pr, pc = (-rows) % stride, (-cols) % stride
+    if pr == 0 and pc == 0:
+        return x, labels, heading, occupied
+    x = np.pad(x, ((0, 0), (0, pr), (0, pc)))
+    labels = np.pad(labels, ((0, pr), (0, pc)))
+    heading = np.pad(heading, ((0, pr), (0, pc)))
+    occupied = np.pad(occupied, ((0, pr), (0, pc)))
+    return x, labels, heading, occupied
+
+
+def zoom_frame(planes, labels, heading, crop):
+    """Centre crop of `crop` cells resized back to the full size (nearest neighbour)."""
+    _, rows, cols = planes.shape
+    r0, c0 = (rows - crop) // 2, (cols - crop) // 2
+    rr = r0 + (np.arange(rows) * crop // rows)
+    cc = c0 + (np.arange(cols) * crop // cols)
+    return planes[:, rr][:, :, cc], labels[rr][:, cc], heading[rr][:, cc]
+

@@ -1,0 +1,43 @@
+"""PNG figures: learning curves and ROC curves (matplotlib, headless)."""
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def learning_curve(history, path, title=""):
+    if not history:
+        return
+    it = [h["iter"] for h in history]
+    fig, ax1 = plt.subplots(figsize=(7, 4), dpi=100)
+    ax1.plot(it, [h["loss"] for h in history], color="tab:red", label="loss")
+    ax1.set_xlabel("iteration")
+    ax1.set_ylabel("loss", color="tab:red")
+    ax2 = ax1.twinx()
+    for key, color in (("accuracy", "tab:blue"), ("precision", "tab:green"),
+                       ("recall", "tab:orange")):
+        ax2.plot(it, [h[key] for h in history], color=color, label=key)
+    ax2.set_ylim(0, 1)
+    ax2.set_ylabel("on occupied cells")
+    fig.legend(loc="lower right")
+    ax1.set_title(title or "learning curve")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def roc_figure(curves, path, title="ROC on occupied cells"):
+    """curves: list of (label, fpr, tpr, auc)."""
+    fig, ax = plt.subplots(figsize=(5, 5), dpi=100)
+    for label, fpr, tpr, auc in curves:
+        ax.plot(fpr, tpr, label=f"{label} (AUC {auc:.4f})")
+    ax.plot([0, 1], [0, 1], color="grey", linestyle=":", linewidth=0.8)
+    ax.set_xlabel("false positive rate")
+    ax.set_ylabel("true positive rate")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_title(title)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

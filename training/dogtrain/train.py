@@ -1,0 +1,166 @@
+"""Training of one FCN configuration (thesis chapter 3, Table 5.9 as the default recipe).
+
+    python3 -m dogtrain.train --data DATASET --arch vgg_fcn32s --out runs/vgg32 [--heads] ...
+
+Seeded and reproducible (same seed, same data, same device -> same weights on the CPU); prints
+progress; writes checkpoint.pt, history.json and learning_curve.png into --out.
+"""
+import argparse
+import json
+import os
+import random
+import time
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+
+from . import data, losses, nets, plots
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--data", required=True, help="dataset directory (manifest.json)")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--arch", default="vgg_fcn32s", choices=nets.ARCHS)
+    p.add_argument("--width", type=int, default=16, help="channels of the first stage (VGG: 64)")
+    p.add_argument("--fc-size", type=int, default=256, help="channels of fc6/fc7 (VGG: 4096)")
+    p.add_argument("--fc6-kernel", type=int, default=3, help="fc6 kernel size (VGG: 7)")
+    p.add_argument("--heads", action="store_true", help="add the sin/cos orientation heads")
+    p.add_argument("--encoding", type=int, default=2, choices=[1, 2, 3, 4, 5],
+                   help="thesis input combination (§3.1.1)")
+    p.add_argument("--range", type=float, default=20.0, dest="range_t", help="input range t")
+    p.add_argument("--no-discretize", action="store_true", help="skip 8-bit discretisation")
+    p.add_argument("--weight", type=float, default=40.0, help="dynamic class weight (§3.1.6)")
+    p.add_argument("--orientation-weight", type=float, default=1.0)
+    p.add_argument("--lr", type=float, default=3.6e-4)
+    p.add_argument("--lr-policy", default="step", choices=["fixed", "step"],
+                   help="step: lr for the first half, lr/10 afterwards (§3.1.5)")
+    p.add_argument("--optimizer", default="adam", choices=["adam", "sgd"])
+    p.add_argument("--iters", type=int, default=2000)
+    p.add_argument("--batch", type=int, default=4)
+    p.add_argument("--crop", type=int, default=256, help="training crop (multiple of 32; 0: full)")
+    p.add_argument("--rotate", action="store_true", help="rotation augmentation in 10° steps")
+    p.add_argument("--zoom", type=int, default=0, help="zoom crop size in cells (§3.1.4); 0 off")
+    p.add_argument("--splits", default="train", help="comma-separated training splits")
+    p.add_argument("--init", default="", help="checkpoint to initialise from (incremental 32s->16s)")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--log-every", type=int, default=50)
+    return p.parse_args(argv)
+
+
+def seed_everything(seed):
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def make_net(args):
+    return nets.build(args.arch, width=args.width, fc_size=args.fc_size,
+                      fc6_kernel=args.fc6_kernel, orientation_heads=args.heads)
+
+
+def load_init(net, path):
+    """Copies every parameter whose name and shape match (32s -> 16s -> 8s initialisation)."""
+    state = torch.load(path, map_location="cpu")["model"]
+    own = net.state_dict()
+    copied = {k: v for k, v in state.items() if k in own and own[k].shape == v.shape}
+    own.update(copied)
+    net.load_state_dict(own)
+    return len(copied)
+
+
+def learning_rate(args, it):
+    if args.lr_policy == "fixed" or it < args.iters // 2:
+        return args.lr
+    return args.lr / 10.0
+
+
+def train(args):
+    seed_everything(args.seed)
+    os.makedirs(args.out, exist_ok=True)
+    shards = [s for split in args.splits.split(",") for s in data.open_split(args.data, split)]
+    dataset = data.DogDataset(shards, args.encoding, args.range_t, not args.no_discretize,
+                              crop=args.crop or None, rotate=args.rotate, zoom=args.zoom or None,
+                              seed=args.seed)
+    gen = torch.Generator().manual_seed(args.seed)
+    loader = DataLoader(dataset, batch_size=args.batch, shuffle=True, drop_last=True,
+                        num_workers=args.workers, generator=gen, persistent_workers=args.workers > 0)
+    net = make_net(args).to(args.device)
+    if args.init:
+        print(f"initialised {load_init(net, args.init)} tensors from {args.init}", flush=True)
+    if args.optimizer == "adam":
+        opt = torch.optim.Adam(net.parameters(), lr=args.lr)
+    else:
+        opt = torch.optim.SGD(net.parameters(), lr=args.lr, momentum=0.99, weight_decay=5e-4)
+    history, it, start = [], 0, time.time()
+    window = {"loss": 0.0, "seg": 0.0, "ori": 0.0, "tp": 0, "fp": 0, "fn": 0, "tn": 0, "n": 0}
+    net.train()
+    while it < args.iters:
+        for batch in loader:
+            if it >= args.iters:
+                break
+            for g in opt.param_groups:
+                g["lr"] = learning_rate(args, it)
+            x = batch["input"].to(args.device, non_blocking=True)
+            target = batch["target"].to(args.device, non_blocking=True)
+            out = net(x)
+            seg = losses.weighted_segmentation_loss(out["score"], target, args.weight)
+            loss = seg
+            ori = torch.zeros((), device=x.device)
+            if args.heads:
+                ori = losses.orientation_loss(out["sin"][:, 0], out["cos"][:, 0],
+                                              batch["heading"].to(args.device),
+                                              batch["dynamic"].to(args.device))
+                loss = loss + args.orientation_weight * ori
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            with torch.no_grad():
+                occ = batch["occupied"].to(args.device)
+                pred = out["score"].argmax(1) == 1
+                truth = target == 1
+                window["tp"] += int((pred & truth & occ).sum())
+                window["fp"] += int((pred & ~truth & occ).sum())
+                window["fn"] += int((~pred & truth & occ).sum())
+                window["tn"] += int((~pred & ~truth & occ).sum())
+            window["loss"] += float(loss)
+            window["seg"] += float(seg)
+            window["ori"] += float(ori)
+            window["n"] += 1
+            it += 1
+            if it % args.log_every == 0 or it == args.iters:
+                history.append(summarise(window, it, time.time() - start))
+                h = history[-1]
+                eta = (time.time() - start) / it * (args.iters - it)
+                print(f"iter {it}/{args.iters} loss {h['loss']:.4f} acc {h['accuracy']:.4f} "
+                      f"prec {h['precision']:.4f} rec {h['recall']:.4f} "
+                      f"lr {learning_rate(args, it - 1):.2e} eta {eta:.0f}s", flush=True)
+                window = {k: 0 if isinstance(v, int) else 0.0 for k, v in window.items()}
+    config = {k: v for k, v in vars(args).items()}
+    torch.save({"model": net.state_dict(), "config": config}, os.path.join(args.out, "checkpoint.pt"))
+    with open(os.path.join(args.out, "history.json"), "w", encoding="utf-8") as f:
+        json.dump({"config": config, "history": history}, f, indent=1)
+    plots.learning_curve(history, os.path.join(args.out, "learning_curve.png"),
+                         title=f"{args.arch} (encoding {args.encoding}, t={args.range_t})")
+    return net, history
+
+
+def summarise(w, it, elapsed):
+    n = max(w["n"], 1)
+    tp, fp, fn, tn = w["tp"], w["fp"], w["fn"], w["tn"]
+    total = max(tp + fp + fn + tn, 1)
+    return {"iter": it, "seconds": elapsed, "loss": w["loss"] / n, "seg_loss": w["seg"] / n,
+            "orientation_loss": w["ori"] / n, "accuracy": (tp + tn) / total,
+            "precision": tp / (tp + fp) if tp + fp else 0.0,
+            "recall": tp / (tp + fn) if tp + fn else 0.0}
+
+
+def main(argv=None):
+    train(parse_args(argv))
+
+
+if __name__ == "__main__":
+    main()
