@@ -113,8 +113,7 @@ absl::StatusOr<v1::InferenceResponse> DogClient::Segment(
   return response;
 }
 
-absl::StatusOr<v1::InferenceResponse> DogClient::Orient(
-    const v1::InferenceRequest& request) const {
+absl::StatusOr<v1::InferenceResponse> DogClient::Orient(const v1::InferenceRequest& request) const {
   grpc::ClientContext context;
   Prepare(&context);
   v1::InferenceResponse response;

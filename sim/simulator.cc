@@ -96,6 +96,7 @@ absl::StatusOr<std::unique_ptr<Simulator>> Simulator::Create(const SimulatorConf
   absl::StatusOr<World> world = MakeScenario(config.scenario, config.seed);
   if (!world.ok()) return world.status();
   // Scene warm-up: traffic fills the roads before the ego joins.
+  world->PrefillSpawners();
   const int steps = static_cast<int>(std::lround(config.scene_warmup_s / config.dt_s));
   for (int i = 0; i < steps; ++i) world->Step(config.dt_s);
   world->ClearAroundEgo(6.0);

@@ -6,8 +6,8 @@
 namespace dog::dogctl {
 
 void AddClientFlags(FlagParser& parser, ClientFlags* flags) {
-  parser.AddString("server", "ADDR",
-                   "gRPC target: host:port, ipv4:a:p,b:q or dns:///name:port", &flags->server);
+  parser.AddString("server", "ADDR", "gRPC target: host:port, ipv4:a:p,b:q or dns:///name:port",
+                   &flags->server);
   parser.AddInt("deadline-ms", "N", "Deadline of each unary call in milliseconds",
                 &flags->deadline_ms, 1, 3600 * 1000);
   parser.AddString("token", "TOKEN",

@@ -27,9 +27,9 @@ cv::Vec3f CellHsv(float occ, float free, float vx, float vy, const RenderOptions
   const float betp = std::clamp(PignisticOccupancy(occ, free), 0.0f, 1.0f);
   const float speed = std::hypot(vx, vy);
   if (betp >= options.occupancy_threshold && speed >= options.min_speed_mps) {
-    const float t = std::clamp((speed - options.min_speed_mps) /
-                                   (options.full_speed_mps - options.min_speed_mps),
-                               0.0f, 1.0f);
+    const float t = std::clamp(
+        (speed - options.min_speed_mps) / (options.full_speed_mps - options.min_speed_mps), 0.0f,
+        1.0f);
     return {HueDegrees(std::atan2(vy, vx)), 0.4f + 0.6f * t, 0.7f + 0.3f * t};
   }
   const float grey = std::round(255.0f * (1.0f - betp));
@@ -64,8 +64,8 @@ absl::Status CheckOptions(const RenderOptions& o) {
   return absl::OkStatus();
 }
 
-// Outlines the cells labelled dynamic: pixels of the scaled mask whose 3x3 neighbourhood leaves
-// the mask.
+// Outlines the cells labelled dynamic: the pixels just outside the scaled mask (3x3 dilation minus
+// the mask), so the cells themselves keep their colour coding.
 void DrawDynamicOutline(const std::vector<uint8_t>& labels, int rows, int cols, cv::Mat& image) {
   cv::Mat mask(rows, cols, CV_8U);
   for (int r = 0; r < rows; ++r) {
@@ -75,10 +75,9 @@ void DrawDynamicOutline(const std::vector<uint8_t>& labels, int rows, int cols, 
   }
   cv::Mat scaled;
   cv::resize(mask, scaled, image.size(), 0, 0, cv::INTER_NEAREST);
-  cv::Mat eroded;
-  cv::erode(scaled, eroded, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, 0);
-  cv::Mat edge = scaled - eroded;
-  image.setTo(cv::Scalar(255, 0, 255), edge);
+  cv::Mat dilated;
+  cv::dilate(scaled, dilated, cv::Mat(), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, 0);
+  image.setTo(cv::Scalar(255, 0, 255), dilated - scaled);
 }
 
 // Pixel position (fixed point, 4 fractional bits) of a world point.
@@ -114,8 +113,8 @@ void DrawLegend(cv::Mat& image) {
 
 cv::Vec3b MotionColour(double direction_rad, double strength) {
   const float t = static_cast<float>(std::clamp(strength, 0.0, 1.0));
-  cv::Mat hsv(1, 1, CV_32FC3, cv::Scalar(HueDegrees(direction_rad), 0.4f + 0.6f * t,
-                                         0.7f + 0.3f * t));
+  cv::Mat hsv(1, 1, CV_32FC3,
+              cv::Scalar(HueDegrees(direction_rad), 0.4f + 0.6f * t, 0.7f + 0.3f * t));
   return HsvToBgr8(hsv).at<cv::Vec3b>(0, 0);
 }
 
@@ -130,9 +129,9 @@ absl::StatusOr<cv::Mat> RenderDog(const Grid& grid, const RenderOptions& options
                                   const RenderOverlay& overlay) {
   if (absl::Status s = CheckOptions(options); !s.ok()) return s;
   if (!overlay.dynamic_cells.empty() && overlay.dynamic_cells.size() != grid.cell_count()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("overlay.dynamic_cells: expected ", grid.cell_count(), " bytes (rows*cols), got ",
-                     overlay.dynamic_cells.size()));
+    return absl::InvalidArgumentError(absl::StrCat("overlay.dynamic_cells: expected ",
+                                                   grid.cell_count(), " bytes (rows*cols), got ",
+                                                   overlay.dynamic_cells.size()));
   }
   const int rows = grid.rows(), cols = grid.cols();
   cv::Mat hsv(rows, cols, CV_32FC3);

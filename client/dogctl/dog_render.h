@@ -13,8 +13,9 @@
 //     saturation = 0.4 + 0.6 t, value = 0.7 + 0.3 t.
 //   * The image is cols*scale wide and rows*scale high; row 0 is the top (world +y up, +x right),
 //     each cell a scale x scale block.
-//   * Overlays: outlines of cells labelled dynamic in magenta (BGR 255, 0, 255), object polygons
-//     (world metres) as closed red (BGR 0, 0, 255) polylines.
+//   * Overlays: cells labelled dynamic are outlined in magenta (BGR 255, 0, 255) on the pixels just
+//     outside them (the cells keep their coding); object polygons (world metres) are drawn over it
+//     as closed red (BGR 0, 0, 255) anti-aliased polylines.
 //   * Legend: a colour wheel (hue by angle, saturation 1, value 1, angle measured with +x right
 //     and +y up as in the grid) in the top-right corner, when the image is at least 64 px in both
 //     directions.
@@ -33,10 +34,10 @@
 namespace dog::render {
 
 struct RenderOptions {
-  int scale = 2;                                            // pixels per cell, 1..32
-  float occupancy_threshold = kDefaultOccupancyThreshold;   // BetP(O) for "occupied"
-  float min_speed_mps = 0.5f;                               // slower cells stay grey
-  float full_speed_mps = 10.0f;                             // full saturation from here
+  int scale = 2;                                           // pixels per cell, 1..32
+  float occupancy_threshold = kDefaultOccupancyThreshold;  // BetP(O) for "occupied"
+  float min_speed_mps = 0.5f;                              // slower cells stay grey
+  float full_speed_mps = 10.0f;                            // full saturation from here
   bool legend = true;
 };
 

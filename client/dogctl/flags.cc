@@ -29,8 +29,8 @@ void FlagParser::AddInt(std::string name, std::string value_name, std::string he
   flag.default_text = absl::StrCat(*out);
 }
 
-void FlagParser::AddDouble(std::string name, std::string value_name, std::string help,
-                           double* out, double min_value, double max_value) {
+void FlagParser::AddDouble(std::string name, std::string value_name, std::string help, double* out,
+                           double min_value, double max_value) {
   Flag& flag = NewFlag(std::move(name), Kind::kDouble, std::move(help), out);
   flag.value_name = std::move(value_name);
   flag.min_double = min_value;
@@ -101,9 +101,8 @@ absl::Status FlagParser::Assign(Flag& flag, const std::string& value) {
             absl::StrCat(label, ": expected an integer, got '", value, "'"));
       }
       if (parsed < flag.min_int || parsed > flag.max_int) {
-        return absl::InvalidArgumentError(absl::StrCat(label, ": expected a value in [",
-                                                       flag.min_int, ", ", flag.max_int,
-                                                       "], got ", parsed));
+        return absl::InvalidArgumentError(absl::StrCat(
+            label, ": expected a value in [", flag.min_int, ", ", flag.max_int, "], got ", parsed));
       }
       *static_cast<int64_t*>(flag.out) = parsed;
       break;
@@ -187,8 +186,7 @@ absl::Status FlagParser::Parse(std::span<const std::string> args) {
   }
   for (std::size_t p = next_positional; p < positionals_.size(); ++p) {
     if (positionals_[p].required) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("missing argument ", positionals_[p].name));
+      return absl::InvalidArgumentError(absl::StrCat("missing argument ", positionals_[p].name));
     }
   }
   for (const Flag& flag : flags_) {

@@ -106,8 +106,8 @@ absl::StatusOr<ParsedFrame> ParseFrame(const RawFrame& raw) {
     if (record.type == io::RecordType::kGroundTruth) {
       v1::GroundTruth truth;
       if (!truth.ParseFromString(record.payload)) {
-        return absl::DataLossError(absl::StrCat("frame ", raw.frame_index,
-                                                ": ground-truth record does not parse"));
+        return absl::DataLossError(
+            absl::StrCat("frame ", raw.frame_index, ": ground-truth record does not parse"));
       }
       frame.truth = std::move(truth);
     } else if (record.type == io::RecordType::kResult) {
@@ -130,8 +130,8 @@ absl::StatusOr<ParsedFrame> ReadFrame(const std::string& path, uint64_t frame_in
     auto raw = source->Next();
     if (!raw.ok()) return raw.status();
     if (!raw->has_value()) {
-      return absl::OutOfRangeError(absl::StrCat("frame ", frame_index, " requested but ", path,
-                                                " has ", frames, " frames"));
+      return absl::OutOfRangeError(
+          absl::StrCat("frame ", frame_index, " requested but ", path, " has ", frames, " frames"));
     }
     ++frames;
     if ((*raw)->frame_index == frame_index) return ParseFrame(**raw);

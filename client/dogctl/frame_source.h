@@ -10,8 +10,8 @@
 
 #include "absl/status/statusor.h"
 #include "core/io/record_log.h"
-#include "dog/v1/ground_truth.pb.h"
 #include "dog/v1/grid.pb.h"
+#include "dog/v1/ground_truth.pb.h"
 #include "dog/v1/inference.pb.h"
 #include "dog/v1/recording.pb.h"
 

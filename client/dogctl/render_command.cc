@@ -22,8 +22,8 @@ int Fail(const absl::Status& status) {
 // Overlay from the frame's ground truth: dynamic cells and object footprints.
 absl::StatusOr<render::RenderOverlay> TruthOverlay(const ParsedFrame& frame) {
   if (!frame.truth.has_value()) {
-    return absl::NotFoundError(absl::StrCat("--labels truth: frame ", frame.frame_index,
-                                            " has no ground-truth record"));
+    return absl::NotFoundError(
+        absl::StrCat("--labels truth: frame ", frame.frame_index, " has no ground-truth record"));
   }
   const v1::GroundTruth& truth = *frame.truth;
   render::RenderOverlay overlay;
@@ -87,9 +87,9 @@ int RunRenderCommand(std::span<const std::string> args) {
     return 0;
   }
   if (full_speed <= min_speed) {
-    return ReportUsageError(parser, absl::InvalidArgumentError(absl::StrCat(
-                                        "--full-speed: must be above --min-speed (", min_speed,
-                                        "), got ", full_speed)));
+    return ReportUsageError(
+        parser, absl::InvalidArgumentError(absl::StrCat("--full-speed: must be above --min-speed (",
+                                                        min_speed, "), got ", full_speed)));
   }
 
   auto frame = ReadFrame(input, static_cast<uint64_t>(frame_index));

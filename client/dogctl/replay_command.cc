@@ -48,11 +48,10 @@ int RunReplayCommand(std::span<const std::string> args) {
                    "realtime: pace frames by their timestamp_us; max: as fast as answers come",
                    &rate);
   parser.AddString("out", "FILE.dogrec",
-                   "Write the frames with their results (kResult records) to this recording",
-                   &out);
+                   "Write the frames with their results (kResult records) to this recording", &out);
   parser.AddBool("stream", "Send all frames over one bidirectional Stream call", &stream);
-  parser.AddInt("max-in-flight", "N", "--stream: frames sent but not yet answered",
-                &max_in_flight, 1, 4096);
+  parser.AddInt("max-in-flight", "N", "--stream: frames sent but not yet answered", &max_in_flight,
+                1, 4096);
   parser.AddString("model", "NAME", "Model to run (default: the server's default for the task)",
                    &model);
   AddClientFlags(parser, &client_flags);

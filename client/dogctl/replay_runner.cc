@@ -72,8 +72,8 @@ struct StreamShared {
   absl::Status writer_status;   // input error that ended the writer
 };
 
-void WriteFrames(client::StreamSession& session, FrameSource& source, const ReplaySettings& settings,
-                 StreamShared& shared) {
+void WriteFrames(client::StreamSession& session, FrameSource& source,
+                 const ReplaySettings& settings, StreamShared& shared) {
   Pacer pacer(settings.realtime);
   absl::Status status;
   while (true) {
@@ -127,9 +127,9 @@ absl::Status ReplayStream(const client::DogClient& client, FrameSource& source,
     {
       std::lock_guard lock(shared.mu);
       if (shared.pending.empty()) {
-        loop_status = absl::InternalError(
-            absl::StrCat("stream: response for sequence ", response->sequence(),
-                         " arrived before its request was sent"));
+        loop_status =
+            absl::InternalError(absl::StrCat("stream: response for sequence ", response->sequence(),
+                                             " arrived before its request was sent"));
         break;
       }
       pending = std::move(shared.pending.front());
@@ -148,8 +148,7 @@ absl::Status ReplayStream(const client::DogClient& client, FrameSource& source,
                                     response->status().message());
     report.Add(frame_status, latency);
     const bool ok = frame_status.ok();
-    if (absl::Status s = sink.Write(pending.frame, ok ? &response->response() : nullptr);
-        !s.ok()) {
+    if (absl::Status s = sink.Write(pending.frame, ok ? &response->response() : nullptr); !s.ok()) {
       loop_status = s;
       break;
     }

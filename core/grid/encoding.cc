@@ -10,9 +10,13 @@
 namespace dog {
 namespace {
 
-// fmin/fmax (not std::clamp): a NaN input goes to the lower bound instead of propagating, the
-// same as CUDA's fminf/fmaxf, so every implementation agrees on degenerate input too.
-float Clamp(float x, float lo, float hi) { return std::fmin(std::fmax(x, lo), hi); }
+// fmax-then-fmin semantics, written as compare-selects (one maxps + minps; std::fmin/fmax do not
+// vectorise): a NaN input goes to the lower bound instead of propagating, like CUDA's
+// fminf(fmaxf(x, lo), hi), so every implementation agrees on degenerate input too.
+float Clamp(float x, float lo, float hi) {
+  const float above = x > lo ? x : lo;
+  return above < hi ? above : hi;
+}
 
 // k / 255 with k = round-half-even(x * 255), x in [0, 1]. Adding and removing 2^23 rounds in the
 // default rounding mode exactly as nearbyint/rintf would for 0 <= x * 255 <= 255 (and, unlike
@@ -24,7 +28,7 @@ float Quantize8(float x) { return ((x * 255.0f + 0x1p23f) - 0x1p23f) / 255.0f; }
 template <int kCombination, bool kDiscretize>
 [[gnu::always_inline]] inline void EncodeCellImpl(float occ, float free_mass, float vx, float vy,
                                                   float var_vx, float var_vy, float cov, float t,
-                                                  float out[kEncodedChannels]) {
+                                                  float& out_b, float& out_g, float& out_r) {
   float b;
   float g;
   float r;
@@ -57,38 +61,40 @@ template <int kCombination, bool kDiscretize>
     g = Quantize8(g);
     r = Quantize8(r);
   }
-  out[0] = b;
-  out[1] = g;
-  out[2] = r;
+  out_b = b;
+  out_g = g;
+  out_r = r;
+}
+
+// The plane loop, with __restrict parameters: the output never aliases the grid's planes
+// (distinct allocations), which lets the compiler vectorise without 21 runtime alias checks.
+template <int kCombination, bool kDiscretize>
+void EncodeLoop(std::size_t n, float t, const float* __restrict occ,
+                const float* __restrict free_mass, const float* __restrict vx,
+                const float* __restrict vy, const float* __restrict var_x,
+                const float* __restrict var_y, const float* __restrict cov, float* __restrict b,
+                float* __restrict g, float* __restrict r) {
+  for (std::size_t i = 0; i < n; ++i) {
+    EncodeCellImpl<kCombination, kDiscretize>(occ[i], free_mass[i], vx[i], vy[i], var_x[i],
+                                              var_y[i], cov[i], t, b[i], g[i], r[i]);
+  }
 }
 
 template <int kCombination, bool kDiscretize>
 void EncodePlanes(const Grid& grid, float t, std::span<float> out) {
   const std::size_t n = grid.cell_count();
-  const float* occ = grid.plane(Channel::kOccMass).data();
-  const float* free_mass = grid.plane(Channel::kFreeMass).data();
-  const float* vx = grid.plane(Channel::kVelX).data();
-  const float* vy = grid.plane(Channel::kVelY).data();
-  const float* var_x = grid.plane(Channel::kVarVx).data();
-  const float* var_y = grid.plane(Channel::kVarVy).data();
-  const float* cov = grid.plane(Channel::kCovVxy).data();
-  float* b = out.data();
-  float* g = b + n;
-  float* r = g + n;
-  for (std::size_t i = 0; i < n; ++i) {
-    float cell[kEncodedChannels];
-    EncodeCellImpl<kCombination, kDiscretize>(occ[i], free_mass[i], vx[i], vy[i], var_x[i],
-                                              var_y[i], cov[i], t, cell);
-    b[i] = cell[0];
-    g[i] = cell[1];
-    r[i] = cell[2];
-  }
+  EncodeLoop<kCombination, kDiscretize>(
+      n, t, grid.plane(Channel::kOccMass).data(), grid.plane(Channel::kFreeMass).data(),
+      grid.plane(Channel::kVelX).data(), grid.plane(Channel::kVelY).data(),
+      grid.plane(Channel::kVarVx).data(), grid.plane(Channel::kVarVy).data(),
+      grid.plane(Channel::kCovVxy).data(), out.data(), out.data() + n, out.data() + 2 * n);
 }
 
 template <int kCombination, bool kDiscretize>
 void EncodeOneCell(float occ, float free_mass, float vx, float vy, float var_vx, float var_vy,
                    float cov, float t, float out[kEncodedChannels]) {
-  EncodeCellImpl<kCombination, kDiscretize>(occ, free_mass, vx, vy, var_vx, var_vy, cov, t, out);
+  EncodeCellImpl<kCombination, kDiscretize>(occ, free_mass, vx, vy, var_vx, var_vy, cov, t, out[0],
+                                            out[1], out[2]);
 }
 
 // Dispatch tables indexed [combination - 1][discretize_8bit] (constant, not mutable state).

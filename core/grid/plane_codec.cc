@@ -82,10 +82,6 @@ void DecodeUint8(const unsigned char* __restrict src, std::size_t n, float scale
   for (std::size_t i = 0; i < n; ++i) out[i] = offset + scale * static_cast<float>(src[i]);
 }
 
-// Round half to even for 0 <= x <= 2^22 in the default rounding mode: adding and removing 2^23
-// leaves no fraction bits. (std::nearbyint is a library call without SSE4.1.)
-inline float RoundHalfEvenSmall(float x) { return (x + 0x1p23f) - 0x1p23f; }
-
 void EncodeFloat16(const float* __restrict values, std::size_t n, unsigned char* __restrict dst) {
   for (std::size_t i = 0; i < n; ++i) {
     const uint16_t h = FloatToHalfImpl(values[i]);
@@ -97,9 +93,13 @@ void EncodeFloat16(const float* __restrict values, std::size_t n, unsigned char*
 void EncodeUint8(const float* __restrict values, std::size_t n, float scale, float offset,
                  unsigned char* __restrict dst) {
   for (std::size_t i = 0; i < n; ++i) {
-    // fmax/fmin send NaN to 0; the clamp keeps the rounding trick in its range.
-    const float q = std::fmin(std::fmax((values[i] - offset) / scale, 0.0f), 255.0f);
-    dst[i] = static_cast<unsigned char>(static_cast<int>(RoundHalfEvenSmall(q)));
+    // Clamp to [0, 255] as compare-selects (vectorisable, unlike std::fmin/fmax); NaN -> 0.
+    // The clamp also keeps the rounding trick below in its range.
+    const float x = (values[i] - offset) / scale;
+    const float above = x > 0.0f ? x : 0.0f;
+    const float q = above < 255.0f ? above : 255.0f;
+    // q + 2^23 has no fraction bits left: its low mantissa byte is round-half-even(q).
+    dst[i] = static_cast<unsigned char>(FloatBits(q + 0x1p23f) & 0xffu);
   }
 }
 

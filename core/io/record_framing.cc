@@ -12,7 +12,7 @@ namespace dog::io::internal {
 namespace {
 
 // Payloads are read (and the string grown) in chunks of at most this many bytes.
-constexpr std::size_t kPayloadChunkBytes = 8u << 20;
+constexpr std::size_t kPayloadChunkBytes = 1u << 20;
 
 uint32_t LoadLe32(const unsigned char* p) {
   return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) |

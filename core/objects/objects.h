@@ -14,9 +14,10 @@
 
 namespace dog {
 
-// Largest accepted eps_cells: bounds the neighbourhood (~pi * eps^2 offsets per cell) so that a
-// request cannot make clustering arbitrarily expensive (DESIGN §7).
-inline constexpr float kMaxClusterEpsCells = 10.0f;
+// Largest accepted eps_cells: bounds the neighbourhood (~pi * eps^2 offsets per cell, 81 at the
+// limit) so that a request cannot make clustering arbitrarily expensive (DESIGN §7): DBSCAN is
+// O(dynamic cells * offsets), about 0.1 s for a 600 x 600 grid of only dynamic cells at the limit.
+inline constexpr float kMaxClusterEpsCells = 5.0f;
 
 struct ClusterParams {
   float eps_cells = 2.0f;  // neighbourhood radius (Euclidean, in cells), (0, kMaxClusterEpsCells]

@@ -22,10 +22,10 @@ World MakeArterial(uint64_t seed) {
   for (int i = 0; i < 3; ++i) {
     const int east = AddPath(w, LinePoints(Vec2(kX0, -lanes[i]), Vec2(kX1, -lanes[i]), 4.0));
     AddStop(w, east, Vec2(kCross - 12.0, -lanes[i]), 0);
-    AddSpawner(w, east, AgentClass::kCar, 0.12 + 0.05 * i, 12.0 + i, 18.0 + i, 0.12);
+    AddSpawner(w, east, AgentClass::kCar, 0.25 + 0.05 * i, 12.0 + i, 18.0 + i, 0.12);
     const int west = AddPath(w, LinePoints(Vec2(kX1, lanes[i]), Vec2(kX0, lanes[i]), 4.0));
     AddStop(w, west, Vec2(kCross + 12.0, lanes[i]), 0);
-    AddSpawner(w, west, AgentClass::kCar, 0.12 + 0.05 * i, 12.0 + i, 18.0 + i, 0.12);
+    AddSpawner(w, west, AgentClass::kCar, 0.25 + 0.05 * i, 12.0 + i, 18.0 + i, 0.12);
     if (i == ego_lane) ego_path = east;
   }
   // Cross street: two lanes each way.

@@ -49,7 +49,7 @@ World MakeIntersection(uint64_t seed) {
     for (double y : {kInner, kOuter}) {
       const int p = AddPath(w, Rot(LinePoints(Vec2(-kFar, -y), Vec2(kFar, -y), 2.0), k));
       AddStop(w, p, Rot(Vec2(-kStop, -y), k), straight_light);
-      AddSpawner(w, p, AgentClass::kCar, 0.07, 10.0, 14.0, 0.08);
+      AddSpawner(w, p, AgentClass::kCar, 0.12, 10.0, 14.0, 0.08);
       if (k == ego_approach && ego_move == 1 && y == kInner) ego_path = p;
     }
     // Left turn from the inner lane: arc about (-kStop, kStop) ... ends heading north on the

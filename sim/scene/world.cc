@@ -201,6 +201,24 @@ void World::Spawn() {
   }
 }
 
+void World::PrefillSpawners() {
+  for (const Spawner& sp : spawners) {
+    const Path& p = paths[sp.path];
+    const double v_mean = 0.5 * (sp.speed_min_mps + sp.speed_max_mps);
+    const double spacing = std::max(v_mean / std::max(sp.rate_per_s, 1e-6), 8.0);
+    for (double s = rng_.Exponential(1.0 / spacing); s < p.length() - 1.0;
+         s += std::max(rng_.Exponential(1.0 / spacing), 8.0)) {
+      AgentClass cls = sp.cls;
+      if (cls == AgentClass::kCar && rng_.Bernoulli(sp.truck_fraction)) cls = AgentClass::kTruck;
+      Agent a = MakeAgent(cls, sp.path, rng_.Uniform(sp.speed_min_mps, sp.speed_max_mps));
+      if (cls == AgentClass::kPedestrian) a.driver.min_gap_m = 0.6;
+      a.s = s;
+      a.speed_mps = a.driver.desired_speed_mps;
+      AddAgent(std::move(a));
+    }
+  }
+}
+
 void World::ClearAroundEgo(double clearance_m) {
   agents.erase(std::remove_if(agents.begin(), agents.end(),
                               [&](const Agent& a) {

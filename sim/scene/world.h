@@ -129,6 +129,11 @@ class World {
   // Body dimensions and driver parameters typical of a class (randomised with the world rng).
   Agent MakeAgent(AgentClass cls, int path, double desired_speed_mps);
 
+  // Places agents along every spawner's path as if it had been running for a long time
+  // (exponential spacing with mean speed / rate), so slow traffic such as pedestrians is present
+  // everywhere from the start.
+  void PrefillSpawners();
+
   // Advances every agent and the ego by dt seconds: IDM car following (leaders found
   // geometrically in a corridor ahead), stops at red lights and unsignalised stops, spawning and
   // removal at path ends.

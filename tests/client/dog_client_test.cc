@@ -136,7 +136,8 @@ TEST(DogClientTest, StreamDeadlineAndCancel) {
   TestServer server;
   auto client = DogClient::Connect(server.address());
   ASSERT_TRUE(client.ok());
-  auto timed = client->OpenStream(std::chrono::system_clock::now() + std::chrono::milliseconds(100));
+  auto timed =
+      client->OpenStream(std::chrono::system_clock::now() + std::chrono::milliseconds(100));
   ASSERT_TRUE(timed.ok());
   EXPECT_FALSE((*timed)->Read().has_value());  // the server waits for requests; deadline hits
   EXPECT_EQ((*timed)->Finish().code(), absl::StatusCode::kDeadlineExceeded);
@@ -153,10 +154,11 @@ TEST(DogClientTest, StreamDeadlineAndCancel) {
 
 TEST(DogClientTest, ConnectValidatesOptions) {
   EXPECT_EQ(DogClient::Connect("").status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(DogClient::Connect("localhost:1", ClientOptions{.deadline = std::chrono::milliseconds(0)})
-                .status()
-                .code(),
-            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(
+      DogClient::Connect("localhost:1", ClientOptions{.deadline = std::chrono::milliseconds(0)})
+          .status()
+          .code(),
+      absl::StatusCode::kInvalidArgument);
   ClientOptions cert_without_ca;
   cert_without_ca.client_cert_path = "c.pem";
   cert_without_ca.client_key_path = "k.pem";
@@ -171,8 +173,8 @@ TEST(DogClientTest, ConnectValidatesOptions) {
 
 TEST(DogClientTest, UnreachableServerIsUnavailable) {
   // Port 1 on loopback: nothing listens there.
-  auto client = DogClient::Connect("127.0.0.1:1",
-                                   ClientOptions{.deadline = std::chrono::milliseconds(2000)});
+  auto client =
+      DogClient::Connect("127.0.0.1:1", ClientOptions{.deadline = std::chrono::milliseconds(2000)});
   ASSERT_TRUE(client.ok());
   EXPECT_EQ(client->Baseline(Frame(1)).status().code(), absl::StatusCode::kUnavailable);
 }

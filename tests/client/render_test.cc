@@ -1,5 +1,3 @@
-#include "client/dogctl/dog_render.h"
-
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -7,6 +5,7 @@
 #include <numbers>
 #include <string>
 
+#include "client/dogctl/dog_render.h"
 #include "gtest/gtest.h"
 #include "opencv2/imgcodecs.hpp"
 
@@ -20,20 +19,33 @@ cv::Vec3b ExpectedHsv(double h, double s, double v) {
   const double x = c * (1 - std::abs(std::fmod(hp, 2.0) - 1));
   std::array<double, 3> rgb{};
   switch (static_cast<int>(hp)) {
-    case 0: rgb = {c, x, 0}; break;
-    case 1: rgb = {x, c, 0}; break;
-    case 2: rgb = {0, c, x}; break;
-    case 3: rgb = {0, x, c}; break;
-    case 4: rgb = {x, 0, c}; break;
-    default: rgb = {c, 0, x}; break;
+    case 0:
+      rgb = {c, x, 0};
+      break;
+    case 1:
+      rgb = {x, c, 0};
+      break;
+    case 2:
+      rgb = {0, c, x};
+      break;
+    case 3:
+      rgb = {0, x, c};
+      break;
+    case 4:
+      rgb = {x, 0, c};
+      break;
+    default:
+      rgb = {c, 0, x};
+      break;
   }
   const double m = v - c;
   auto byte = [](double f) { return static_cast<uint8_t>(std::lround(f * 255.0)); };
   return {byte(rgb[2] + m), byte(rgb[1] + m), byte(rgb[0] + m)};
 }
 
-cv::Vec3b Grey(int g) { return {static_cast<uint8_t>(g), static_cast<uint8_t>(g),
-                                static_cast<uint8_t>(g)}; }
+cv::Vec3b Grey(int g) {
+  return {static_cast<uint8_t>(g), static_cast<uint8_t>(g), static_cast<uint8_t>(g)};
+}
 
 void ExpectNear(const cv::Vec3b& got, const cv::Vec3b& want, const std::string& what) {
   for (int ch = 0; ch < 3; ++ch) {
@@ -115,10 +127,9 @@ TEST(RenderTest, PngRoundTrip) {
   const Grid grid = MakeGrid(cases, 2, 5);
   auto image = RenderDog(grid, RenderOptions{.scale = 4});
   ASSERT_TRUE(image.ok());
-  const std::string path =
-      (std::filesystem::temp_directory_path() / ("dog_render_test_" +
-                                                 std::to_string(::getpid()) + ".png"))
-          .string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("dog_render_test_" + std::to_string(::getpid()) + ".png"))
+                               .string();
   ASSERT_TRUE(WritePng(*image, path).ok());
   const cv::Mat back = cv::imread(path, cv::IMREAD_COLOR);
   std::filesystem::remove(path);
@@ -159,9 +170,13 @@ TEST(RenderTest, OverlayOutlinesDynamicCellsAndDrawsPolygons) {
   auto image = RenderDog(*grid, RenderOptions{.scale = 4, .legend = false}, overlay);
   ASSERT_TRUE(image.ok());
   const cv::Vec3b magenta(255, 0, 255);
-  EXPECT_EQ(image->at<cv::Vec3b>(8, 8), magenta) << "outline at the block's corner";
-  EXPECT_EQ(image->at<cv::Vec3b>(8, 14), magenta) << "outline along the top edge";
+  // Cells 2..4 cover pixels 8..19; the outline runs on pixels 7 and 20.
+  EXPECT_EQ(image->at<cv::Vec3b>(7, 7), magenta) << "outline at the block's corner";
+  EXPECT_EQ(image->at<cv::Vec3b>(7, 14), magenta) << "outline along the top edge";
+  EXPECT_EQ(image->at<cv::Vec3b>(14, 20), magenta) << "outline along the right edge";
+  ExpectNear(image->at<cv::Vec3b>(8, 8), Grey(128), "the region's own pixels stay coded");
   ExpectNear(image->at<cv::Vec3b>(14, 14), Grey(128), "inside the region stays coded");
+  ExpectNear(image->at<cv::Vec3b>(6, 6), Grey(128), "outline is one pixel wide");
   // The polygon's top edge runs along pixel row 28 from x 28 to 36.
   const cv::Vec3b edge = image->at<cv::Vec3b>(28, 32);
   EXPECT_GT(edge[2], 200) << "red polyline";

@@ -47,8 +47,7 @@ std::string WriteInput(const std::string& name, int frames) {
     if (k % 2 == 0) {
       v1::GroundTruth truth;
       truth.set_frame_index(k);
-      EXPECT_TRUE(
-          writer->Append(io::RecordType::kGroundTruth, truth.SerializeAsString()).ok());
+      EXPECT_TRUE(writer->Append(io::RecordType::kGroundTruth, truth.SerializeAsString()).ok());
     }
   }
   EXPECT_TRUE(writer->Close().ok());

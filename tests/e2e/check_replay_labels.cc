@@ -36,7 +36,8 @@ class Checker {
   int failures_ = 0;
 };
 
-uint64_t Checker::CheckFrame(const dog::dogctl::RawFrame& input, const dog::dogctl::RawFrame& output) {
+uint64_t Checker::CheckFrame(const dog::dogctl::RawFrame& input,
+                             const dog::dogctl::RawFrame& output) {
   const std::string where = absl::StrCat("frame ", input.frame_index, ": ");
   if (input.grid_payload != output.grid_payload) {
     Fail(where + "grid record in the results differs from the input");
@@ -115,8 +116,9 @@ uint64_t Checker::CheckFrame(const dog::dogctl::RawFrame& input, const dog::dogc
 
 int main(int argc, char** argv) {
   if (argc != 3 && argc != 5) {
-    std::fprintf(stderr, "usage: check_replay_labels INPUT.dogrec RESULTS.dogrec "
-                         "[--expect-frames N]\n");
+    std::fprintf(stderr,
+                 "usage: check_replay_labels INPUT.dogrec RESULTS.dogrec "
+                 "[--expect-frames N]\n");
     return 2;
   }
   int64_t expect_frames = -1;
@@ -157,7 +159,8 @@ int main(int argc, char** argv) {
     checker.Fail(absl::StrCat("expected ", expect_frames, " frames, found ", frames));
   }
   if (frames == 0) checker.Fail("no frames");
-  if (dynamic == 0) checker.Fail("no dynamic cell in any frame: the comparison would prove nothing");
+  if (dynamic == 0)
+    checker.Fail("no dynamic cell in any frame: the comparison would prove nothing");
   if (checker.failures() > 0) {
     std::fprintf(stderr, "check_replay_labels: %d failures over %llu frames\n", checker.failures(),
                  static_cast<unsigned long long>(frames));

@@ -34,12 +34,16 @@ def main():
                      "--rows", str(ROWS), "--cols", str(COLS), "--seed", "3"])
 
         with dog_e2e.DogServe(a.dogserve) as server:
-            cmd = [a.dogctl, "replay", recording, "--task", "baseline", "--server",
-                   server.address, "--out", results, "--deadline-ms", "10000"]
-            if a.mode == "stream":
-                cmd.append("--stream")
-            proc = dog_e2e.run(cmd, timeout_s=120)
+            mode = ["--stream"] if a.mode == "stream" else []
+
+            def replay(path, server_address, *flags):
+                return [a.dogctl, "replay", path, "--task", "baseline", "--server",
+                        server_address] + list(flags) + mode
+
+            proc = dog_e2e.run(replay(recording, server.address, "--out", results,
+                                      "--deadline-ms", "10000"), timeout_s=120)
             out = proc.stdout
+            print(out, end="")
             assert f"frames:   {FRAMES} of {FRAMES} ({FRAMES} ok, 0 errors)" in out, out
             assert re.search(r"latency:  p50 [\d.]+ ms  p90 [\d.]+ ms  p99 [\d.]+ ms  max [\d.]+ ms",
                              out), out
@@ -55,23 +59,20 @@ def main():
             dog_e2e.run([a.make_recording, "--out", short, "--frames", "5", "--rows", "32",
                          "--cols", "32", "--seed", "4"])
             start = time.monotonic()
-            paced = cmd[:2] + [short] + cmd[3:cmd.index("--out")] + ["--rate", "realtime"]
-            if a.mode == "stream":
-                paced.append("--stream")
-            proc = dog_e2e.run(paced, timeout_s=60)
+            proc = dog_e2e.run(replay(short, server.address, "--rate", "realtime"), timeout_s=60)
             took = time.monotonic() - start
             assert took >= 0.4, f"realtime replay of 5 frames took only {took:.3f} s"
             assert "frames:   5 of 5 (5 ok, 0 errors)" in proc.stdout, proc.stdout
 
             # Unreachable frames are counted by code, and the exit status says so.
-            bad = dog_e2e.run(cmd[:cmd.index("--server") + 1] + ["127.0.0.1:1", "--deadline-ms",
-                                                                  "500"],
+            bad = dog_e2e.run(replay(recording, "127.0.0.1:1", "--deadline-ms", "500"),
                               timeout_s=60, check=False)
             assert bad.returncode == 1, (bad.returncode, bad.stdout, bad.stderr)
             if a.mode == "unary":
                 assert f"UNAVAILABLE {FRAMES}" in bad.stdout, bad.stdout
 
-        dog_e2e.run([a.checker, recording, results, "--expect-frames", str(FRAMES)])
+        print(dog_e2e.run([a.checker, recording, results, "--expect-frames", str(FRAMES)]).stdout,
+              end="")
 
         # The results file renders with the result overlay.
         png = os.path.join(tmp, "result.png")

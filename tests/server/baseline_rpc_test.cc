@@ -64,12 +64,12 @@ TEST_F(BaselineRpcTest, CustomThresholdsAreAppliedAndEchoed) {
   const Grid grid = dog::testing::MakeDemoGrid(96, 96, 11);
   v1::InferenceRequest request = RequestFor(grid);
   request.mutable_baseline()->set_occupancy_threshold(0.9f);
-  request.mutable_baseline()->set_mahalanobis_threshold(8.0f);
+  request.mutable_baseline()->set_mahalanobis_threshold(0.1f);  // static cells move now
   const absl::StatusOr<v1::InferenceResponse> r = client().Baseline(request);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_FLOAT_EQ(r->occupancy_threshold(), 0.9f);
-  EXPECT_FLOAT_EQ(r->mahalanobis_threshold(), 8.0f);
-  const std::vector<uint8_t> custom = CoreLabels(grid, {0.9f, 8.0f});
+  EXPECT_FLOAT_EQ(r->mahalanobis_threshold(), 0.1f);
+  const std::vector<uint8_t> custom = CoreLabels(grid, {0.9f, 0.1f});
   EXPECT_EQ(r->labels(), wire::LabelsToBytes(custom));
   EXPECT_NE(custom, CoreLabels(grid, BaselineParams{}));  // the thresholds changed the answer
 
@@ -147,11 +147,21 @@ TEST_F(BaselineRpcTest, ClusteringParametersAreApplied) {
   builder.Free().AddMovingBox(5, 5, 3, 3, 4.0f, 4.0f).AddMovingBox(30, 30, 6, 6, -4.0f, 0.0f);
   const Grid grid = builder.Build();
   v1::InferenceRequest request = RequestFor(grid);
-  request.mutable_clustering()->set_min_pts(20);  // the 3 x 3 box has no core cell
+  // Radius 2 holds at most 13 cells: the 3 x 3 box (at most 9) has no core cell for min_pts 10,
+  // the 6 x 6 box has.
+  request.mutable_clustering()->set_min_pts(10);
   const absl::StatusOr<v1::InferenceResponse> r = client().Baseline(request);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->objects_size(), 1);
-  EXPECT_EQ(r->objects(0).cell_count(), 36u);
+  const std::vector<uint8_t> labels = CoreLabels(grid, BaselineParams{});
+  const absl::StatusOr<std::vector<uint32_t>> ids =
+      ClusterDynamicCells(grid.geometry(), labels, ClusterParams{2.0f, 10});
+  ASSERT_TRUE(ids.ok());
+  const std::vector<DynamicObject> expected = ExtractObjects(grid, *ids);
+  ASSERT_EQ(expected.size(), 1u);
+  EXPECT_EQ(r->objects(0).cell_count(), expected[0].cells.size());
+  EXPECT_DOUBLE_EQ(r->objects(0).centroid().x_m(), expected[0].centroid.x);
+  EXPECT_LT(r->objects(0).centroid().y_m(), grid.geometry().CellCenterY(29));  // the big box
   // Labels are the per-cell decision, unaffected by clustering.
   EXPECT_EQ(std::count(r->labels().begin(), r->labels().end(), char{2}), 9 + 36);
 }

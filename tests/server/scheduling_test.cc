@@ -58,7 +58,7 @@ TEST_F(SchedulingTest, DeadlinePassedInQueueIsDroppedWithoutCompute) {
   StartServer(config);
   // A long frame occupies the only worker ...
   const v1::InferenceRequest heavy =
-      RequestFor(dog::testing::MakeDemoGrid(2000, 2000, 3), PlaneDtype::kUint8);
+      RequestFor(dog::testing::MakeDemoGrid(1200, 1200, 3), PlaneDtype::kUint8);
   std::atomic<bool> heavy_ok{false};
   std::thread blocker([&] { heavy_ok = client().Baseline(heavy).ok(); });
   // ... until it is being computed (queue empty, one in flight).

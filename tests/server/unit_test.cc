@@ -1,5 +1,8 @@
 // Unit tests of the server's small parts: status mapping, worker pool, registry resolution.
 #include <atomic>
+#include <fstream>
+#include <iterator>
+#include <string>
 #include <chrono>
 #include <future>
 #include <memory>
@@ -9,6 +12,9 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/baseline_servable.h"
+#include "server/inference_handler.h"
+#include "server/metrics.h"
+#include "server/registry_setup.h"
 #include "server/model_registry.h"
 #include "server/status_map.h"
 #include "server/worker_pool.h"
@@ -90,6 +96,39 @@ TEST(ModelRegistryTest, NumericVersionsCompareAsNumbers) {
   EXPECT_TRUE(VersionNewer("10", "9"));
   EXPECT_FALSE(VersionNewer("9", "10"));
   EXPECT_TRUE(VersionNewer("b", "a"));
+}
+
+// The fuzz target's valid seeds must reach the full success path (else the fuzzer would only
+// explore error paths); its malformed seeds must be rejected.
+TEST(InferenceHandlerTest, FuzzSeedCorpusReachesSuccessAndErrorPaths) {
+  auto registry = BuildModelRegistry(ServerConfig{});
+  ASSERT_TRUE(registry.ok());
+  ServerMetrics metrics;
+  const InferenceHandler handler(**registry, metrics);
+  const std::string dir = "tests/fuzz/server_request/corpus/";
+  for (const auto& [name, expect_ok] : std::vector<std::pair<std::string, bool>>{
+           {"baseline_f32_6x8", true},
+           {"baseline_f16_6x8", true},
+           {"baseline_u8_6x8", true},
+           {"thresholds_and_clustering", true},
+           {"missing_plane", false},
+           {"threshold_nan", false},
+           {"huge_header_tiny_planes", false},
+           {"unknown_dtype", false}}) {
+    std::ifstream in(dir + name, std::ios::binary);
+    ASSERT_TRUE(in) << name;
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    v1::InferenceRequest request;
+    ASSERT_TRUE(request.ParseFromString(bytes)) << name;
+    v1::InferenceResponse response;
+    const auto now = std::chrono::steady_clock::now();
+    const FrameOutcome outcome =
+        handler.Handle(v1::TASK_BASELINE, "Baseline", request, now, now, &response);
+    EXPECT_EQ(outcome.status.ok(), expect_ok) << name << ": " << outcome.status;
+    if (name == "baseline_f32_6x8") {
+      EXPECT_EQ(response.objects_size(), 1);  // the seed's 3 x 4 moving box
+    }
+  }
 }
 
 }  // namespace

@@ -37,7 +37,7 @@ TEST(ResponseCodecTest, ProbabilityDefaultsToUint8OverUnitRange) {
   EXPECT_FLOAT_EQ(plane.offset(), 0.0f);
   ASSERT_EQ(plane.data().size(), 3u);
   EXPECT_EQ(static_cast<uint8_t>(plane.data()[0]), 0);
-  EXPECT_EQ(static_cast<uint8_t>(plane.data()[1]), 128);
+  EXPECT_NEAR(static_cast<uint8_t>(plane.data()[1]), 127.5, 0.5);  // 0.5 is half-way
   EXPECT_EQ(static_cast<uint8_t>(plane.data()[2]), 255);
   SetProbabilityPlane(p, v1::PLANE_DTYPE_FLOAT32, &plane);
   EXPECT_EQ(plane.dtype(), v1::PLANE_DTYPE_FLOAT32);

@@ -13,6 +13,7 @@ using tag = dnnl::memory::format_tag;
 using dt = dnnl::memory::data_type;
 
 constexpr std::size_t kAlign = 64;
+constexpr int kNarrowChannels = 16;
 
 std::size_t AlignUp(std::size_t v) { return (v + kAlign - 1) / kAlign * kAlign; }
 
@@ -117,7 +118,8 @@ class DnnlPlan::Builder {
 
  private:
   memory::dims Dims(const Shape& s) const { return {batch_, s.c, s.h, s.w}; }
-  memory::desc Any(const Shape& s) const { return memory::desc(Dims(s), dt_, tag::any); }
+  memory::desc Any(const Shape& s, dt type) const { return memory::desc(Dims(s), type, tag::any); }
+  dt DataTypeOf(int v) const { return plan_.buffers_[value_buffer_[v]].data_type(); }
 
   int NewBuffer(const memory::desc& md) {
     plan_.buffers_.push_back(md);
@@ -162,8 +164,10 @@ class DnnlPlan::Builder {
     plan_.steps_.push_back(std::move(step));
   }
 
+  // A fresh attribute (dnnl::primitive_attr copies share one underlying object).
   dnnl::primitive_attr ActivationAttr(Activation a) const {
-    dnnl::primitive_attr attr = attr_;
+    dnnl::primitive_attr attr;
+    attr.set_scratchpad_mode(dnnl::scratchpad_mode::user);
     if (a != Activation::kNone) {
       dnnl::post_ops ops;
       ops.append_eltwise(1.0f, EltwiseAlgorithm(a), 0.0f, 0.0f);
@@ -203,7 +207,12 @@ class DnnlPlan::Builder {
   absl::Status AddConv(int index, const Node& n) {
     const bool transpose = n.op == OpType::kConvTranspose;
     const Shape in = g_.shape(n.inputs[0]), out = g_.shape(n.output);
-    memory::desc w_any(WeightDims(n), dt_, tag::any);
+    // bf16 networks keep the narrow tail (score layers, deep-jet deconvolutions, crops, sums,
+    // softmax: at most kNarrowChannels channels) in f32: it costs little and keeps the
+    // probabilities within 1e-2 of an f32 run.
+    const dt in_dt = DataTypeOf(n.inputs[0]);
+    const dt out_dt = in_dt == dt::bf16 && n.out_channels > kNarrowChannels ? dt::bf16 : dt::f32;
+    memory::desc w_any(WeightDims(n), in_dt, tag::any);
     memory::desc b_md({n.out_channels}, dt::f32, tag::x);
     const memory::dims strides = {n.stride[0], n.stride[1]};
     const memory::dims dil = {n.dilation[0] - 1, n.dilation[1] - 1};
@@ -216,8 +225,8 @@ class DnnlPlan::Builder {
     dnnl::primitive_desc_base pd_base;
     if (!transpose) {
       dnnl::convolution_forward::desc d(dnnl::prop_kind::forward_inference,
-                                        dnnl::algorithm::convolution_direct, Any(in), w_any, b_md,
-                                        Any(out), strides, dil, pad_l, pad_r);
+                                        dnnl::algorithm::convolution_direct, Any(in, in_dt), w_any,
+                                        b_md, Any(out, out_dt), strides, dil, pad_l, pad_r);
       dnnl::convolution_forward::primitive_desc pd(d, attr, eng_);
       src_md = pd.src_desc();
       w_md = pd.weights_desc();
@@ -231,8 +240,9 @@ class DnnlPlan::Builder {
             "ConvTranspose node '", n.name, "': output_padding larger than the end pads"));
       }
       dnnl::deconvolution_forward::desc d(dnnl::prop_kind::forward_inference,
-                                          dnnl::algorithm::deconvolution_direct, Any(in), w_any,
-                                          b_md, Any(out), strides, dil, pad_l, pad_r);
+                                          dnnl::algorithm::deconvolution_direct, Any(in, in_dt),
+                                          w_any, b_md, Any(out, out_dt), strides, dil, pad_l,
+                                          pad_r);
       dnnl::deconvolution_forward::primitive_desc pd(d, attr, eng_);
       src_md = pd.src_desc();
       w_md = pd.weights_desc();
@@ -252,17 +262,18 @@ class DnnlPlan::Builder {
 
   // The same layout family as `md` for other dims (for crops), else plain nchw.
   memory::desc SameLayout(const memory::desc& md, const Shape& from, const Shape& to) const {
+    const dt type = md.data_type();
     for (tag t : {tag::nchw, tag::nhwc, tag::nChw16c, tag::nChw8c, tag::nChw4c}) {
-      if (memory::desc(Dims(from), dt_, t) == md) return memory::desc(Dims(to), dt_, t);
+      if (memory::desc(Dims(from), type, t) == md) return memory::desc(Dims(to), type, t);
     }
-    return memory::desc(Dims(to), dt_, tag::nchw);
+    return memory::desc(Dims(to), type, tag::nchw);
   }
 
   absl::Status AddNode(int index) {
     const Node& n = g_.nodes[index];
     const Shape out = g_.shape(n.output);
     const int in0 = n.inputs[0];
-    const memory::desc& in_md = plan_.buffers_[value_buffer_[in0]];
+    const memory::desc in_md = plan_.buffers_[value_buffer_[in0]];  // a copy: buffers_ grows
     Step step;
     step.name = n.name;
     switch (n.op) {
@@ -271,7 +282,8 @@ class DnnlPlan::Builder {
         return AddConv(index, n);
       case OpType::kMaxPool: {
         dnnl::pooling_forward::desc d(dnnl::prop_kind::forward_inference,
-                                      dnnl::algorithm::pooling_max, in_md, Any(out),
+                                      dnnl::algorithm::pooling_max, in_md,
+                                      Any(out, in_md.data_type()),
                                       {n.stride[0], n.stride[1]}, {n.kernel[0], n.kernel[1]},
                                       {n.pads[0], n.pads[1]}, {n.pads[2], n.pads[3]});
         dnnl::pooling_forward::primitive_desc pd(d, attr_, eng_);
@@ -318,7 +330,7 @@ class DnnlPlan::Builder {
         int src = value_buffer_[in0];
         memory::desc src_md = in_md;
         if (n.begin[0] != 0 || n.end[0] != in.c) {  // channel crop: blocks must not be split
-          src_md = memory::desc(Dims(in), dt_, tag::nchw);
+          src_md = memory::desc(Dims(in), in_md.data_type(), tag::nchw);
           src = Need(in0, src_md);
         }
         memory::desc sub = src_md.submemory_desc(
@@ -331,13 +343,21 @@ class DnnlPlan::Builder {
       }
       case OpType::kConcat: {
         std::vector<memory::desc> srcs;
-        for (int v : n.inputs) srcs.push_back(plan_.buffers_[value_buffer_[v]]);
+        std::vector<int> src_buffers;
+        for (int v : n.inputs) {
+          int b = value_buffer_[v];
+          if (plan_.buffers_[b].data_type() != in_md.data_type()) {  // one type for concat
+            b = Need(v, memory::desc(Dims(g_.shape(v)), in_md.data_type(), tag::nchw));
+          }
+          src_buffers.push_back(b);
+          srcs.push_back(plan_.buffers_[b]);
+        }
         dnnl::concat::primitive_desc pd(1, srcs, eng_, attr_);
         const int dst = NewBuffer(pd.dst_desc());
         step.primitive = dnnl::concat(pd);
         for (std::size_t k = 0; k < n.inputs.size(); ++k) {
-          step.args.push_back({DNNL_ARG_MULTIPLE_SRC + static_cast<int>(k),
-                               BufferRef{value_buffer_[n.inputs[k]]}});
+          step.args.push_back(
+              {DNNL_ARG_MULTIPLE_SRC + static_cast<int>(k), BufferRef{src_buffers[k]}});
         }
         step.args.push_back({DNNL_ARG_DST, BufferRef{dst}});
         value_buffer_[n.output] = dst;

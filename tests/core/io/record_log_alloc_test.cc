@@ -35,7 +35,7 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr std::size_t kChunkLimit = 8u << 20;  // documented payload read chunk
+constexpr std::size_t kChunkLimit = 1u << 20;  // payload read chunk (record_framing.cc)
 
 std::string RecordingWithLength(uint32_t length) {
   std::string bytes(kRecordingMagic);

@@ -191,7 +191,8 @@ TEST(ClusteringTest, FastPathEqualsDbscanOnRandomPlanes) {
   EXPECT_EQ(compared, 5 * 4 * 2 * 6);
 }
 
-// Textbook DBSCAN (Ester et al. 1996) over all dynamic cells with brute-force region queries,
+// Textbook DBSCAN (Ester et al. 1996, in the common formulation where a border point keeps the
+// first cluster that reaches it) over all dynamic cells with brute-force O(N^2) region queries,
 // visiting points in row-major order; ids renumbered by first cell.
 std::vector<uint32_t> ReferenceDbscan(const Plane& p, const ClusterParams& params) {
   std::vector<int> points;
@@ -209,32 +210,31 @@ std::vector<uint32_t> ReferenceDbscan(const Plane& p, const ClusterParams& param
     }
     return out;
   };
-  constexpr uint32_t kUnclassified = std::numeric_limits<uint32_t>::max();
-  constexpr uint32_t kNoise = 0;
-  std::vector<uint32_t> ids(p.labels.size(), kUnclassified);
+  constexpr uint32_t kUndefined = std::numeric_limits<uint32_t>::max();
+  constexpr uint32_t kNoise = kUndefined - 1;
+  std::vector<uint32_t> ids(p.labels.size(), kUndefined);
   uint32_t cluster = 0;
   for (int point : points) {
-    if (ids[point] != kUnclassified) continue;
+    if (ids[point] != kUndefined) continue;
     std::vector<int> seeds = region(point);
     if (static_cast<int>(seeds.size()) < params.min_pts) {
       ids[point] = kNoise;
       continue;
     }
-    ++cluster;
-    for (int s : seeds) ids[s] = cluster;
+    ids[point] = ++cluster;
     for (std::size_t k = 0; k < seeds.size(); ++k) {
-      const std::vector<int> result = region(seeds[k]);
-      if (static_cast<int>(result.size()) < params.min_pts) continue;
-      for (int q : result) {
-        if (ids[q] == kUnclassified || ids[q] == kNoise) {
-          if (ids[q] == kUnclassified) seeds.push_back(q);
-          ids[q] = cluster;
-        }
+      const int q = seeds[k];
+      if (ids[q] == kNoise) ids[q] = cluster;
+      if (ids[q] != kUndefined) continue;
+      ids[q] = cluster;
+      const std::vector<int> result = region(q);
+      if (static_cast<int>(result.size()) >= params.min_pts) {
+        seeds.insert(seeds.end(), result.begin(), result.end());
       }
     }
   }
   for (uint32_t& id : ids) {
-    if (id == kUnclassified) id = 0;
+    if (id == kUndefined || id == kNoise) id = 0;
   }
   objects_internal::RelabelByFirstCell(ids, cluster);
   return ids;
@@ -289,7 +289,7 @@ TEST(ClusteringTest, FullGridOfDynamicCellsIsOneCluster) {
   Plane p(40, 30);
   p.Box(0, 0, 40, 30);
   for (const ClusterParams& params :
-       {ClusterParams{}, ClusterParams{1.0f, 1}, ClusterParams{kMaxClusterEpsCells, 150}}) {
+       {ClusterParams{}, ClusterParams{1.0f, 1}, ClusterParams{kMaxClusterEpsCells, 40}}) {
     const std::vector<uint32_t> ids = Cluster(p, params);
     EXPECT_EQ(ids, std::vector<uint32_t>(p.labels.size(), 1u));
   }

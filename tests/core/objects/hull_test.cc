@@ -77,9 +77,8 @@ TEST(HullTest, DegenerateSets) {
 
 TEST(HullTest, LShapeHullIsATriangle) {
   const GridGeometry g = Geometry();
-  std::vector<int> cells = BoxCells(g, 0, 0, 4, 1);       // column 0, rows 0..3
-  const std::vector<int> foot = BoxCells(g, 3, 1, 1, 3);  // row 3, cols 1..3
-  cells.insert(cells.end(), foot.begin(), foot.end());
+  std::vector<int> cells = BoxCells(g, 0, 0, 4, 1);              // column 0, rows 0..3
+  for (int c = 1; c <= 3; ++c) cells.push_back(3 * g.cols + c);  // row 3, cols 1..3
   std::sort(cells.begin(), cells.end());
   const std::vector<Point2> hull = CellHullWorld(g, cells);
   // Centres (0,0) top, (3,0) bottom-left, (3,3) bottom-right: a triangle.

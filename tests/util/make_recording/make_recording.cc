@@ -34,9 +34,7 @@ int Wrap(int x, int lo, int hi) {
   return lo + ((x - lo) % period + period) % period;
 }
 
-bool IsMoving(const BoxSpec& box) {
-  return box.label == dog::CellLabel::kDynamic && !box.clutter;
-}
+bool IsMoving(const BoxSpec& box) { return box.label == dog::CellLabel::kDynamic && !box.clutter; }
 
 struct Options {
   std::string out;

@@ -1,0 +1,56 @@
+#include "core/engine/cuda/cuda_backend.h"
+
+#include "absl/strings/str_cat.h"
+#include "core/engine/cuda/cuda_check.h"
+#include "core/engine/cuda/cuda_model.h"
+#include "core/engine/cuda/cuda_session.h"
+
+namespace dog::engine::cuda {
+namespace {
+
+class CudaBackend final : public Backend {
+ public:
+  BackendInfo Describe() const override {
+    BackendInfo info;
+    info.name = "cuda";
+    cudaDeviceProp prop{};
+    if (cudaGetDeviceProperties(&prop, 0) == cudaSuccess) {
+      info.device = absl::StrCat(prop.name, ", sm_", prop.major, prop.minor, ", cuDNN ",
+                                 cudnnGetVersion());
+    }
+    info.precisions = {Precision::kFp16, Precision::kTf32, Precision::kFp32};
+    return info;
+  }
+
+  absl::StatusOr<std::shared_ptr<const Model>> Load(const ImportedModel& model,
+                                                    const LoadOptions& options) const override {
+    auto m = CudaModel::Create(model, options);
+    if (!m.ok()) return m.status();
+    return std::shared_ptr<const Model>(*std::move(m));
+  }
+};
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<Session>> CudaModel::CreateSession() const {
+  auto session = std::make_unique<CudaSession>(*this);
+  DOG_RETURN_IF_ERROR(session->Init());
+  return session;
+}
+
+bool CudaDeviceVisible() {
+  int count = 0;
+  return cudaGetDeviceCount(&count) == cudaSuccess && count > 0;
+}
+
+absl::StatusOr<std::unique_ptr<Backend>> CreateCudaBackend() {
+  int count = 0;
+  const cudaError_t e = cudaGetDeviceCount(&count);
+  if (e != cudaSuccess || count == 0) {
+    return absl::UnavailableError(absl::StrCat(
+        "no CUDA device visible (", e == cudaSuccess ? "0 devices" : cudaGetErrorString(e), ")"));
+  }
+  return std::unique_ptr<Backend>(std::make_unique<CudaBackend>());
+}
+
+}  // namespace dog::engine::cuda

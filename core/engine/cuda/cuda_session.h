@@ -1,0 +1,65 @@
+// A session of the cuda backend: its own stream and cuDNN handle, every activation buffer, the
+// cuDNN workspace, staging buffers and one CUDA graph per batch size and entry point (engine
+// only, frame path), all created in Init so that Run/RunFrames allocate nothing.
+#ifndef DOG_CORE_ENGINE_CUDA_CUDA_SESSION_H_
+#define DOG_CORE_ENGINE_CUDA_CUDA_SESSION_H_
+
+#include <functional>
+#include <vector>
+
+#include "core/engine/backend.h"
+#include "core/engine/cuda/cuda_model.h"
+#include "core/engine/cuda/cuda_resources.h"
+
+namespace dog::engine::cuda {
+
+class CudaSession final : public Session {
+ public:
+  explicit CudaSession(const CudaModel& model) : model_(model) {}
+  absl::Status Init();
+
+  absl::Status Run(std::span<const float> input, int batch, std::vector<Tensor>& outputs) override;
+  absl::Status RunFrames(std::span<const Grid* const> grids, const FrameOptions& options,
+                         std::vector<FrameResult>& results) override;
+
+ private:
+  struct ConvPlan {
+    TensorDesc x, y, bias;
+    FilterDesc w;
+    ConvDesc conv;
+    ActivationDesc relu;
+    int algo = 0;
+    bool fused = false;
+  };
+  struct BatchPlan {
+    std::vector<ConvPlan> convs;  // per node
+    GraphExec engine_graph;
+    GraphExec frame_graph;
+  };
+
+  ActShape Act(int value, int batch) const;
+  absl::Status SetupConvs(int batch, BatchPlan& plan, void* find_ws, std::size_t find_bytes);
+  absl::Status EnqueueNetwork(int batch, const BatchPlan& plan);
+  absl::Status EnqueueEngine(int batch, const BatchPlan& plan);
+  absl::Status EnqueueFrame(int batch, const BatchPlan& plan);
+  absl::Status Capture(const std::function<absl::Status()>& enqueue, GraphExec& exec);
+  std::size_t FrameInputBytes(int batch) const;
+  std::size_t FrameOutputBytes(int batch) const;
+
+  const CudaModel& model_;
+  Stream stream_;
+  CudnnHandle cudnn_;
+  std::vector<DeviceBuffer> values_;  // per graph value, sized for max_batch
+  DeviceBuffer workspace_;
+  DeviceBuffer engine_in_;
+  std::vector<DeviceBuffer> engine_out_;
+  DeviceBuffer frame_in_;   // [thresholds: 4 floats][planes: n x 7 x cells]
+  DeviceBuffer frame_out_;  // [probability n x cells][angle n x cells][labels n x cells]
+  PinnedBuffer pinned_in_, pinned_out_;
+  std::vector<BatchPlan> plans_;  // index batch - 1
+  std::size_t workspace_bytes_ = 0;
+};
+
+}  // namespace dog::engine::cuda
+
+#endif  // DOG_CORE_ENGINE_CUDA_CUDA_SESSION_H_

@@ -1,0 +1,45 @@
+# End-to-end tests: the built binaries (dogserve, dogctl, dog_make_recording), a real Prometheus
+# and promtool, driven by Python scripts (standard library only). Each script picks free ports,
+# bounds every wait and stops what it started. Label: e2e.
+
+add_executable(check_replay_labels check_replay_labels.cc)
+target_link_libraries(check_replay_labels
+  PRIVATE dogctl_lib dog_wire dog_core_baseline dog_core_objects absl::strings)
+set_target_properties(check_replay_labels PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+
+include(${CMAKE_CURRENT_SOURCE_DIR}/DogPython.cmake)
+set(_e2e ${CMAKE_CURRENT_SOURCE_DIR})
+
+add_test(NAME e2e.dogctl_usage
+         COMMAND ${DOG_PYTHON3} ${_e2e}/dogctl_usage_e2e.py --dogctl $<TARGET_FILE:dogctl>)
+add_test(NAME e2e.render
+         COMMAND ${DOG_PYTHON3} ${_e2e}/render_e2e.py --dogctl $<TARGET_FILE:dogctl>
+                 --make-recording $<TARGET_FILE:dog_make_recording>)
+set_tests_properties(e2e.dogctl_usage e2e.render PROPERTIES LABELS e2e TIMEOUT 120)
+
+if(NOT TARGET dogserve)
+  message(WARNING "tests/e2e: no dogserve target; the server end-to-end tests are not registered")
+  return()
+endif()
+
+foreach(mode unary stream)
+  add_test(NAME e2e.replay_baseline_${mode}
+           COMMAND ${DOG_PYTHON3} ${_e2e}/replay_e2e.py --mode ${mode}
+                   --dogserve $<TARGET_FILE:dogserve> --dogctl $<TARGET_FILE:dogctl>
+                   --make-recording $<TARGET_FILE:dog_make_recording>
+                   --checker $<TARGET_FILE:check_replay_labels>)
+  set_tests_properties(e2e.replay_baseline_${mode} PROPERTIES LABELS e2e TIMEOUT 300)
+endforeach()
+
+find_program(DOG_PROMETHEUS prometheus)
+find_program(DOG_PROMTOOL promtool)
+if(NOT DOG_PROMETHEUS OR NOT DOG_PROMTOOL)
+  message(WARNING "tests/e2e: prometheus/promtool not found (Debian package 'prometheus', "
+                  "scripts/install-deps.sh); e2e.prometheus will fail")
+endif()
+add_test(NAME e2e.prometheus
+         COMMAND ${DOG_PYTHON3} ${_e2e}/prometheus_e2e.py
+                 --dogserve $<TARGET_FILE:dogserve> --dogctl $<TARGET_FILE:dogctl>
+                 --make-recording $<TARGET_FILE:dog_make_recording>
+                 --prometheus ${DOG_PROMETHEUS} --promtool ${DOG_PROMTOOL})
+set_tests_properties(e2e.prometheus PROPERTIES LABELS e2e TIMEOUT 300)

@@ -1,0 +1,203 @@
+// Known-answer tests of the particle-filter DOG (Nuss et al.) through the whole simulator chain:
+// noise-free lidar, inverse sensor model, filter, ground truth.
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "core/grid/derived.h"
+#include "sim/filter/particle_filter.h"
+#include "sim/scene/scenario_builder.h"
+#include "sim/simulator.h"
+#include "tests/sim/sim_test_worlds.h"
+
+namespace dog::sim {
+namespace {
+
+struct CellStats {
+  double mass = 0, vx = 0, vy = 0, maha_sum = 0;
+  int cells = 0, cells_above3 = 0;
+};
+
+// Occupancy-weighted mean velocity and Mahalanobis statistics over the occupied cells whose
+// centre lies in `poly`.
+CellStats StatsIn(const Grid& g, const Polygon& poly) {
+  CellStats s;
+  for (int r = 0; r < g.rows(); ++r) {
+    for (int c = 0; c < g.cols(); ++c) {
+      const Vec2 p(g.geometry().CellCenterX(c), g.geometry().CellCenterY(r));
+      if (!PointInPolygon(p, poly)) continue;
+      const float occ = g.at(Channel::kOccMass, r, c), fr = g.at(Channel::kFreeMass, r, c);
+      if (PignisticOccupancy(occ, fr) < kDefaultOccupancyThreshold) continue;
+      s.mass += occ;
+      s.vx += occ * g.at(Channel::kVelX, r, c);
+      s.vy += occ * g.at(Channel::kVelY, r, c);
+      const float m = std::sqrt(MahalanobisSquared(
+          g.at(Channel::kVelX, r, c), g.at(Channel::kVelY, r, c), g.at(Channel::kVarVx, r, c),
+          g.at(Channel::kVarVy, r, c), g.at(Channel::kCovVxy, r, c)));
+      s.maha_sum += m;
+      ++s.cells;
+      if (m >= 3.0f) ++s.cells_above3;
+    }
+  }
+  if (s.mass > 0) {
+    s.vx /= s.mass;
+    s.vy /= s.mass;
+  }
+  return s;
+}
+
+void ExpectValidMasses(const Grid& g) {
+  const auto occ = g.plane(Channel::kOccMass), fr = g.plane(Channel::kFreeMass);
+  const auto vxx = g.plane(Channel::kVarVx), vyy = g.plane(Channel::kVarVy);
+  for (size_t i = 0; i < g.cell_count(); ++i) {
+    ASSERT_TRUE(occ[i] >= 0.0f && occ[i] <= 1.0f) << "m(O) " << occ[i] << " at " << i;
+    ASSERT_TRUE(fr[i] >= 0.0f && fr[i] <= 1.0f) << "m(F) " << fr[i] << " at " << i;
+    ASSERT_LE(occ[i] + fr[i], 1.0f + 1e-6f) << "at " << i;
+    ASSERT_TRUE(vxx[i] >= 0.0f && vyy[i] >= 0.0f) << "variance at " << i;
+    for (int ch = 0; ch < kNumChannels; ++ch) {
+      ASSERT_TRUE(std::isfinite(g.plane(static_cast<Channel>(ch))[i])) << "channel " << ch;
+    }
+  }
+}
+
+// A car crossing the field of view at constant velocity (7, 2) m/s.
+World MovingCarWorld() {
+  World w = testing::EmptyWorld();
+  const Vec2 start(-9.0, 4.0), v(7.0, 2.0);
+  const int path = AddPath(w, LinePoints(start, start + 10.0 * v, 1.0));
+  Agent car = w.MakeAgent(AgentClass::kCar, path, v.norm());
+  car.length_m = 4.5;
+  car.width_m = 1.8;
+  car.speed_mps = v.norm();
+  w.AddAgent(car);
+  return w;
+}
+
+TEST(ParticleFilterTest, SingleObjectAtConstantVelocityConverges) {
+  // Contract: after 20 frames (2 s) the occupancy-weighted mean velocity over the car's occupied
+  // cells is within 0.75 m/s of the truth per axis, and most of those cells pass the baseline's
+  // 3-sigma test.
+  SimulatorConfig c = testing::SmallConfig(180);
+  auto sim = Simulator::CreateWithWorld(c, MovingCarWorld());
+  ASSERT_TRUE(sim.ok()) << sim.status();
+  SimFrame f = (*sim)->NewFrame();
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE((*sim)->Next(&f).ok());
+  const Agent& car = (*sim)->world().agents.at(0);
+  const CellStats s = StatsIn(f.grid, DilatePolygon(car.Footprint(), 0.3));
+  ASSERT_GE(s.cells, 10);
+  EXPECT_NEAR(s.vx, 7.0, 0.75);
+  EXPECT_NEAR(s.vy, 2.0, 0.75);
+  EXPECT_GE(s.cells_above3, s.cells / 2) << "mean m " << s.maha_sum / s.cells;
+}
+
+TEST(ParticleFilterTest, StaticWallHasSmallVelocityAndMahalanobis) {
+  World w = testing::EmptyWorld();
+  AddWall(w, Vec2(6.0, -5.0), Vec2(6.0, 5.0), 0.3);
+  AddWall(w, Vec2(-5.0, 7.0), Vec2(5.0, 7.0), 0.3);
+  SimulatorConfig c = testing::SmallConfig(180);
+  auto sim = Simulator::CreateWithWorld(c, std::move(w));
+  ASSERT_TRUE(sim.ok()) << sim.status();
+  SimFrame f = (*sim)->NewFrame();
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE((*sim)->Next(&f).ok());
+  for (const StaticObstacle& o : (*sim)->world().statics) {
+    const CellStats s = StatsIn(f.grid, DilatePolygon(o.polygon, 0.3));
+    ASSERT_GE(s.cells, 30);
+    // Contract: |mean velocity| < 0.5 m/s, mean Mahalanobis < 1.5, < 5% of cells at m >= 3.
+    EXPECT_LT(std::hypot(s.vx, s.vy), 0.5);
+    EXPECT_LT(s.maha_sum / s.cells, 1.5);
+    EXPECT_LE(s.cells_above3, s.cells / 20);
+  }
+}
+
+TEST(ParticleFilterTest, MassesValidOnEveryFrameOfABusyScene) {
+  SimulatorConfig c = testing::SmallConfig(200);
+  c.scenario = "downtown";
+  c.seed = 5;
+  c.lidar = LidarParams{};  // with noise, dropouts, spurious returns and vegetation
+  c.scene_warmup_s = 5.0;
+  auto sim = Simulator::Create(c);
+  ASSERT_TRUE(sim.ok()) << sim.status();
+  SimFrame f = (*sim)->NewFrame();
+  for (int k = 0; k < 15; ++k) {
+    ASSERT_TRUE((*sim)->Next(&f).ok());
+    ExpectValidMasses(f.grid);
+    EXPECT_EQ(f.grid.frame_index, static_cast<uint64_t>(k));
+  }
+}
+
+TEST(ParticleFilterTest, ResultDoesNotDependOnThreadCount) {
+  SimulatorConfig c = testing::SmallConfig(120);
+  c.filter.persistent_particles = 60'000;
+  c.filter.newborn_particles = 6'000;
+  std::vector<std::vector<float>> planes[2];
+  for (int run = 0; run < 2; ++run) {
+    c.threads = run + 1;
+    auto sim = Simulator::CreateWithWorld(c, MovingCarWorld());
+    ASSERT_TRUE(sim.ok());
+    SimFrame f = (*sim)->NewFrame();
+    for (int k = 0; k < 6; ++k) ASSERT_TRUE((*sim)->Next(&f).ok());
+    for (int ch = 0; ch < kNumChannels; ++ch) {
+      const auto p = f.grid.plane(static_cast<Channel>(ch));
+      planes[run].emplace_back(p.begin(), p.end());
+    }
+  }
+  for (int ch = 0; ch < kNumChannels; ++ch) EXPECT_EQ(planes[0][ch], planes[1][ch]) << ch;
+}
+
+TEST(ParticleFilterTest, EgoMotionShiftsByWholeCellsAndKeepsStaticWorldStill) {
+  // The ego drives past a wall at 10 m/s; the wall must stay static in the grid.
+  World w = testing::EmptyWorld();
+  const int path = AddPath(w, LinePoints(Vec2(-20, 0), Vec2(80, 0), 1.0));
+  w.ego = w.MakeAgent(AgentClass::kCar, path, 10.0);
+  w.ego.id = 0;
+  w.ego.speed_mps = 10.0;
+  w.ego.s = 10.0;
+  AddWall(w, Vec2(-20.0, 6.0), Vec2(80.0, 6.0), 0.3);
+  SimulatorConfig c = testing::SmallConfig(180);
+  auto sim = Simulator::CreateWithWorld(c, std::move(w));
+  ASSERT_TRUE(sim.ok());
+  SimFrame f = (*sim)->NewFrame();
+  double last_origin = 0;
+  for (int k = 0; k < 25; ++k) {
+    ASSERT_TRUE((*sim)->Next(&f).ok());
+    const double cells = f.grid.geometry().origin_x_m / c.cell_size_m;
+    EXPECT_NEAR(cells, std::round(cells), 1e-6);
+    if (k > 0) EXPECT_GT(f.grid.geometry().origin_x_m, last_origin);
+    last_origin = f.grid.geometry().origin_x_m;
+  }
+  const double ex = f.grid.ego.x_m;
+  const Polygon near_wall = BoxCorners(Vec2(ex, 6.0), 0.0, 8.0, 0.6);
+  const CellStats s = StatsIn(f.grid, near_wall);
+  ASSERT_GE(s.cells, 20);
+  EXPECT_LT(std::hypot(s.vx, s.vy), 1.0);
+  EXPECT_LE(s.cells_above3, s.cells / 10);
+}
+
+TEST(ParticleFilterTest, RejectsBadParametersAndFractionalShifts) {
+  DogFilterParams p;
+  p.birth_prob = 0.0f;
+  EXPECT_EQ(CheckDogFilterParams(p).code(), absl::StatusCode::kInvalidArgument);
+  p = DogFilterParams{};
+  p.persistent_particles = 1000;
+  p.newborn_particles = 100;
+  ThreadPool pool(1);
+  GridGeometry g;
+  g.rows = g.cols = 32;
+  auto filter = ParticleDogFilter::Create(p, g, &pool);
+  ASSERT_TRUE(filter.ok());
+  MeasurementGrid z;
+  z.geometry = g;
+  z.geometry.origin_x_m += 0.07;  // not a whole cell
+  z.occ.assign(g.cell_count(), 0.0f);
+  z.free.assign(g.cell_count(), 0.0f);
+  auto grid = Grid::Create(g);
+  ASSERT_TRUE(grid.ok());
+  EXPECT_EQ((*filter)->Step(z, 0.1, &*grid, nullptr).code(), absl::StatusCode::kInvalidArgument);
+  z.geometry = g;
+  EXPECT_TRUE((*filter)->Step(z, 0.1, &*grid, nullptr).ok());
+  EXPECT_EQ((*filter)->Step(z, -1.0, &*grid, nullptr).code(), absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace dog::sim
