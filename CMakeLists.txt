@@ -43,5 +43,10 @@ if(DOG_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+# Engine benchmarks (other areas add their bench/ folders from their own CMakeLists).
+if(DOG_BUILD_BENCHMARKS AND EXISTS ${CMAKE_SOURCE_DIR}/bench/engine/CMakeLists.txt)
+  add_subdirectory(bench/engine)
+endif()
+
 message(STATUS "dogserve: CUDA backend ${DOG_HAVE_CUDA}, oneDNN backend ${DOG_HAVE_ONEDNN}, "
                "tests ${DOG_BUILD_TESTS}, benchmarks ${DOG_BUILD_BENCHMARKS}, fuzzers ${DOG_BUILD_FUZZERS}")

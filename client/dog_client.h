@@ -74,8 +74,8 @@ class DogClient {
 };
 
 // One open Stream call. Write() and Read() may be called from two different threads. Cancel()
-// may be called from any thread at any time. Finish() is called once, after Read() returned
-// nullopt and after the writing thread stopped writing.
+// may be called from any thread at any time. Finish() is called after Read() returned nullopt and
+// the writing thread stopped writing; later calls return the same status.
 class StreamSession {
  public:
   // Only DogClient can make the key, so only DogClient::OpenStream creates sessions.

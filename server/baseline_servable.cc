@@ -19,8 +19,7 @@ absl::StatusOr<std::unique_ptr<BaselineServable>> BaselineServable::Create(
   return absl::WrapUnique(new BaselineServable(baseline, clustering));
 }
 
-BaselineServable::BaselineServable(const BaselineParams& baseline,
-                                   const ClusterParams& clustering)
+BaselineServable::BaselineServable(const BaselineParams& baseline, const ClusterParams& clustering)
     : baseline_(baseline), clustering_(clustering) {
   info_.set_name(kBaselineModelName);
   info_.set_version(kBaselineModelVersion);
@@ -40,8 +39,9 @@ BaselineServable::BaselineServable(const BaselineParams& baseline,
   p["cluster_eps_cells"] = absl::StrCat(clustering_.eps_cells);
   p["cluster_min_pts"] = absl::StrCat(clustering_.min_pts);
   p["occupancy"] = "pignistic BetP(O) = m(O) + (1 - m(O) - m(F)) / 2 >= occupancy_threshold";
-  p["decision"] = "occupied and Mahalanobis distance of mean velocity from 0 >= "
-                  "mahalanobis_threshold";
+  p["decision"] =
+      "occupied and Mahalanobis distance of mean velocity from 0 >= "
+      "mahalanobis_threshold";
 }
 
 absl::Status BaselineServable::CheckRequest(v1::Task task,
@@ -50,13 +50,13 @@ absl::Status BaselineServable::CheckRequest(v1::Task task,
     return absl::InvalidArgumentError(
         absl::StrCat("model \"", kBaselineModelName, "\" serves only the Baseline task"));
   }
-  if (absl::StatusOr<BaselineParams> p = wire::BaselineParamsFromProto(request.baseline(),
-                                                                       baseline_);
+  if (absl::StatusOr<BaselineParams> p =
+          wire::BaselineParamsFromProto(request.baseline(), baseline_);
       !p.ok()) {
     return p.status();
   }
-  if (absl::StatusOr<ClusterParams> c = wire::ClusterParamsFromProto(request.clustering(),
-                                                                     clustering_);
+  if (absl::StatusOr<ClusterParams> c =
+          wire::ClusterParamsFromProto(request.clustering(), clustering_);
       !c.ok()) {
     return c.status();
   }
@@ -65,14 +65,12 @@ absl::Status BaselineServable::CheckRequest(v1::Task task,
 
 absl::StatusOr<FrameResult> BaselineServable::Run(v1::Task task,
                                                   const v1::InferenceRequest& request,
-                                                  const Grid& grid,
-                                                  ServableTiming* timing) const {
+                                                  const Grid& grid, ServableTiming* timing) const {
   StageClock clock;
   if (absl::Status s = CheckRequest(task, request); !s.ok()) return s;
   // CheckRequest validated both; these cannot fail now.
   const BaselineParams params = *wire::BaselineParamsFromProto(request.baseline(), baseline_);
-  const ClusterParams clustering =
-      *wire::ClusterParamsFromProto(request.clustering(), clustering_);
+  const ClusterParams clustering = *wire::ClusterParamsFromProto(request.clustering(), clustering_);
   FrameResult result;
   result.labels.resize(grid.cell_count());
   std::vector<float> distance(grid.cell_count());
@@ -100,8 +98,7 @@ float BaselineObjectScore(const DynamicObject& object, std::span<const float> di
   const float strong = 2.0f * mahalanobis_threshold;
   std::size_t count = 0;
   for (int cell : object.cells) {
-    if (cell >= 0 && static_cast<std::size_t>(cell) < distance.size() &&
-        distance[cell] >= strong) {
+    if (cell >= 0 && static_cast<std::size_t>(cell) < distance.size() && distance[cell] >= strong) {
       ++count;
     }
   }

@@ -7,9 +7,9 @@
 #include <string>
 
 #include "absl/strings/numbers.h"
-#include "absl/strings/string_view.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/string_view.h"
 #include "absl/strings/strip.h"
 #include "yaml-cpp/yaml.h"
 
@@ -31,7 +31,7 @@ absl::Status BadValue(absl::string_view key, absl::string_view value, absl::stri
 
 template <typename Field>
 std::function<absl::Status(absl::string_view, ServerConfig*)> IntKey(const char* name,
-                                                                    Field field) {
+                                                                     Field field) {
   return [name, field](absl::string_view value, ServerConfig* config) -> absl::Status {
     int v = 0;
     if (!absl::SimpleAtoi(value, &v)) return BadValue(name, value, "an integer");
@@ -42,7 +42,7 @@ std::function<absl::Status(absl::string_view, ServerConfig*)> IntKey(const char*
 
 template <typename Field>
 std::function<absl::Status(absl::string_view, ServerConfig*)> FloatKey(const char* name,
-                                                                      Field field) {
+                                                                       Field field) {
   return [name, field](absl::string_view value, ServerConfig* config) -> absl::Status {
     double v = 0;
     if (!absl::SimpleAtod(value, &v) || !std::isfinite(v)) {
@@ -106,8 +106,8 @@ std::string KnownKeys() {
 
 absl::Status ApplyNode(const YAML::Node& node, const std::string& prefix, ServerConfig* config) {
   if (!node.IsMap()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        prefix.empty() ? "config" : prefix, ": expected a mapping of keys to values"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(prefix.empty() ? "config" : prefix, ": expected a mapping of keys to values"));
   }
   for (const auto& entry : node) {
     const std::string name = prefix + entry.first.as<std::string>();
@@ -228,9 +228,10 @@ std::string UsageText() {
       "  --config FILE              YAML configuration file\n";
   const ServerConfig defaults;
   for (const Key& key : Keys()) {
-    absl::StrAppend(&text, "  --", key.name, std::string(key.name).size() < 25
-                                                 ? std::string(25 - std::string(key.name).size(), ' ')
-                                                 : " ",
+    absl::StrAppend(&text, "  --", key.name,
+                    std::string(key.name).size() < 25
+                        ? std::string(25 - std::string(key.name).size(), ' ')
+                        : " ",
                     key.help, "\n");
   }
   absl::StrAppend(&text, "  --help                     this text\n",

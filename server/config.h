@@ -19,12 +19,11 @@
 #define DOG_SERVER_CONFIG_H_
 
 #include <string>
-
 #include <vector>
 
 #include "absl/status/status.h"
-#include "absl/strings/string_view.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "core/baseline/nuss_baseline.h"
 #include "core/objects/objects.h"
 
@@ -35,12 +34,12 @@ struct ServerConfig {
   std::string listen = "0.0.0.0:50051";
   // Prometheus endpoint host:port (served at /metrics); empty: no endpoint.
   std::string metrics_listen = "0.0.0.0:9464";
-  int workers = 2;               // worker threads, 1..256
-  int queue_size = 64;           // frames waiting for a worker, 1..100000
-  int max_receive_mib = 64;      // largest accepted request message, 1..2047 MiB
-  double drain_timeout_s = 10;   // SIGTERM: longest wait for in-flight work, 0..3600 s
-  int stream_window = 8;         // frames of one stream in flight at once, 1..1024
-  BaselineParams baseline;       // defaults for requests that leave thresholds unset
+  int workers = 2;              // worker threads, 1..256
+  int queue_size = 64;          // frames waiting for a worker, 1..100000
+  int max_receive_mib = 64;     // largest accepted request message, 1..2047 MiB
+  double drain_timeout_s = 10;  // SIGTERM: longest wait for in-flight work, 0..3600 s
+  int stream_window = 8;        // frames of one stream in flight at once, 1..1024
+  BaselineParams baseline;      // defaults for requests that leave thresholds unset
   ClusterParams clustering;
 };
 

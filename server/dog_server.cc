@@ -30,9 +30,9 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
   if (!registry.ok()) return registry.status();
   server->registry_ = std::move(*registry);
   prometheus::Gauge* depth = &server->metrics_->queue_depth();
-  server->pool_ = std::make_unique<WorkerPool>(
-      config.workers, static_cast<std::size_t>(config.queue_size),
-      [depth](std::size_t d) { depth->Set(static_cast<double>(d)); });
+  server->pool_ =
+      std::make_unique<WorkerPool>(config.workers, static_cast<std::size_t>(config.queue_size),
+                                   [depth](std::size_t d) { depth->Set(static_cast<double>(d)); });
   server->handler_ = std::make_unique<InferenceHandler>(*server->registry_, *server->metrics_);
   ServiceDeps deps;
   deps.registry = server->registry_.get();
@@ -50,7 +50,6 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
   builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &bound_port);
   builder.RegisterService(server->service_.get());
   builder.SetMaxReceiveMessageSize(config.max_receive_mib * (1 << 20));
-  builder.SetMaxSendMessageSize(config.max_receive_mib * (1 << 20));
   server->server_ = builder.BuildAndStart();
   if (server->server_ == nullptr || bound_port == 0) {
     return absl::UnavailableError(
@@ -66,8 +65,8 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
       const std::vector<int> ports = server->exposer_->GetListeningPorts();
       server->metrics_port_ = ports.empty() ? 0 : ports.front();
     } catch (const std::exception& e) {
-      return absl::UnavailableError(absl::StrCat("cannot serve metrics on ",
-                                                 config.metrics_listen, ": ", e.what()));
+      return absl::UnavailableError(
+          absl::StrCat("cannot serve metrics on ", config.metrics_listen, ": ", e.what()));
     }
   }
 

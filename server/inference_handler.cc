@@ -131,12 +131,10 @@ FrameOutcome InferenceHandler::Compute(v1::Task task, const v1::InferenceRequest
   timing->set_encode_us(encode_us);
   timing->set_total_us(MicrosBetween(received, std::chrono::steady_clock::now()));
 
-  const auto dynamic = static_cast<std::size_t>(
-      std::count(result->labels.begin(), result->labels.end(),
-                 static_cast<uint8_t>(CellLabel::kDynamic)));
-  const auto is_static = static_cast<std::size_t>(
-      std::count(result->labels.begin(), result->labels.end(),
-                 static_cast<uint8_t>(CellLabel::kStatic)));
+  const auto dynamic = static_cast<std::size_t>(std::count(
+      result->labels.begin(), result->labels.end(), static_cast<uint8_t>(CellLabel::kDynamic)));
+  const auto is_static = static_cast<std::size_t>(std::count(
+      result->labels.begin(), result->labels.end(), static_cast<uint8_t>(CellLabel::kStatic)));
   metrics_.ObserveFrame(outcome.model, result->objects.size(), dynamic, dynamic + is_static);
   outcome.status = absl::OkStatus();
   return outcome;

@@ -7,7 +7,6 @@
 
 #include <string>
 
-
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.pb.h"
@@ -38,8 +37,7 @@ class InferenceHandler {
 
   // Counts a frame that was answered without reaching Handle() (queue full, deadline passed,
   // cancelled) under `rpc`.
-  void CountUnhandled(absl::string_view rpc, const absl::Status& status,
-                      RejectReason reason) const;
+  void CountUnhandled(absl::string_view rpc, const absl::Status& status, RejectReason reason) const;
 
   // The model label for metrics of a request that never resolved: the task's default model,
   // or "unknown".

@@ -36,29 +36,29 @@ grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_vi
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   deps_.metrics->inflight().Increment();
   // The context, request, response and reactor stay valid until Finish() is called.
-  const bool queued = deps_.pool->TrySubmit([this, task, rpc, context, request, response,
-                                             reactor, received] {
-    const SteadyTime started = std::chrono::steady_clock::now();
-    absl::Status status;
-    // A passed deadline also cancels the call, so it is tested first (the better reason).
-    if (context->deadline() <= std::chrono::system_clock::now()) {
-      status = absl::DeadlineExceededError(absl::StrFormat(
-          "the deadline passed while the request waited %.1f ms in the queue; no work was done",
-          MicrosBetween(received, started) / 1000.0));
-      deps_.handler->CountUnhandled(rpc, status, RejectReason::kDeadlineExceeded);
-    } else if (context->IsCancelled()) {
-      status = absl::CancelledError("the call was cancelled before compute started");
-      deps_.handler->CountUnhandled(rpc, status, RejectReason::kCancelled);
-    } else {
-      status = deps_.handler->Handle(task, rpc, *request, received, started, response).status;
-    }
-    deps_.metrics->inflight().Decrement();
-    reactor->Finish(ToGrpcStatus(status));
-  });
+  const bool queued =
+      deps_.pool->TrySubmit([this, task, rpc, context, request, response, reactor, received] {
+        const SteadyTime started = std::chrono::steady_clock::now();
+        absl::Status status;
+        // A passed deadline also cancels the call, so it is tested first (the better reason).
+        if (context->deadline() <= std::chrono::system_clock::now()) {
+          status = absl::DeadlineExceededError(absl::StrFormat(
+              "the deadline passed while the request waited %.1f ms in the queue; no work was done",
+              MicrosBetween(received, started) / 1000.0));
+          deps_.handler->CountUnhandled(rpc, status, RejectReason::kDeadlineExceeded);
+        } else if (context->IsCancelled()) {
+          status = absl::CancelledError("the call was cancelled before compute started");
+          deps_.handler->CountUnhandled(rpc, status, RejectReason::kCancelled);
+        } else {
+          status = deps_.handler->Handle(task, rpc, *request, received, started, response).status;
+        }
+        deps_.metrics->inflight().Decrement();
+        reactor->Finish(ToGrpcStatus(status));
+      });
   if (!queued) {
-    const absl::Status status = absl::UnavailableError(absl::StrCat(
-        "server busy: the worker queue is full (", deps_.pool->capacity(),
-        " frames waiting); retry after ", kRetryPushbackMs, " ms with backoff"));
+    const absl::Status status = absl::UnavailableError(
+        absl::StrCat("server busy: the worker queue is full (", deps_.pool->capacity(),
+                     " frames waiting); retry after ", kRetryPushbackMs, " ms with backoff"));
     deps_.handler->CountUnhandled(rpc, status, RejectReason::kQueueFull);
     deps_.metrics->inflight().Decrement();
     context->AddTrailingMetadata(kRetryPushbackKey, kRetryPushbackMs);

@@ -5,8 +5,6 @@
 #ifndef DOG_SERVER_INFERENCE_SERVICE_H_
 #define DOG_SERVER_INFERENCE_SERVICE_H_
 
-
-
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.grpc.pb.h"
 #include "server/inference_handler.h"

@@ -40,38 +40,57 @@ absl::string_view RejectReasonName(RejectReason reason) {
 
 absl::string_view GrpcCodeName(grpc::StatusCode code) {
   switch (code) {
-    case grpc::StatusCode::OK: return "OK";
-    case grpc::StatusCode::CANCELLED: return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED: return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL: return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    default: return "UNKNOWN";
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN:
+      return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNKNOWN";
   }
 }
 
 ServerMetrics::ServerMetrics()
     : registry_(std::make_shared<prometheus::Registry>()),
       // Latency buckets in seconds: 50 us .. 10 s, roughly x2-2.5 per step.
-      duration_buckets_{50e-6, 100e-6, 250e-6, 500e-6, 1e-3,  2.5e-3, 5e-3, 10e-3, 25e-3,
-                        50e-3, 100e-3, 250e-3, 500e-3, 1.0,   2.5,    5.0,  10.0},
+      duration_buckets_{50e-6, 100e-6, 250e-6, 500e-6, 1e-3, 2.5e-3, 5e-3, 10e-3, 25e-3,
+                        50e-3, 100e-3, 250e-3, 500e-3, 1.0,  2.5,    5.0,  10.0},
       object_buckets_{0, 1, 2, 5, 10, 20, 50, 100, 200, 500},
       ratio_buckets_{0.001, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0} {
   requests_ = &prometheus::BuildCounter()
                    .Name("dog_requests_total")
-                   .Help("Requests (unary calls and stream frames) answered, by model, RPC and "
-                         "gRPC status code.")
+                   .Help(
+                       "Requests (unary calls and stream frames) answered, by model, RPC and "
+                       "gRPC status code.")
                    .Register(*registry_);
   rejected_ = &prometheus::BuildCounter()
                    .Name("dog_rejected_requests_total")
@@ -79,8 +98,9 @@ ServerMetrics::ServerMetrics()
                    .Register(*registry_);
   duration_ = &prometheus::BuildHistogram()
                    .Name("dog_request_duration_seconds")
-                   .Help("Server-side time per request stage (decode, queue, preprocess, infer, "
-                         "postprocess, encode, total), seconds.")
+                   .Help(
+                       "Server-side time per request stage (decode, queue, preprocess, infer, "
+                       "postprocess, encode, total), seconds.")
                    .Register(*registry_);
   objects_ = &prometheus::BuildHistogram()
                   .Name("dog_objects_per_frame")
@@ -88,8 +108,9 @@ ServerMetrics::ServerMetrics()
                   .Register(*registry_);
   dynamic_ratio_ = &prometheus::BuildHistogram()
                         .Name("dog_dynamic_cell_ratio")
-                        .Help("Per answered frame: dynamic cells / occupied cells (frames with "
-                              "no occupied cell are not observed).")
+                        .Help(
+                            "Per answered frame: dynamic cells / occupied cells (frames with "
+                            "no occupied cell are not observed).")
                         .Register(*registry_);
   inflight_ = &prometheus::BuildGauge()
                    .Name("dog_inflight_requests")
@@ -126,11 +147,13 @@ void ServerMetrics::CountRejected(RejectReason reason) {
 
 void ServerMetrics::ObserveTiming(absl::string_view model, absl::string_view rpc,
                                   const v1::StageTiming& timing) {
-  const std::pair<const char*, double> stages[] = {
-      {"decode", timing.decode_us()},           {"queue", timing.queue_us()},
-      {"preprocess", timing.preprocess_us()},   {"infer", timing.infer_us()},
-      {"postprocess", timing.postprocess_us()}, {"encode", timing.encode_us()},
-      {"total", timing.total_us()}};
+  const std::pair<const char*, double> stages[] = {{"decode", timing.decode_us()},
+                                                   {"queue", timing.queue_us()},
+                                                   {"preprocess", timing.preprocess_us()},
+                                                   {"infer", timing.infer_us()},
+                                                   {"postprocess", timing.postprocess_us()},
+                                                   {"encode", timing.encode_us()},
+                                                   {"total", timing.total_us()}};
   for (const auto& [stage, us] : stages) {
     duration_->Add({{"model", Str(model)}, {"rpc", Str(rpc)}, {"stage", stage}}, duration_buckets_)
         .Observe(us * 1e-6);

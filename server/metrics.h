@@ -8,9 +8,8 @@
 #include <memory>
 #include <string>
 
-
-#include "dog/v1/inference.pb.h"
 #include "absl/strings/string_view.h"
+#include "dog/v1/inference.pb.h"
 #include "grpcpp/support/status_code_enum.h"
 #include "prometheus/counter.h"
 #include "prometheus/family.h"

@@ -4,9 +4,9 @@
 #include <utility>
 
 #include "absl/strings/ascii.h"
-#include "absl/strings/string_view.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "absl/strings/string_view.h"
 
 namespace dog::server {
 namespace {
@@ -81,12 +81,12 @@ absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Find(
   }
   if (best != nullptr) return best;
   if (versions.empty()) {
-    return absl::NotFoundError(absl::StrCat("model \"", name, "\" is not loaded; loaded models: ",
-                                            QuotedNames(Names())));
+    return absl::NotFoundError(
+        absl::StrCat("model \"", name, "\" is not loaded; loaded models: ", QuotedNames(Names())));
   }
-  return absl::NotFoundError(absl::StrCat("model \"", name, "\" version \"", version,
-                                          "\" is not loaded; loaded versions: ",
-                                          QuotedNames(versions)));
+  return absl::NotFoundError(
+      absl::StrCat("model \"", name, "\" version \"", version,
+                   "\" is not loaded; loaded versions: ", QuotedNames(versions)));
 }
 
 absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Resolve(
@@ -99,10 +99,10 @@ absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Resolve(
     }
   }
   if (default_for_task == nullptr) {
-    return absl::UnavailableError(absl::StrCat(
-        "no ", TaskNoun(task), " model is loaded (requested \"",
-        name.empty() ? absl::string_view("default") : name, "\"); this server serves only ",
-        QuotedNames(Names())));
+    return absl::UnavailableError(
+        absl::StrCat("no ", TaskNoun(task), " model is loaded (requested \"",
+                     name.empty() ? absl::string_view("default") : name,
+                     "\"); this server serves only ", QuotedNames(Names())));
   }
   if (task == v1::TASK_BASELINE) {
     // Baseline ignores model_name (inference.proto); newest version of the default baseline.
@@ -112,9 +112,8 @@ absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Resolve(
   absl::StatusOr<std::shared_ptr<const Servable>> found = Find(name, version);
   if (!found.ok()) return found.status();
   if (!Serves(**found, task)) {
-    return absl::InvalidArgumentError(absl::StrCat("model_name: model \"", name,
-                                                   "\" does not serve the ", TaskNoun(task),
-                                                   " task"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "model_name: model \"", name, "\" does not serve the ", TaskNoun(task), " task"));
   }
   return found;
 }

@@ -13,12 +13,11 @@
 
 #include <memory>
 #include <string>
-
 #include <vector>
 
 #include "absl/status/status.h"
-#include "absl/strings/string_view.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
 #include "dog/v1/inference.pb.h"
 #include "server/servable.h"
 

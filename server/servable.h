@@ -18,11 +18,11 @@ namespace dog::server {
 
 // What a servable computed for one frame, in core types; the handler encodes it.
 struct FrameResult {
-  std::vector<uint8_t> labels;                // one CellLabel per cell
-  std::vector<float> dynamic_probability;     // P(dynamic) per cell; empty when not produced
-  std::vector<float> orientation;             // per-cell heading (rad); empty when not produced
+  std::vector<uint8_t> labels;             // one CellLabel per cell
+  std::vector<float> dynamic_probability;  // P(dynamic) per cell; empty when not produced
+  std::vector<float> orientation;          // per-cell heading (rad); empty when not produced
   std::vector<DynamicObject> objects;
-  float occupancy_threshold = 0.0f;           // the thresholds actually applied
+  float occupancy_threshold = 0.0f;  // the thresholds actually applied
   float mahalanobis_threshold = 0.0f;
   float decision_threshold = 0.0f;
 };

@@ -34,10 +34,10 @@ void StreamReactor::OnReadDone(bool ok) {
         for (auto& older : pending_) {
           SlotState expected = SlotState::kQueued;
           if (older->state.compare_exchange_strong(expected, SlotState::kSuperseded)) {
-            ToFrameStatus(absl::AbortedError(absl::StrCat(
-                              "superseded by frame ", slot->request.sequence(),
-                              " (latest_wins) before compute started")),
-                          older->response.mutable_status());
+            ToFrameStatus(
+                absl::AbortedError(absl::StrCat("superseded by frame ", slot->request.sequence(),
+                                                " (latest_wins) before compute started")),
+                older->response.mutable_status());
             older->ready = true;
             deps_.metrics->inflight().Decrement();
             deps_.handler->CountUnhandled("Stream", absl::AbortedError(""),
@@ -51,15 +51,17 @@ void StreamReactor::OnReadDone(bool ok) {
     }
     actions = NextActionsLocked();
   }
+  // No Finish can be among `actions` while to_compute holds a reference (running_ > 0), so they
+  // are started first; a Finish is always the last use of this object.
+  Perform(actions);
   if (to_compute != nullptr &&
       !deps_.pool->TrySubmit([this, to_compute] { Compute(to_compute); })) {
+    deps_.handler->CountUnhandled("Stream", absl::UnavailableError(""), RejectReason::kQueueFull);
     Complete(to_compute,
              absl::UnavailableError(absl::StrCat(
                  "server busy: the worker queue is full (", deps_.pool->capacity(),
                  " frames waiting); resend this frame after ", kRetryPushbackMs, " ms")));
-    deps_.handler->CountUnhandled("Stream", absl::UnavailableError(""), RejectReason::kQueueFull);
   }
-  Perform(actions);
 }
 
 void StreamReactor::Compute(Slot* slot) {
@@ -81,8 +83,8 @@ void StreamReactor::Compute(Slot* slot) {
     return;
   }
   const FrameOutcome outcome =
-      deps_.handler->Handle(slot->request.task(), "Stream", slot->request.request(),
-                            slot->received, started, slot->response.mutable_response());
+      deps_.handler->Handle(slot->request.task(), "Stream", slot->request.request(), slot->received,
+                            started, slot->response.mutable_response());
   if (!outcome.status.ok()) slot->response.clear_response();
   Complete(slot, outcome.status);
 }
@@ -117,9 +119,9 @@ StreamReactor::Actions StreamReactor::NextActionsLocked() {
   if ((cancelled_ || drained) && running_ == 0 && !write_outstanding_ && !read_outstanding_) {
     finished_ = true;
     actions.finish = true;
-    actions.finish_status =
-        cancelled_ ? grpc::Status(grpc::StatusCode::CANCELLED, "stream cancelled")
-                   : grpc::Status::OK;
+    actions.finish_status = cancelled_
+                                ? grpc::Status(grpc::StatusCode::CANCELLED, "stream cancelled")
+                                : grpc::Status::OK;
   }
   return actions;
 }

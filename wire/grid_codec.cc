@@ -63,8 +63,8 @@ bool IsKnownDtype(int dtype) {
 
 absl::Status CheckDimension(uint32_t value, const char* field) {
   if (value < 1 || value > static_cast<uint32_t>(kMaxGridDim)) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ": expected 1..", kMaxGridDim, ", got ",
-                                                   value));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": expected 1..", kMaxGridDim, ", got ", value));
   }
   return absl::OkStatus();
 }
@@ -78,17 +78,16 @@ absl::Status CheckPlane(const v1::Plane* plane, const std::string& field, uint32
   }
   const int dtype = static_cast<int>(plane->dtype());
   if (!IsKnownDtype(dtype)) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        field, ".dtype: expected FLOAT32 (1), FLOAT16 (2) or UINT8 (3), got ", dtype,
-        dtype == 0 ? " (UNSPECIFIED)" : " (unknown)"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".dtype: expected FLOAT32 (1), FLOAT16 (2) or UINT8 (3), got ", dtype,
+                     dtype == 0 ? " (UNSPECIFIED)" : " (unknown)"));
   }
   const auto pdtype = static_cast<PlaneDtype>(dtype);
   const uint64_t expected = static_cast<uint64_t>(rows) * cols * DtypeSize(pdtype);
   if (plane->data().size() != expected) {
-    return absl::InvalidArgumentError(absl::StrCat(field, ".data: expected ", expected,
-                                                   " bytes (", rows, " x ", cols, " ",
-                                                   std::string(DtypeName(pdtype)), "), got ",
-                                                   plane->data().size()));
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ".data: expected ", expected, " bytes (", rows, " x ", cols, " ",
+                     std::string(DtypeName(pdtype)), "), got ", plane->data().size()));
   }
   if (pdtype == PlaneDtype::kUint8) {
     if (!std::isfinite(plane->scale()) || plane->scale() <= 0.0f) {
@@ -96,8 +95,8 @@ absl::Status CheckPlane(const v1::Plane* plane, const std::string& field, uint32
           field, ".scale: expected a finite value > 0 for UINT8, got ", plane->scale()));
     }
     if (!std::isfinite(plane->offset())) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          field, ".offset: expected a finite value for UINT8, got ", plane->offset()));
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ".offset: expected a finite value for UINT8, got ", plane->offset()));
     }
   }
   return absl::OkStatus();
@@ -129,8 +128,8 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
         absl::StrCat("grid: rows x cols must be at most ", kMaxCells, " cells"));
   }
   if (!std::isfinite(msg.cell_size_m()) || msg.cell_size_m() <= 0.0f) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "grid.cell_size_m: expected a finite value > 0, got ", msg.cell_size_m()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("grid.cell_size_m: expected a finite value > 0, got ", msg.cell_size_m()));
   }
   if (!std::isfinite(msg.origin().x_m()) || !std::isfinite(msg.origin().y_m())) {
     return absl::InvalidArgumentError("grid.origin: expected finite coordinates");

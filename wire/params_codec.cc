@@ -13,16 +13,16 @@ absl::StatusOr<BaselineParams> BaselineParamsFromProto(const v1::BaselineParams&
   if (msg.has_occupancy_threshold()) {
     const float v = msg.occupancy_threshold();
     if (!std::isfinite(v) || v < 0.0f || v > 1.0f) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "baseline.occupancy_threshold: expected a finite value in [0, 1], got ", v));
+      return absl::InvalidArgumentError(
+          absl::StrCat("baseline.occupancy_threshold: expected a finite value in [0, 1], got ", v));
     }
     params.occupancy_threshold = v;
   }
   if (msg.has_mahalanobis_threshold()) {
     const float v = msg.mahalanobis_threshold();
     if (!std::isfinite(v) || v < 0.0f) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "baseline.mahalanobis_threshold: expected a finite value >= 0, got ", v));
+      return absl::InvalidArgumentError(
+          absl::StrCat("baseline.mahalanobis_threshold: expected a finite value >= 0, got ", v));
     }
     params.mahalanobis_threshold = v;
   }

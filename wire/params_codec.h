@@ -16,8 +16,8 @@ namespace dog::wire {
 absl::StatusOr<BaselineParams> BaselineParamsFromProto(const v1::BaselineParams& msg,
                                                        const BaselineParams& defaults);
 
-// INVALID_ARGUMENT naming the field: eps_cells finite and > 0 (at most 16 cells, which bounds the neighbourhood search), min_pts in
-// 1..10000.
+// INVALID_ARGUMENT naming the field: eps_cells finite and > 0 (at most 16 cells, which bounds the
+// neighbourhood search), min_pts in 1..10000.
 absl::StatusOr<ClusterParams> ClusterParamsFromProto(const v1::ClusterParams& msg,
                                                      const ClusterParams& defaults);
 

@@ -15,24 +15,21 @@ std::string LabelsToBytes(std::span<const uint8_t> labels) {
 absl::StatusOr<std::vector<uint8_t>> LabelsFromResponse(const v1::InferenceResponse& response) {
   const uint64_t expected = static_cast<uint64_t>(response.rows()) * response.cols();
   if (response.labels().size() != expected) {
-    return absl::InvalidArgumentError(absl::StrCat("response.labels: expected ", expected,
-                                                   " bytes (", response.rows(), " x ",
-                                                   response.cols(), "), got ",
-                                                   response.labels().size()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("response.labels: expected ", expected, " bytes (", response.rows(), " x ",
+                     response.cols(), "), got ", response.labels().size()));
   }
   std::vector<uint8_t> labels(response.labels().begin(), response.labels().end());
   for (std::size_t i = 0; i < labels.size(); ++i) {
     if (labels[i] > static_cast<uint8_t>(v1::CELL_CLASS_DYNAMIC)) {
-      return absl::InvalidArgumentError(absl::StrCat("response.labels: cell ", i,
-                                                     " has class ", labels[i],
-                                                     ", expected 0, 1 or 2"));
+      return absl::InvalidArgumentError(absl::StrCat("response.labels: cell ", i, " has class ",
+                                                     labels[i], ", expected 0, 1 or 2"));
     }
   }
   return labels;
 }
 
-void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype,
-                         v1::Plane* out) {
+void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype, v1::Plane* out) {
   out->Clear();
   auto core_dtype = static_cast<PlaneDtype>(static_cast<int>(dtype));
   if (core_dtype != PlaneDtype::kFloat32 && core_dtype != PlaneDtype::kFloat16) {

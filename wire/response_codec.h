@@ -25,8 +25,7 @@ absl::StatusOr<std::vector<uint8_t>> LabelsFromResponse(const v1::InferenceRespo
 
 // Probabilities in [0, 1] as a plane of `dtype`; UNSPECIFIED selects UINT8 with scale 1/255,
 // offset 0 (the request's documented default).
-void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype,
-                         v1::Plane* out);
+void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype, v1::Plane* out);
 
 // Core object -> wire object (hull, centroid in metres; the per-cell index list is not sent).
 void ObjectToProto(const DynamicObject& object, v1::DynamicObject* out);

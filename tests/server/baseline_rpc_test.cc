@@ -134,7 +134,7 @@ TEST_F(BaselineRpcTest, ScoreIsFractionOfStronglyDynamicCells) {
   const absl::StatusOr<v1::InferenceResponse> strong = client().Baseline(request);
   ASSERT_TRUE(strong.ok()) << strong.status();
   ASSERT_EQ(strong->objects_size(), 1);
-  EXPECT_FLOAT_EQ(strong->objects(0).score(), 1.0f);  // every cell >= 2 x 3
+  EXPECT_FLOAT_EQ(strong->objects(0).score(), 1.0f);             // every cell >= 2 x 3
   request.mutable_baseline()->set_mahalanobis_threshold(10.0f);  // 15.8 < 2 x 10
   const absl::StatusOr<v1::InferenceResponse> weak = client().Baseline(request);
   ASSERT_TRUE(weak.ok()) << weak.status();

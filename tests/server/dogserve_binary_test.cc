@@ -120,8 +120,8 @@ TEST(DogserveBinaryTest, BadCommandLineAndBadConfigExitTwo) {
 }
 
 TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
-  Child child({"--config", "configs/dogserve.yaml", "--listen", "127.0.0.1:0",
-               "--metrics-listen", "127.0.0.1:0", "--workers", "1", "--drain-timeout-s", "60"});
+  Child child({"--config", "configs/dogserve.yaml", "--listen", "127.0.0.1:0", "--metrics-listen",
+               "127.0.0.1:0", "--workers", "1", "--drain-timeout-s", "60"});
   const std::string line = child.ReadLine();
   // "dogserve: serving gRPC on 127.0.0.1:PORT, metrics on http://127.0.0.1:PORT/metrics"
   ASSERT_THAT(line, HasSubstr("dogserve: serving gRPC on 127.0.0.1:"));
@@ -129,8 +129,8 @@ TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
   const std::string address = line.substr(grpc_at, line.find(',') - grpc_at);
   const std::size_t metrics_at = line.find("http://127.0.0.1:") + 17;
   int metrics_port = 0;
-  ASSERT_TRUE(absl::SimpleAtoi(line.substr(metrics_at, line.find("/metrics") - metrics_at),
-                               &metrics_port))
+  ASSERT_TRUE(
+      absl::SimpleAtoi(line.substr(metrics_at, line.find("/metrics") - metrics_at), &metrics_port))
       << line;
 
   client::ClientOptions options;
@@ -140,8 +140,7 @@ TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
   const v1::InferenceRequest request =
       RequestFor(dog::testing::MakeDemoGrid(1200, 1200, 6), PlaneDtype::kUint8);
   constexpr int kCalls = 4;
-  std::vector<absl::StatusOr<v1::InferenceResponse>> results(
-      kCalls, absl::UnknownError("not run"));
+  std::vector<absl::StatusOr<v1::InferenceResponse>> results(kCalls, absl::UnknownError("not run"));
   std::vector<std::thread> threads;
   for (int i = 0; i < kCalls; ++i) {
     threads.emplace_back([&, i] { results[i] = client->Baseline(request); });

@@ -90,8 +90,9 @@ TEST_F(SchedulingTest, DeadlinePassedInQueueIsDroppedWithoutCompute) {
   }
   const std::string text = server().metrics().SerializeText();
   EXPECT_THAT(text, HasSubstr("dog_rejected_requests_total{reason=\"deadline_exceeded\"} 1"));
-  EXPECT_THAT(text, HasSubstr(
-      "dog_requests_total{code=\"OK\",model=\"nuss_baseline\",rpc=\"Baseline\"} 1"));
+  EXPECT_THAT(
+      text,
+      HasSubstr("dog_requests_total{code=\"OK\",model=\"nuss_baseline\",rpc=\"Baseline\"} 1"));
 }
 
 }  // namespace

@@ -29,8 +29,7 @@ void ServerTest::StartServer(const ServerConfig& config) {
   server_ = std::move(*server);
   client::ClientOptions options;
   options.deadline = std::chrono::milliseconds(20000);
-  absl::StatusOr<client::DogClient> c =
-      client::DogClient::Connect(server_->address(), options);
+  absl::StatusOr<client::DogClient> c = client::DogClient::Connect(server_->address(), options);
   ASSERT_TRUE(c.ok()) << c.status();
   client_.emplace(std::move(*c));
   ASSERT_TRUE(client_->WaitForConnected(std::chrono::milliseconds(5000)));

@@ -118,20 +118,28 @@ TEST_F(ServiceRpcTest, MetricsHaveTheDocumentedFamiliesAfterCalls) {
   ASSERT_TRUE(client().ListModels().ok());
 
   const std::string text = server().metrics().SerializeText();
-  for (const char* needle : {
-           "# TYPE dog_requests_total counter",
-           "dog_requests_total{code=\"OK\",model=\"nuss_baseline\",rpc=\"Baseline\"} 1",
-           "dog_requests_total{code=\"INVALID_ARGUMENT\",model=\"nuss_baseline\",rpc=\"Baseline\"} 1",
-           "dog_requests_total{code=\"UNAVAILABLE\",model=\"unknown\",rpc=\"Segment\"} 1",
-           "# TYPE dog_request_duration_seconds histogram",
-           "dog_request_duration_seconds_count{model=\"nuss_baseline\",rpc=\"Baseline\",stage=\"infer\"} 1",
-           "stage=\"decode\"", "stage=\"queue\"", "stage=\"preprocess\"", "stage=\"postprocess\"",
-           "stage=\"encode\"", "stage=\"total\"",
-           "# TYPE dog_inflight_requests gauge", "dog_inflight_requests 0",
-           "# TYPE dog_stream_active gauge", "# TYPE dog_queue_depth gauge",
-           "# TYPE dog_objects_per_frame histogram", "# TYPE dog_dynamic_cell_ratio histogram",
-           "dog_rejected_requests_total{reason=\"invalid_grid\"} 1",
-           "dog_rejected_requests_total{reason=\"model_unavailable\"} 1"}) {
+  for (const char* needle :
+       {"# TYPE dog_requests_total counter",
+        "dog_requests_total{code=\"OK\",model=\"nuss_baseline\",rpc=\"Baseline\"} 1",
+        "dog_requests_total{code=\"INVALID_ARGUMENT\",model=\"nuss_baseline\",rpc=\"Baseline\"} 1",
+        "dog_requests_total{code=\"UNAVAILABLE\",model=\"unknown\",rpc=\"Segment\"} 1",
+        "# TYPE dog_request_duration_seconds histogram",
+        "dog_request_duration_seconds_count{model=\"nuss_baseline\",rpc=\"Baseline\",stage="
+        "\"infer\"} 1",
+        "stage=\"decode\"",
+        "stage=\"queue\"",
+        "stage=\"preprocess\"",
+        "stage=\"postprocess\"",
+        "stage=\"encode\"",
+        "stage=\"total\"",
+        "# TYPE dog_inflight_requests gauge",
+        "dog_inflight_requests 0",
+        "# TYPE dog_stream_active gauge",
+        "# TYPE dog_queue_depth gauge",
+        "# TYPE dog_objects_per_frame histogram",
+        "# TYPE dog_dynamic_cell_ratio histogram",
+        "dog_rejected_requests_total{reason=\"invalid_grid\"} 1",
+        "dog_rejected_requests_total{reason=\"model_unavailable\"} 1"}) {
     EXPECT_THAT(text, HasSubstr(needle));
   }
 }

@@ -148,7 +148,7 @@ TEST_F(StreamRpcTest, LatestWinsSkipsQueuedFramesButAnswersEveryOne) {
     ++n;
   }
   EXPECT_EQ(n, kFrames);
-  EXPECT_EQ(last_code, 0);  // the newest frame is never superseded
+  EXPECT_EQ(last_code, 0);   // the newest frame is never superseded
   EXPECT_GT(superseded, 0);  // one worker, 12 large frames written at once: some were queued
   EXPECT_TRUE((*session)->Finish().ok());
 }

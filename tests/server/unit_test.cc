@@ -1,11 +1,11 @@
 // Unit tests of the server's small parts: status mapping, worker pool, registry resolution.
 #include <atomic>
-#include <fstream>
-#include <iterator>
-#include <string>
 #include <chrono>
+#include <fstream>
 #include <future>
+#include <iterator>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -14,8 +14,8 @@
 #include "server/baseline_servable.h"
 #include "server/inference_handler.h"
 #include "server/metrics.h"
-#include "server/registry_setup.h"
 #include "server/model_registry.h"
+#include "server/registry_setup.h"
 #include "server/status_map.h"
 #include "server/worker_pool.h"
 
@@ -52,10 +52,19 @@ TEST(WorkerPoolTest, RunsInOrderRejectsBeyondCapacityAndDrainsOnShutdown) {
     gate.wait();
   }));
   while (started == 0) std::this_thread::yield();
-  ASSERT_TRUE(pool.TrySubmit([&] { std::lock_guard l(mu); order.push_back(1); }));
-  ASSERT_TRUE(pool.TrySubmit([&] { std::lock_guard l(mu); order.push_back(2); }));
+  ASSERT_TRUE(pool.TrySubmit([&] {
+    std::lock_guard l(mu);
+    order.push_back(1);
+  }));
+  ASSERT_TRUE(pool.TrySubmit([&] {
+    std::lock_guard l(mu);
+    order.push_back(2);
+  }));
   EXPECT_EQ(pool.depth(), 2u);
-  EXPECT_FALSE(pool.TrySubmit([&] { std::lock_guard l(mu); order.push_back(3); }));
+  EXPECT_FALSE(pool.TrySubmit([&] {
+    std::lock_guard l(mu);
+    order.push_back(3);
+  }));
   release.set_value();
   pool.Shutdown();
   EXPECT_EQ(order, (std::vector<int>{1, 2}));
@@ -106,15 +115,15 @@ TEST(InferenceHandlerTest, FuzzSeedCorpusReachesSuccessAndErrorPaths) {
   ServerMetrics metrics;
   const InferenceHandler handler(**registry, metrics);
   const std::string dir = "tests/fuzz/server_request/corpus/";
-  for (const auto& [name, expect_ok] : std::vector<std::pair<std::string, bool>>{
-           {"baseline_f32_6x8", true},
-           {"baseline_f16_6x8", true},
-           {"baseline_u8_6x8", true},
-           {"thresholds_and_clustering", true},
-           {"missing_plane", false},
-           {"threshold_nan", false},
-           {"huge_header_tiny_planes", false},
-           {"unknown_dtype", false}}) {
+  for (const auto& [name, expect_ok] :
+       std::vector<std::pair<std::string, bool>>{{"baseline_f32_6x8", true},
+                                                 {"baseline_f16_6x8", true},
+                                                 {"baseline_u8_6x8", true},
+                                                 {"thresholds_and_clustering", true},
+                                                 {"missing_plane", false},
+                                                 {"threshold_nan", false},
+                                                 {"huge_header_tiny_planes", false},
+                                                 {"unknown_dtype", false}}) {
     std::ifstream in(dir + name, std::ios::binary);
     ASSERT_TRUE(in) << name;
     const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -132,7 +132,7 @@ TEST(InverseSensorModelTest, FreeBeforeHitOccupiedAtHitUnknownBehind) {
       ASSERT_LE(m.occ[i] + m.free[i], 1.0f + 1e-6f);
       const double x = g.CellCenterX(c), y = g.CellCenterY(r);
       const double range = std::hypot(x, y);
-      if (std::abs(y) > 4.0 || range < ism.min_range_m + 0.2 || x <= 0.5) continue;
+      if (x <= 0.5 || std::abs(8.0 * y / x) > 9.0 || range < ism.min_range_m + 0.2) continue;
       // Along the ray through the cell centre the wall is at distance 8 * range / x.
       const double z = 8.0 * range / x;
       if (range < z - 0.5) {

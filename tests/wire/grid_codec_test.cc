@@ -57,9 +57,8 @@ TEST(GridCodecTest, LossyDtypesRoundTripWithinTheirResolution) {
       float lo = a[0], hi = a[0];
       for (float v : a) lo = std::min(lo, v), hi = std::max(hi, v);
       // FLOAT16: 11 significant bits; UINT8: half a step of the plane's [min, max] map.
-      const float range = ch == Channel::kOccMass || ch == Channel::kFreeMass
-                              ? 1.0f
-                              : std::max(hi - lo, 1.0f);
+      const float range =
+          ch == Channel::kOccMass || ch == Channel::kFreeMass ? 1.0f : std::max(hi - lo, 1.0f);
       for (std::size_t i = 0; i < a.size(); ++i) {
         const float tol = dtype == PlaneDtype::kFloat16 ? std::abs(a[i]) * 1e-3f + 1e-6f
                                                         : range / 255.0f * 0.5f + 1e-5f;

@@ -24,8 +24,7 @@ TEST(ResponseCodecTest, LabelsRoundTripAndAreChecked) {
   r.set_labels(std::string("\0\1\2\3\0\0", 6));
   EXPECT_THAT(std::string(LabelsFromResponse(r).status().message()), HasSubstr("class 3"));
   r.set_labels("abc");
-  EXPECT_THAT(std::string(LabelsFromResponse(r).status().message()),
-              HasSubstr("expected 6 bytes"));
+  EXPECT_THAT(std::string(LabelsFromResponse(r).status().message()), HasSubstr("expected 6 bytes"));
 }
 
 TEST(ResponseCodecTest, ProbabilityDefaultsToUint8OverUnitRange) {

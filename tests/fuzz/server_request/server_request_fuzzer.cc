@@ -2,10 +2,10 @@
 // per-frame path (model resolution, parameter checks, grid decoding and validation, baseline,
 // clustering, response encoding, metrics) in process, without a network. Must never crash; every
 // input must be answered with a status.
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <chrono>
 #include <memory>
 #include <utility>
 

@@ -1,0 +1,210 @@
+// Engine and frame-path latency per model x backend x precision x batch, with the peers measured
+// in the same run: OpenCV DNN (same ONNX file) and, when built with LibTorch, the same weights
+// as TorchScript. Prints a table of ratios (peer time / our time) at the end.
+//
+// Models: every <dir>/*/model.onnx under $DOG_BENCH_MODELS (default bench-models), written by
+//   python3 training/fixtures/make_fixtures.py --bench --out bench-models
+// Environment: DOG_BENCH_BATCHES (default "1"), DOG_BENCH_BACKENDS (default: all compiled),
+// DOG_BENCH_ITERATIONS (default 5).
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
+#include "bench/engine/peers.h"
+#include "core/engine/onnx_import.h"
+#include "core/engine/registry.h"
+#include "core/grid/grid.h"
+
+namespace dog::engine::bench {
+namespace {
+
+std::string Env(const char* name, const char* fallback) {
+  const char* v = std::getenv(name);
+  return v != nullptr && *v != '\0' ? v : fallback;
+}
+
+Grid SyntheticGrid(int rows, int cols) {
+  Grid g = *Grid::Create(GridGeometry{rows, cols, 0.15f, 0, 0});
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const float occ = u(rng);
+      g.at(Channel::kOccMass, r, c) = occ;
+      g.at(Channel::kFreeMass, r, c) = (1 - occ) * u(rng);
+      g.at(Channel::kVelX, r, c) = 10 * u(rng) - 5;
+      g.at(Channel::kVelY, r, c) = 10 * u(rng) - 5;
+      g.at(Channel::kVarVx, r, c) = u(rng);
+      g.at(Channel::kVarVy, r, c) = u(rng);
+    }
+  }
+  return g;
+}
+
+struct Loaded {
+  std::string name;
+  std::string path;
+  std::shared_ptr<ImportedModel> imported;
+};
+
+// Keeps models, sessions and inputs alive for the registered benchmark lambdas.
+struct Fixtures {
+  std::vector<Loaded> models;
+  std::vector<std::shared_ptr<const Model>> loaded;
+  std::vector<std::shared_ptr<Session>> sessions;
+  std::vector<std::shared_ptr<std::vector<float>>> inputs;
+  std::vector<std::shared_ptr<Grid>> grids;
+};
+
+void Register(Fixtures& f, int iterations) {
+  const std::string dir = Env("DOG_BENCH_MODELS", "bench-models");
+  if (std::filesystem::is_directory(dir)) {
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      const auto onnx = entry.path() / "model.onnx";
+      if (!std::filesystem::exists(onnx)) continue;
+      auto imported = ImportOnnxFile(onnx.string());
+      if (!imported.ok()) {
+        std::fprintf(stderr, "skip %s: %s\n", onnx.c_str(), imported.status().ToString().c_str());
+        continue;
+      }
+      f.models.push_back({entry.path().filename().string(), onnx.string(),
+                          std::make_shared<ImportedModel>(*std::move(imported))});
+    }
+  }
+  std::sort(f.models.begin(), f.models.end(),
+            [](const Loaded& a, const Loaded& b) { return a.name < b.name; });
+  if (f.models.empty()) std::fprintf(stderr, "no models under %s (see the header)\n", dir.c_str());
+  std::vector<int> batches;
+  for (auto b : absl::StrSplit(Env("DOG_BENCH_BATCHES", "1"), ',')) {
+    batches.push_back(std::atoi(std::string(b).c_str()));
+  }
+  std::vector<std::string> backends = CompiledBackends();
+  if (const std::string only = Env("DOG_BENCH_BACKENDS", ""); !only.empty()) {
+    backends = absl::StrSplit(only, ',');
+  }
+  for (const Loaded& m : f.models) {
+    const ModelDescription& d = m.imported->description;
+    const Shape in = m.imported->graph.shape(m.imported->graph.input);
+    const int max_batch = *std::max_element(batches.begin(), batches.end());
+    auto input = std::make_shared<std::vector<float>>(max_batch * in.elements(), 0.5f);
+    auto grid = std::make_shared<Grid>(SyntheticGrid(d.rows, d.cols));
+    f.inputs.push_back(input);
+    f.grids.push_back(grid);
+    const double gmac = m.imported->graph.MacsPerSample() * 1e-9;
+    for (const std::string& backend_name : backends) {
+      auto backend = CreateBackend(backend_name);
+      if (!backend.ok()) {
+        std::fprintf(stderr, "skip backend %s: %s\n", backend_name.c_str(),
+                     backend.status().ToString().c_str());
+        continue;
+      }
+      for (Precision p : (*backend)->Describe().precisions) {
+        auto model = (*backend)->Load(*m.imported, LoadOptions{p, max_batch, 0});
+        if (!model.ok()) continue;
+        auto session = (*model)->CreateSession();
+        if (!session.ok()) continue;
+        f.loaded.push_back(*model);
+        std::shared_ptr<Session> s = *std::move(session);
+        f.sessions.push_back(s);
+        for (int b : batches) {
+          const std::string tag = absl::StrCat(m.name, "/b", b, "/", backend_name, "-",
+                                               PrecisionName(p));
+          benchmark::RegisterBenchmark(
+              ("engine/" + tag).c_str(),
+              [s, input, b, in, gmac](benchmark::State& st) {
+                std::vector<Tensor> out;
+                for (auto _ : st) {
+                  auto status = s->Run(std::span(*input).first(b * in.elements()), b, out);
+                  if (!status.ok()) st.SkipWithError(status.ToString().c_str());
+                }
+                st.counters["GMAC/s"] = benchmark::Counter(
+                    gmac * b, benchmark::Counter::kIsIterationInvariantRate);
+              })
+              ->Unit(benchmark::kMillisecond)->Iterations(iterations)->UseRealTime();
+          benchmark::RegisterBenchmark(
+              ("frame/" + tag).c_str(),
+              [s, grid, b](benchmark::State& st) {
+                std::vector<const Grid*> grids(b, grid.get());
+                std::vector<FrameResult> results;
+                for (auto _ : st) {
+                  auto status = s->RunFrames(grids, FrameOptions{}, results);
+                  if (!status.ok()) st.SkipWithError(status.ToString().c_str());
+                }
+              })
+              ->Unit(benchmark::kMillisecond)->Iterations(iterations)->UseRealTime();
+        }
+      }
+    }
+    for (const auto& peer : MakePeers(m.path, in.c, in.h, in.w)) {
+      for (int b : batches) {
+        std::shared_ptr<Peer> p = peer;
+        benchmark::RegisterBenchmark(
+            absl::StrCat("engine/", m.name, "/b", b, "/", p->name()).c_str(),
+            [p, input, b, in](benchmark::State& st) {
+              for (auto _ : st) {
+                if (auto status = p->Run(input->data(), b); !status.ok()) {
+                  st.SkipWithError(status.ToString().c_str());
+                }
+              }
+            })
+            ->Unit(benchmark::kMillisecond)->Iterations(iterations)->UseRealTime();
+      }
+    }
+  }
+}
+
+// Collects every run's time and prints, per model and batch, each peer's time over ours.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) times_[r.benchmark_name()] = r.GetAdjustedRealTime();
+    ConsoleReporter::ReportRuns(runs);
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    // name = kind/model/bN/impl
+    std::map<std::string, std::map<std::string, double>> groups;
+    for (const auto& [name, t] : times_) {
+      std::vector<std::string> parts = absl::StrSplit(name, '/');
+      if (parts.size() < 4 || parts[0] != "engine") continue;
+      groups[parts[1] + "/" + parts[2]][parts[3]] = t;
+    }
+    std::printf("\nRatios (peer time / dogserve time; > 1 means dogserve is faster):\n");
+    for (const auto& [group, impls] : groups) {
+      for (const auto& [ours, t_ours] : impls) {
+        if (ours.rfind("cpu-", 0) != 0 && ours.rfind("cuda-", 0) != 0) continue;
+        for (const auto& [peer, t_peer] : impls) {
+          if (peer.rfind("cpu-", 0) == 0 || peer.rfind("cuda-", 0) == 0) continue;
+          std::printf("  %-28s %-10s vs %-14s %7.2fx  (%.2f ms vs %.2f ms)\n", group.c_str(),
+                      ours.c_str(), peer.c_str(), t_peer / t_ours, t_ours, t_peer);
+        }
+      }
+    }
+  }
+
+ private:
+  std::map<std::string, double> times_;
+};
+
+}  // namespace
+}  // namespace dog::engine::bench
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  dog::engine::bench::Fixtures fixtures;
+  const int iterations = std::max(1, std::atoi(dog::engine::bench::Env("DOG_BENCH_ITERATIONS", "5").c_str()));
+  dog::engine::bench::Register(fixtures, iterations);
+  dog::engine::bench::RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
+  return 0;
+}

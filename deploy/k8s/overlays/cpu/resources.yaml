@@ -1,0 +1,16 @@
+# CPU replicas: the baseline and CPU (oneDNN) models; workers follow the CPU request.
+apiVersion: apps/v1
+kind: Deployment
+metadata:
+  name: dogserve
+spec:
+  template:
+    spec:
+      containers:
+        - name: dogserve
+          resources:
+            requests:
+              cpu: "2"
+              memory: 512Mi
+            limits:
+              memory: 2Gi
