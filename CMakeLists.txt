@@ -32,7 +32,7 @@ endif()
 
 add_subdirectory(proto)
 add_subdirectory(core)
-foreach(dir wire sim server client)
+foreach(dir wire sim server client deploy)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -41,16 +41,16 @@ absl::Status CheckSimulatorConfig(const SimulatorConfig& c) {
   if (!(c.lidar.max_range_m > c.lidar.min_range_m && c.lidar.min_range_m >= 0.0)) {
     return bad("lidar.max_range_m", c.lidar.max_range_m, "> lidar.min_range_m >= 0");
   }
-  for (const auto& [name, v] : {std::pair<const char*, double>{"lidar.dropout_prob",
-                                                                c.lidar.dropout_prob},
-                                {"lidar.spurious_prob", c.lidar.spurious_prob}}) {
+  for (const auto& [name, v] :
+       {std::pair<const char*, double>{"lidar.dropout_prob", c.lidar.dropout_prob},
+        {"lidar.spurious_prob", c.lidar.spurious_prob}}) {
     if (!(v >= 0.0 && v <= 1.0)) return bad(name, v, "in [0, 1]");
   }
   if (!(c.lidar.range_noise_m >= 0.0) || !(c.lidar.porous_scale > 0.0)) {
     return bad("lidar.range_noise_m / porous_scale", c.lidar.range_noise_m, ">= 0 / > 0");
   }
-  if (!(c.ism.p_occ > 0.0f && c.ism.p_occ <= 1.0f && c.ism.p_free >= 0.0f &&
-        c.ism.p_free <= 1.0f && c.ism.hit_sigma_m > 0.0f)) {
+  if (!(c.ism.p_occ > 0.0f && c.ism.p_occ <= 1.0f && c.ism.p_free >= 0.0f && c.ism.p_free <= 1.0f &&
+        c.ism.hit_sigma_m > 0.0f)) {
     return bad("ism.p_occ", c.ism.p_occ, "p_occ in (0, 1], p_free in [0, 1], hit_sigma_m > 0");
   }
   return CheckDogFilterParams(c.filter);

@@ -1,6 +1,6 @@
 # Tests mirror the source tree; each folder owns its CMakeLists.txt.
 foreach(dir util core/grid core/baseline core/objects core/io core/eval core/engine wire sim
-            server client e2e python training)
+            server client e2e python training deploy)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

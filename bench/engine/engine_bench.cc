@@ -5,7 +5,7 @@
 // Models: every <dir>/*/model.onnx under $DOG_BENCH_MODELS (default bench-models), written by
 //   python3 training/fixtures/make_fixtures.py --bench --out bench-models
 // Environment: DOG_BENCH_BATCHES (default "1"), DOG_BENCH_BACKENDS (default: all compiled),
-// DOG_BENCH_ITERATIONS (default 5).
+// DOG_BENCH_ITERATIONS (default 5), DOG_BENCH_PEERS=0 to leave the CPU peers out (GPU runs).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -144,6 +144,7 @@ void Register(Fixtures& f, int iterations) {
         }
       }
     }
+    if (Env("DOG_BENCH_PEERS", "1") == "0") continue;
     for (const auto& peer : MakePeers(m.path, in.c, in.h, in.w)) {
       for (int b : batches) {
         std::shared_ptr<Peer> p = peer;

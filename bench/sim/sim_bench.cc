@@ -40,13 +40,20 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "bad value %s for %s\n", v.c_str(), k.c_str());
       return 2;
     }
-    if (k == "--frames") frames = static_cast<int>(n);
-    else if (k == "--warmup") warmup = static_cast<int>(n);
-    else if (k == "--threads") c.threads = static_cast<int>(n);
-    else if (k == "--particles") c.filter.persistent_particles = static_cast<int>(n);
-    else if (k == "--newborn") c.filter.newborn_particles = static_cast<int>(n);
-    else if (k == "--rows") c.rows = static_cast<int>(n);
-    else if (k == "--cols") c.cols = static_cast<int>(n);
+    if (k == "--frames")
+      frames = static_cast<int>(n);
+    else if (k == "--warmup")
+      warmup = static_cast<int>(n);
+    else if (k == "--threads")
+      c.threads = static_cast<int>(n);
+    else if (k == "--particles")
+      c.filter.persistent_particles = static_cast<int>(n);
+    else if (k == "--newborn")
+      c.filter.newborn_particles = static_cast<int>(n);
+    else if (k == "--rows")
+      c.rows = static_cast<int>(n);
+    else if (k == "--cols")
+      c.cols = static_cast<int>(n);
     else {
       std::fprintf(stderr, "unknown flag %s\n", k.c_str());
       return 2;
@@ -96,8 +103,8 @@ int main(int argc, char** argv) {
               world, ray, meas);
   std::printf("  predict          %7.2f\n  assign (sort)    %7.2f\n  update           %7.2f\n",
               pred, asg, upd);
-  std::printf("  moments          %7.2f\n  birth            %7.2f\n  resample         %7.2f\n",
-              mom, birth, res);
+  std::printf("  moments          %7.2f\n  birth            %7.2f\n  resample         %7.2f\n", mom,
+              birth, res);
   std::printf("  ground truth     %7.2f\n", truth);
   std::printf("  filter total     %7.2f  -> %.1f frames/s (filter only)\n", filt, 1000.0 / filt);
   std::printf("  end to end       %7.2f  -> %.1f frames/s (sensor + filter + truth)\n",

@@ -113,8 +113,8 @@ absl::Status WriteDataset(const DatasetOptions& o,
   for (const char* split : {"train", "val", "test"}) {
     std::filesystem::create_directories(std::filesystem::path(o.out_dir) / split, ec);
     if (ec) {
-      return absl::InternalError(absl::StrCat("cannot create ", o.out_dir, "/", split, ": ",
-                                              ec.message()));
+      return absl::InternalError(
+          absl::StrCat("cannot create ", o.out_dir, "/", split, ": ", ec.message()));
     }
   }
   std::string recs;
@@ -126,9 +126,9 @@ absl::Status WriteDataset(const DatasetOptions& o,
     const std::string path = (std::filesystem::path(o.out_dir) / e.file).string();
     if (absl::Status s = GenerateRecording(c, o.frames, path,
                                            [&](int f, int n, double) {
-                                             if (progress) progress(static_cast<int>(i),
-                                                                    static_cast<int>(plan->size()),
-                                                                    f, n);
+                                             if (progress)
+                                               progress(static_cast<int>(i),
+                                                        static_cast<int>(plan->size()), f, n);
                                            });
         !s.ok()) {
       return s;
@@ -154,7 +154,8 @@ absl::Status WriteDataset(const DatasetOptions& o,
   std::set<std::string> fams;
   for (const DatasetEntry& e : *plan) fams.insert(e.scenario);
   std::string fam_list;
-  for (const std::string& f : fams) absl::StrAppend(&fam_list, fam_list.empty() ? "" : ", ", "\"", f, "\"");
+  for (const std::string& f : fams)
+    absl::StrAppend(&fam_list, fam_list.empty() ? "" : ", ", "\"", f, "\"");
   const std::string manifest = absl::StrFormat(
       "{\n  \"format\": \"dogsim-dataset\",\n  \"version\": %d,\n  \"producer\": \"%s\",\n"
       "  \"split_policy\": \"whole recordings per (scenario, seed); disjoint seeds per split\",\n"

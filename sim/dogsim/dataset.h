@@ -25,16 +25,16 @@ struct DatasetOptions {
   int train_seeds = 4;                 // recordings per family and split
   int val_seeds = 1;
   int test_seeds = 1;
-  int frames = 150;                    // per recording
+  int frames = 150;  // per recording
   uint64_t base_seed = 1;
-  SimulatorConfig base;                // scenario and seed are set per recording
+  SimulatorConfig base;  // scenario and seed are set per recording
 };
 
 struct DatasetEntry {
-  std::string split;     // "train", "val", "test"
+  std::string split;  // "train", "val", "test"
   std::string scenario;
   uint64_t seed = 0;
-  std::string file;      // relative to out_dir, e.g. "train/arterial-s100001.dogrec"
+  std::string file;  // relative to out_dir, e.g. "train/arterial-s100001.dogrec"
 };
 
 // The recordings of a dataset. Seeds: base_seed + 1'000'000 * split + 1'000 * family + k, so

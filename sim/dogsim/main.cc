@@ -225,8 +225,7 @@ int RunReport(Flags& f) {
         100.0 * r->dynamic_fraction, r->at_default.accuracy(), r->at_default.precision(),
         r->at_default.recall(), r->best_threshold, r->at_best.accuracy(), r->at_best.precision(),
         r->at_best.recall(), r->at_best.f1(), 100 * r->fp_vegetation, 100 * r->fp_structure,
-        100 * r->fp_parked, 100 * r->fp_other, 100 * r->fn_slow, 100 * r->fn_vru,
-        r->frames_per_s);
+        100 * r->fp_parked, 100 * r->fp_other, 100 * r->fn_slow, 100 * r->fn_vru, r->frames_per_s);
     std::fflush(stdout);
   }
   return 0;

@@ -66,13 +66,13 @@ absl::StatusOr<SimRecordingWriter> SimRecordingWriter::Create(
 }
 
 absl::Status SimRecordingWriter::AppendFrame(const Grid& grid, const GroundTruthFrame& truth) {
-  if (absl::Status s = writer_.Append(io::RecordType::kGrid,
-                                      SerializeDeterministic(wire::GridToProto(grid)));
+  if (absl::Status s =
+          writer_.Append(io::RecordType::kGrid, SerializeDeterministic(wire::GridToProto(grid)));
       !s.ok()) {
     return s;
   }
-  if (absl::Status s = writer_.Append(io::RecordType::kGroundTruth,
-                                      SerializeDeterministic(TruthToProto(truth)));
+  if (absl::Status s =
+          writer_.Append(io::RecordType::kGroundTruth, SerializeDeterministic(TruthToProto(truth)));
       !s.ok()) {
     return s;
   }

@@ -3,10 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <vector>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
@@ -25,12 +24,36 @@ cv::Vec3b Hsv(double angle_rad, double sat, double val) {
   const double p = val * (1 - sat), q = val * (1 - sat * f), t = val * (1 - sat * (1 - f));
   double r, g, b;
   switch (sector) {
-    case 0: r = val; g = t; b = p; break;
-    case 1: r = q; g = val; b = p; break;
-    case 2: r = p; g = val; b = t; break;
-    case 3: r = p; g = q; b = val; break;
-    case 4: r = t; g = p; b = val; break;
-    default: r = val; g = p; b = q; break;
+    case 0:
+      r = val;
+      g = t;
+      b = p;
+      break;
+    case 1:
+      r = q;
+      g = val;
+      b = p;
+      break;
+    case 2:
+      r = p;
+      g = val;
+      b = t;
+      break;
+    case 3:
+      r = p;
+      g = q;
+      b = val;
+      break;
+    case 4:
+      r = t;
+      g = p;
+      b = val;
+      break;
+    default:
+      r = val;
+      g = p;
+      b = q;
+      break;
   }
   auto u8 = [](double v) { return static_cast<uint8_t>(std::lround(255.0 * v)); };
   return cv::Vec3b(u8(b), u8(g), u8(r));
@@ -81,10 +104,9 @@ cv::Mat RenderPanel(const Grid& grid, std::span<const uint8_t> baseline,
                     const GroundTruthFrame& truth, int crop) {
   crop = std::min({crop, grid.rows(), grid.cols()});
   const cv::Rect roi((grid.cols() - crop) / 2, (grid.rows() - crop) / 2, crop, crop);
-  std::vector<cv::Mat> parts = {RenderDog(grid)(roi),
-                                RenderLabels(grid.rows(), grid.cols(), baseline, {})(roi),
-                                RenderLabels(truth.rows, truth.cols, truth.cell_class,
-                                             truth.heading)(roi)};
+  std::vector<cv::Mat> parts = {
+      RenderDog(grid)(roi), RenderLabels(grid.rows(), grid.cols(), baseline, {})(roi),
+      RenderLabels(truth.rows, truth.cols, truth.cell_class, truth.heading)(roi)};
   cv::Mat panel;
   cv::hconcat(parts, panel);
   for (int k = 1; k < 3; ++k) {

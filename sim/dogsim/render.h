@@ -7,10 +7,9 @@
 #define DOG_SIM_DOGSIM_RENDER_H_
 
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <span>
 #include <string>
-
-#include <opencv2/core.hpp>
 
 #include "absl/status/status.h"
 #include "core/grid/grid.h"

@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <vector>
-
 #include <opencv2/imgproc.hpp>
+#include <vector>
 
 #include "core/baseline/nuss_baseline.h"
 #include "core/grid/derived.h"
@@ -22,7 +21,8 @@ void FillPolygon(cv::Mat& mask, const GridGeometry& g, const Polygon& poly, uint
   for (const Vec2& v : poly) {
     const double u = (v.x() - g.origin_x_m) / g.cell_size_m - 0.5;
     const double w = (g.origin_y_m - v.y()) / g.cell_size_m - 0.5;
-    pts.emplace_back(static_cast<int>(std::lround(u * 256)), static_cast<int>(std::lround(w * 256)));
+    pts.emplace_back(static_cast<int>(std::lround(u * 256)),
+                     static_cast<int>(std::lround(w * 256)));
   }
   cv::fillConvexPoly(mask, pts, cv::Scalar(value), cv::LINE_8, 8);
 }
@@ -50,8 +50,8 @@ absl::StatusOr<QualityReport> EvaluateScenario(const SimulatorConfig& config, in
   for (int f = 0; f < frames; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
     if (absl::Status s = (*sim)->Next(&frame); !s.ok()) return s;
-    sim_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                  .count();
+    sim_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const Grid& g = frame.grid;
     if (absl::Status s = ClassifyBaseline(g, bp, labels, dist); !s.ok()) return s;
     // Cause masks: 1 vegetation, 2 structure, 3 parked/standing; moving objects: 1 slow, 2 fast,
@@ -71,8 +71,8 @@ absl::StatusOr<QualityReport> EvaluateScenario(const SimulatorConfig& config, in
         FillPolygon(cause, geo, fp, 3);
       } else {
         const bool vru = a.cls == AgentClass::kPedestrian || a.cls == AgentClass::kCyclist;
-        FillPolygon(mover, geo, fp, static_cast<uint8_t>((a.velocity.norm() < 2.0 ? 1 : 2) +
-                                                         (vru ? 4 : 0)));
+        FillPolygon(mover, geo, fp,
+                    static_cast<uint8_t>((a.velocity.norm() < 2.0 ? 1 : 2) + (vru ? 4 : 0)));
       }
     }
     for (size_t i = 0; i < cells; ++i) {
@@ -96,7 +96,8 @@ absl::StatusOr<QualityReport> EvaluateScenario(const SimulatorConfig& config, in
       }
     }
     if (!panel_path.empty() && f == panel_frame) {
-      if (absl::Status s = WritePng(panel_path, RenderPanel(g, labels, frame.truth, 400)); !s.ok()) {
+      if (absl::Status s = WritePng(panel_path, RenderPanel(g, labels, frame.truth, 400));
+          !s.ok()) {
         return s;
       }
     }

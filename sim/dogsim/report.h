@@ -39,8 +39,8 @@ struct QualityReport {
   double fp_parked = 0;      // around parked cars / standing pedestrians
   double fp_other = 0;       // elsewhere: smear behind movers, ghosts, occlusion edges
   // Its false negatives (at 3), fractions of all FNs:
-  double fn_slow = 0;     // object slower than 2 m/s
-  double fn_vru = 0;      // pedestrians and cyclists
+  double fn_slow = 0;  // object slower than 2 m/s
+  double fn_vru = 0;   // pedestrians and cyclists
   double frames_per_s = 0;
 };
 

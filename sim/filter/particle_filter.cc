@@ -26,7 +26,8 @@ absl::Status CheckDogFilterParams(const DogFilterParams& p) {
     return absl::InvalidArgumentError(
         absl::StrCat("dog filter parameter ", name, " = ", v, "; expected ", expected));
   };
-  if (p.persistent_particles < 1) return bad("persistent_particles", p.persistent_particles, ">= 1");
+  if (p.persistent_particles < 1)
+    return bad("persistent_particles", p.persistent_particles, ">= 1");
   if (p.persistent_particles > 200'000'000) {
     return bad("persistent_particles", p.persistent_particles, "<= 2e8");
   }
@@ -307,10 +308,11 @@ absl::Status ParticleDogFilter::Step(const MeasurementGrid& z, double dt, Grid* 
   const int shift_cols = static_cast<int>(std::lround(fc));
   const int shift_rows = static_cast<int>(std::lround(fr));
   if (std::abs(fc - shift_cols) > 1e-3 || std::abs(fr - shift_rows) > 1e-3) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "grid origin moved by (", fc, ", ", fr, ") cells; expected whole cells"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("grid origin moved by (", fc, ", ", fr, ") cells; expected whole cells"));
   }
-  if (out->rows() != g.rows || out->cols() != g.cols || out->geometry().cell_size_m != g.cell_size_m) {
+  if (out->rows() != g.rows || out->cols() != g.cols ||
+      out->geometry().cell_size_m != g.cell_size_m) {
     absl::StatusOr<Grid> fresh = Grid::Create(g);
     if (!fresh.ok()) return fresh.status();
     *out = *std::move(fresh);
@@ -327,8 +329,8 @@ absl::Status ParticleDogFilter::Step(const MeasurementGrid& z, double dt, Grid* 
   tm.predict_ms = MsSince(t);
 
   t = std::chrono::steady_clock::now();
-  CountingSortByCell(particles_, static_cast<int32_t>(geometry_.cell_count()), sorted_,
-                     cell_start_, sort_scratch_, *pool_);
+  CountingSortByCell(particles_, static_cast<int32_t>(geometry_.cell_count()), sorted_, cell_start_,
+                     sort_scratch_, *pool_);
   alive_ = cell_start_[geometry_.cell_count()];
   tm.assign_ms = MsSince(t);
 

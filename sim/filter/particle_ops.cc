@@ -51,9 +51,7 @@ double SystematicResample(const ParticleArrays& a, int64_t a_count, const Partic
                           ThreadPool& pool) {
   const int64_t total_src = a_count + b_count;
   out.Resize(n, /*with_cell=*/true);
-  auto weight_at = [&](int64_t i) -> float {
-    return i < a_count ? a.w[i] : b.w[i - a_count];
-  };
+  auto weight_at = [&](int64_t i) -> float { return i < a_count ? a.w[i] : b.w[i - a_count]; };
   // Pass 1: per-chunk weight sums (fixed chunking -> reproducible).
   std::vector<double> chunk_sum(kReductionChunks, 0.0);
   pool.ParallelFor(total_src, kReductionChunks, [&](int t, int64_t s, int64_t e) {

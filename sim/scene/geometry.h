@@ -3,10 +3,9 @@
 #ifndef DOG_SIM_SCENE_GEOMETRY_H_
 #define DOG_SIM_SCENE_GEOMETRY_H_
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace dog::sim {
 
@@ -35,7 +34,8 @@ struct RaySpan {
   double t_in;
   double t_out;
 };
-std::optional<RaySpan> IntersectRayPolygon(const Vec2& origin, const Vec2& dir, const Polygon& poly);
+std::optional<RaySpan> IntersectRayPolygon(const Vec2& origin, const Vec2& dir,
+                                           const Polygon& poly);
 
 bool PointInPolygon(const Vec2& p, const Polygon& poly);
 

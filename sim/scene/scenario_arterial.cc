@@ -51,10 +51,10 @@ World MakeArterial(uint64_t seed) {
     AddTreeRow(w, Vec2(kX0, side * 13.5), Vec2(kCross - 15.0, side * 13.5), 11.0, 1.4, 2.6, 0.3);
     AddTreeRow(w, Vec2(kCross + 15.0, side * 13.5), Vec2(kX1, side * 13.5), 11.0, 1.4, 2.6, 0.3);
     AddBuildingRow(w, kX0, kX1, side * 18.0, side, 25.0, 0.25, clear);
-    AddBuildingColumn(w, 18.0 * (side > 0 ? 1 : -7), 18.0 * (side > 0 ? 7 : -1), kCross - 13.0,
-                      -1, 20.0, 0.3);
-    AddBuildingColumn(w, 18.0 * (side > 0 ? 1 : -7), 18.0 * (side > 0 ? 7 : -1), kCross + 13.0,
-                      +1, 20.0, 0.3);
+    AddBuildingColumn(w, 18.0 * (side > 0 ? 1 : -7), 18.0 * (side > 0 ? 7 : -1), kCross - 13.0, -1,
+                      20.0, 0.3);
+    AddBuildingColumn(w, 18.0 * (side > 0 ? 1 : -7), 18.0 * (side > 0 ? 7 : -1), kCross + 13.0, +1,
+                      20.0, 0.3);
   }
   SetEgo(w, ego_path, rng.Uniform(14.0, 17.0), rng.Uniform(330.0, 390.0));
   return w;

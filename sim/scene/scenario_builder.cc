@@ -108,8 +108,8 @@ void AddBuildingColumn(World& w, double y0, double y1, double face_x, int side, 
   }
 }
 
-void AddTreeRow(World& w, const Vec2& a, const Vec2& b, double spacing, double r_min,
-                double r_max, double skip_prob) {
+void AddTreeRow(World& w, const Vec2& a, const Vec2& b, double spacing, double r_min, double r_max,
+                double skip_prob) {
   Rng& rng = w.rng();
   const double len = (b - a).norm();
   const Vec2 dir = (b - a) / std::max(len, 1e-9);

@@ -33,8 +33,8 @@ void AddBuildingColumn(World& w, double y0, double y1, double face_x, int side, 
                        double gap_prob,
                        const std::vector<std::pair<double, double>>& keep_clear = {});
 // Trees (porous octagons) every ~spacing metres along the segment a-b.
-void AddTreeRow(World& w, const Vec2& a, const Vec2& b, double spacing, double r_min,
-                double r_max, double skip_prob);
+void AddTreeRow(World& w, const Vec2& a, const Vec2& b, double spacing, double r_min, double r_max,
+                double skip_prob);
 // Poles (0.3 m squares) every spacing metres along a-b.
 void AddPoleRow(World& w, const Vec2& a, const Vec2& b, double spacing);
 // A porous hedge (rectangle) with the given penetration rate.

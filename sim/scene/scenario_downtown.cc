@@ -32,8 +32,8 @@ World MakeDowntown(uint64_t seed) {
     AddStop(w, west, Vec2(xc + 4.0, 1.8), 0);
     AddStop(w, bike_w, Vec2(xc + 4.0, 3.5), 0);
     for (int dir : {-1, 1}) {
-      const int p = AddPath(w, LinePoints(Vec2(xc + dir * 0.8, dir * 9.0),
-                                          Vec2(xc + dir * 0.8, -dir * 12.0), 0.5));
+      const int p = AddPath(
+          w, LinePoints(Vec2(xc + dir * 0.8, dir * 9.0), Vec2(xc + dir * 0.8, -dir * 12.0), 0.5));
       AddStop(w, p, Vec2(xc + dir * 0.8, dir * 6.6), 1);
       AddSpawner(w, p, AgentClass::kPedestrian, 0.06, 1.0, 1.7);
     }
@@ -46,7 +46,8 @@ World MakeDowntown(uint64_t seed) {
   for (int side : {-1, 1}) {
     for (double y : {7.6, 9.2}) {
       const int a = AddPath(w, LinePoints(Vec2(kX0, side * y), Vec2(kX1, side * y), 1.0));
-      const int b = AddPath(w, LinePoints(Vec2(kX1, side * (y + 0.1)), Vec2(kX0, side * (y + 0.1)), 1.0));
+      const int b =
+          AddPath(w, LinePoints(Vec2(kX1, side * (y + 0.1)), Vec2(kX0, side * (y + 0.1)), 1.0));
       AddSpawner(w, a, AgentClass::kPedestrian, 0.08, 1.0, 1.6);
       AddSpawner(w, b, AgentClass::kPedestrian, 0.08, 1.0, 1.6);
     }
@@ -89,7 +90,8 @@ World MakeLimitedTraffic(uint64_t seed) {
   for (int i = 0; i < 6; ++i) {
     const double y = rng.Uniform(-3.8, 3.8);
     const int a = AddPath(w, LinePoints(Vec2(kX0, y), Vec2(kX1, y + rng.Uniform(-1.0, 1.0)), 1.0));
-    const int b = AddPath(w, LinePoints(Vec2(kX1, -y), Vec2(kX0, -y + rng.Uniform(-1.0, 1.0)), 1.0));
+    const int b =
+        AddPath(w, LinePoints(Vec2(kX1, -y), Vec2(kX0, -y + rng.Uniform(-1.0, 1.0)), 1.0));
     AddSpawner(w, a, AgentClass::kPedestrian, 0.07, 0.8, 1.5);
     AddSpawner(w, b, AgentClass::kPedestrian, 0.07, 0.8, 1.5);
   }
@@ -97,7 +99,8 @@ World MakeLimitedTraffic(uint64_t seed) {
   for (double x = kX0 + 20.0; x < kX1; x += rng.Uniform(12.0, 25.0)) {
     const int side = rng.Bernoulli(0.5) ? 1 : -1;
     const double dx = rng.Uniform(-8.0, 8.0);
-    const int p = AddPath(w, LinePoints(Vec2(x, side * (kHalf + 0.5)), Vec2(x + dx, -side * (kHalf + 0.5)), 0.5));
+    const int p = AddPath(
+        w, LinePoints(Vec2(x, side * (kHalf + 0.5)), Vec2(x + dx, -side * (kHalf + 0.5)), 0.5));
     AddStop(w, p, Vec2(x, side * (kHalf - 0.3)), -1, rng.Uniform(0.5, 4.0));
     AddSpawner(w, p, AgentClass::kPedestrian, 0.02, 0.8, 1.4);
   }

@@ -62,9 +62,10 @@ World MakeIntersection(uint64_t seed) {
         const double a = -kPi / 2.0 + (kPi / 2.0) * i / 40.0;
         arc.push_back(c + Vec2(r_x * std::cos(a), r_y * std::sin(a)));
       }
-      const int p = AddPath(w, Rot(Concat({LinePoints(Vec2(-kFar, -kInner), Vec2(-kStop, -kInner)),
-                                           arc, LinePoints(Vec2(kInner, kStop), Vec2(kInner, kFar))}),
-                                   k));
+      const int p =
+          AddPath(w, Rot(Concat({LinePoints(Vec2(-kFar, -kInner), Vec2(-kStop, -kInner)), arc,
+                                 LinePoints(Vec2(kInner, kStop), Vec2(kInner, kFar))}),
+                         k));
       AddStop(w, p, Rot(Vec2(-kStop, -kInner), k), left_light);
       AddSpawner(w, p, AgentClass::kCar, 0.03, 9.0, 12.0, 0.0);
       if (k == ego_approach && ego_move == 0) ego_path = p;
@@ -73,11 +74,11 @@ World MakeIntersection(uint64_t seed) {
     {
       const Vec2 c(-kStop, -kStop);
       const double r = kStop - kOuter;
-      const int p = AddPath(
-          w, Rot(Concat({LinePoints(Vec2(-kFar, -kOuter), Vec2(-kStop, -kOuter)),
-                         ArcPoints(c, r, kPi / 2.0, 0.0, 0.4),
-                         LinePoints(Vec2(-kOuter, -kStop), Vec2(-kOuter, -kFar))}),
-                 k));
+      const int p =
+          AddPath(w, Rot(Concat({LinePoints(Vec2(-kFar, -kOuter), Vec2(-kStop, -kOuter)),
+                                 ArcPoints(c, r, kPi / 2.0, 0.0, 0.4),
+                                 LinePoints(Vec2(-kOuter, -kStop), Vec2(-kOuter, -kFar))}),
+                         k));
       AddStop(w, p, Rot(Vec2(-kStop, -kOuter), k), straight_light);
       AddSpawner(w, p, AgentClass::kCar, 0.04, 8.0, 11.0, 0.0);
       if (k == ego_approach && ego_move == 2) ego_path = p;
@@ -86,7 +87,8 @@ World MakeIntersection(uint64_t seed) {
     // per road arm at |coord| = 10, walking both ways; they wait at the curb for their light.
     const int ped_light = (k % 2 == 0) ? 5 : 4;
     for (int dir : {-1, 1}) {
-      const int p = AddPath(w, Rot(LinePoints(Vec2(-10.0, dir * 12.0), Vec2(-10.0, -dir * 12.0), 0.5), k));
+      const int p =
+          AddPath(w, Rot(LinePoints(Vec2(-10.0, dir * 12.0), Vec2(-10.0, -dir * 12.0), 0.5), k));
       AddStop(w, p, Rot(Vec2(-10.0, dir * 8.0), k), ped_light);
       AddSpawner(w, p, AgentClass::kPedestrian, 0.05, 1.0, 1.7);
     }

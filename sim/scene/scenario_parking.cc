@@ -17,7 +17,7 @@ World MakeParkingLot(uint64_t seed) {
   World w(seed);
   Rng& rng = w.rng();
   constexpr double kX0 = -70.0, kX1 = 70.0;
-  const double aisles[] = {-30.0, -12.0, 6.0, 24.0};   // two-way aisles (lanes at +-1.5 m)
+  const double aisles[] = {-30.0, -12.0, 6.0, 24.0};       // two-way aisles (lanes at +-1.5 m)
   const double rows[] = {-39.0, -21.0, -3.0, 15.0, 33.0};  // slot-row centres (two slots deep)
   // Parked cars: each row is two back-to-back lines of perpendicular slots.
   for (double yr : rows) {
@@ -38,8 +38,10 @@ World MakeParkingLot(uint64_t seed) {
   // Circulating traffic in every aisle, both directions.
   std::vector<int> aisle_east, aisle_west;
   for (double ya : aisles) {
-    const int e = AddPath(w, LinePoints(Vec2(kX0 - 20.0, ya - 1.5), Vec2(kX1 + 20.0, ya - 1.5), 1.0));
-    const int wp = AddPath(w, LinePoints(Vec2(kX1 + 20.0, ya + 1.5), Vec2(kX0 - 20.0, ya + 1.5), 1.0));
+    const int e =
+        AddPath(w, LinePoints(Vec2(kX0 - 20.0, ya - 1.5), Vec2(kX1 + 20.0, ya - 1.5), 1.0));
+    const int wp =
+        AddPath(w, LinePoints(Vec2(kX1 + 20.0, ya + 1.5), Vec2(kX0 - 20.0, ya + 1.5), 1.0));
     AddSpawner(w, e, AgentClass::kCar, 0.03, 3.0, 6.0);
     AddSpawner(w, wp, AgentClass::kCar, 0.03, 3.0, 6.0);
     aisle_east.push_back(e);
@@ -55,12 +57,13 @@ World MakeParkingLot(uint64_t seed) {
     const double lane_y = ya - 1.5;  // leave eastwards
     const double fb = from_below > 0 ? 1.0 : -1.0;
     const Vec2 turn_center(x + 3.0, lane_y + fb * 3.0);
-    const int p = AddPath(
-        w, Concat({LinePoints(slot, Vec2(x, lane_y + fb * 3.0), 0.5),
-                   ArcPoints(turn_center, 3.0, kPi, fb > 0 ? 1.5 * kPi : 0.5 * kPi, 0.3),
-                   LinePoints(Vec2(x + 3.0, lane_y), Vec2(kX1 + 20.0, lane_y), 1.0)}));
+    const int p =
+        AddPath(w, Concat({LinePoints(slot, Vec2(x, lane_y + fb * 3.0), 0.5),
+                           ArcPoints(turn_center, 3.0, kPi, fb > 0 ? 1.5 * kPi : 0.5 * kPi, 0.3),
+                           LinePoints(Vec2(x + 3.0, lane_y), Vec2(kX1 + 20.0, lane_y), 1.0)}));
     Agent car = w.MakeAgent(AgentClass::kCar, p, rng.Uniform(3.0, 5.0));
-    car.depart_time_s = rng.Uniform(30.0, 90.0);  // warm-up is 30 s: departures fall in the recording
+    car.depart_time_s =
+        rng.Uniform(30.0, 90.0);  // warm-up is 30 s: departures fall in the recording
     w.AddAgent(std::move(car));
   }
   // Pedestrians: from the far rows to the entrance and back, crossing aisles.
@@ -78,10 +81,10 @@ World MakeParkingLot(uint64_t seed) {
   const int a = static_cast<int>(rng.UniformInt(0, 2));
   const double y1 = aisles[a] - 1.5, y2 = aisles[a + 1] + 1.5;
   const double xt = kX1 + 8.0, r = 0.5 * (y2 - y1);
-  const int ego_path = AddPath(
-      w, Concat({LinePoints(Vec2(kX0 - 10.0, y1), Vec2(xt, y1), 1.0),
-                 ArcPoints(Vec2(xt, y1 + r), r, -kPi / 2.0, kPi / 2.0, 0.5),
-                 LinePoints(Vec2(xt, y2), Vec2(kX0 - 10.0, y2), 1.0)}));
+  const int ego_path =
+      AddPath(w, Concat({LinePoints(Vec2(kX0 - 10.0, y1), Vec2(xt, y1), 1.0),
+                         ArcPoints(Vec2(xt, y1 + r), r, -kPi / 2.0, kPi / 2.0, 0.5),
+                         LinePoints(Vec2(xt, y2), Vec2(kX0 - 10.0, y2), 1.0)}));
   SetEgo(w, ego_path, rng.Uniform(3.5, 5.5), rng.Uniform(0.0, 20.0));
   return w;
 }

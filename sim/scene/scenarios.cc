@@ -8,14 +8,18 @@ namespace dog::sim {
 std::vector<ScenarioInfo> ScenarioFamilies() {
   return {
       {"arterial", "six-lane street, passing and oncoming traffic, a signalised cross street"},
-      {"intersection", "four-lane crossing with traffic lights, protected left turns, right turns, "
-                       "pedestrian crossings; the ego stops and turns"},
-      {"downtown", "two-lane street with parked cars, pedestrians on sidewalks and signalised "
-                   "crossings, cyclists, slow traffic"},
-      {"limited_traffic", "narrow shared street: many pedestrians, cyclists, slow delivery cars, "
-                          "planters and bollards"},
-      {"parking_lot", "shopping-centre parking lot: rows of parked cars, cars leaving slots, "
-                      "pedestrians walking to the entrance, lamp posts and hedges"},
+      {"intersection",
+       "four-lane crossing with traffic lights, protected left turns, right turns, "
+       "pedestrian crossings; the ego stops and turns"},
+      {"downtown",
+       "two-lane street with parked cars, pedestrians on sidewalks and signalised "
+       "crossings, cyclists, slow traffic"},
+      {"limited_traffic",
+       "narrow shared street: many pedestrians, cyclists, slow delivery cars, "
+       "planters and bollards"},
+      {"parking_lot",
+       "shopping-centre parking lot: rows of parked cars, cars leaving slots, "
+       "pedestrians walking to the entrance, lamp posts and hedges"},
   };
 }
 
@@ -30,7 +34,8 @@ absl::StatusOr<World> MakeScenario(std::string_view name, uint64_t seed) {
   }();
   if (w.ego.path < 0) {
     std::string known;
-    for (const ScenarioInfo& f : ScenarioFamilies()) absl::StrAppend(&known, known.empty() ? "" : ", ", f.name);
+    for (const ScenarioInfo& f : ScenarioFamilies())
+      absl::StrAppend(&known, known.empty() ? "" : ", ", f.name);
     return absl::NotFoundError(
         absl::StrCat("unknown scenario '", std::string(name), "'; expected one of: ", known));
   }

@@ -16,9 +16,9 @@ double IdmAccel(const DriverParams& p, double v, double gap, double vl) {
   if (std::isfinite(gap)) {
     const double dv = v - vl;
     const double s_star =
-        p.min_gap_m + std::max(0.0, v * p.time_headway_s +
-                                        v * dv / (2.0 * std::sqrt(p.max_accel_mps2 *
-                                                                  p.comfort_decel_mps2)));
+        p.min_gap_m +
+        std::max(0.0, v * p.time_headway_s +
+                          v * dv / (2.0 * std::sqrt(p.max_accel_mps2 * p.comfort_decel_mps2)));
     const double g = std::max(gap, 0.1);
     a -= p.max_accel_mps2 * (s_star / g) * (s_star / g);
   }
@@ -167,8 +167,8 @@ void World::Advance(Agent& a, double dt, const std::vector<const Agent*>& all) {
     }
     break;
   }
-  const double acc = std::clamp(IdmAccel(a.driver, a.speed_mps, gap, vl), -8.0,
-                                a.driver.max_accel_mps2);
+  const double acc =
+      std::clamp(IdmAccel(a.driver, a.speed_mps, gap, vl), -8.0, a.driver.max_accel_mps2);
   const double v_new = std::max(0.0, a.speed_mps + acc * dt);
   a.s += 0.5 * (a.speed_mps + v_new) * dt;
   a.speed_mps = v_new;

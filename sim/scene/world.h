@@ -76,17 +76,17 @@ struct Agent {
   AgentClass cls = AgentClass::kCar;
   double length_m = 4.5;
   double width_m = 1.8;
-  int path = -1;          // index into World::paths; -1: parked / standing forever
-  double s = 0.0;         // arc length along the path
+  int path = -1;   // index into World::paths; -1: parked / standing forever
+  double s = 0.0;  // arc length along the path
   double speed_mps = 0.0;
   double depart_time_s = 0.0;  // stays at rest until then (start from rest)
   DriverParams driver;
   // Runtime state.
   Pose2 pose;
   Vec2 velocity = Vec2::Zero();
-  int next_stop = 0;          // index of the next stop on the path
-  double waited_s = 0.0;      // time waited at the current unsignalised stop
-  bool done = false;          // reached the path end; removed at the next step
+  int next_stop = 0;      // index of the next stop on the path
+  double waited_s = 0.0;  // time waited at the current unsignalised stop
+  bool done = false;      // reached the path end; removed at the next step
 
   Polygon Footprint() const { return BoxCorners(pose.position, pose.yaw_rad, length_m, width_m); }
 };
@@ -143,7 +143,8 @@ class World {
 
  private:
   void Advance(Agent& a, double dt, const std::vector<const Agent*>& all);
-  double LeaderGap(const Agent& a, const std::vector<const Agent*>& all, double* leader_speed) const;
+  double LeaderGap(const Agent& a, const std::vector<const Agent*>& all,
+                   double* leader_speed) const;
   void Place(Agent& a) const;
   void Spawn();
 

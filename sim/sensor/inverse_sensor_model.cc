@@ -4,6 +4,24 @@
 #include <cmath>
 
 namespace dog::sim {
+namespace {
+
+// atan2 with |error| < 1e-5 rad (an 11th-order odd polynomial for atan on [0, 1]), far below
+// the 0.25-degree (4.4e-3 rad) beam spacing, and several times faster than std::atan2.
+inline double FastAtan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const double mx = std::max(ax, ay), mn = std::min(ax, ay);
+  if (mx == 0.0) return 0.0;
+  const double a = mn / mx, s = a * a;
+  double r = a * (0.99997726 +
+                  s * (-0.33262347 +
+                       s * (0.19354346 + s * (-0.11643287 + s * (0.05265332 + s * -0.01172120)))));
+  if (ay > ax) r = 1.57079632679489662 - r;
+  if (x < 0.0) r = 3.14159265358979324 - r;
+  return y < 0.0 ? -r : r;
+}
+
+}  // namespace
 
 MeasurementGrid BuildMeasurementGrid(const LidarScan& scan, const GridGeometry& geometry,
                                      const InverseSensorParams& params, ThreadPool* pool) {
@@ -18,14 +36,17 @@ MeasurementGrid BuildMeasurementGrid(const LidarScan& scan, const GridGeometry& 
   const double sigma = params.hit_sigma_m;
   const double inv_2s2 = 1.0 / (2.0 * sigma * sigma);
   const double band = 3.0 * sigma;
+  const double max_r2 = double(params.max_range_m) * params.max_range_m;
+  const double min_r2 = double(params.min_range_m) * params.min_range_m;
   auto rows = [&](int /*task*/, int64_t r0, int64_t r1) {
     for (int64_t r = r0; r < r1; ++r) {
       const double dy = geometry.CellCenterY(static_cast<double>(r)) - scan.origin.y();
       for (int c = 0; c < geometry.cols; ++c) {
         const double dx = geometry.CellCenterX(c) - scan.origin.x();
-        const double range = std::sqrt(dx * dx + dy * dy);
-        if (range > params.max_range_m || range < params.min_range_m) continue;
-        const double phi = std::atan2(dy, dx);
+        const double r2 = dx * dx + dy * dy;
+        if (r2 > max_r2 || r2 < min_r2) continue;
+        const double range = std::sqrt(r2);
+        const double phi = FastAtan2(dy, dx);
         int b = static_cast<int>(std::lround((phi - scan.angle0_rad) * inv_step)) % beams;
         if (b < 0) b += beams;
         const float z = scan.range_m[b];

@@ -15,13 +15,13 @@
 namespace dog::sim {
 
 struct LidarParams {
-  int beams = 1440;             // evenly spaced over 360 degrees (0.25 deg)
-  double max_range_m = 50.0;    // returns beyond are lost (no return)
+  int beams = 1440;           // evenly spaced over 360 degrees (0.25 deg)
+  double max_range_m = 50.0;  // returns beyond are lost (no return)
   double min_range_m = 0.5;
-  double range_noise_m = 0.03;  // 1-sigma Gaussian range noise
-  double dropout_prob = 0.02;   // per beam: a would-be return is lost
-  double spurious_prob = 0.003; // per beam: a ghost return uniformly before the true range
-  double porous_scale = 1.0;    // multiplies every porous obstacle's penetration rate
+  double range_noise_m = 0.03;   // 1-sigma Gaussian range noise
+  double dropout_prob = 0.02;    // per beam: a would-be return is lost
+  double spurious_prob = 0.003;  // per beam: a ghost return uniformly before the true range
+  double porous_scale = 1.0;     // multiplies every porous obstacle's penetration rate
 };
 
 // One scan in the sensor's world-aligned polar frame: beam i points at angle

@@ -1,14 +1,14 @@
 #include "sim/truth/ground_truth.h"
 
 #include <cmath>
-
 #include <opencv2/imgproc.hpp>
 
 #include "core/grid/derived.h"
 
 namespace dog::sim {
 
-GroundTruthFrame ComputeGroundTruth(const World& world, const Grid& dog, const TruthParams& params) {
+GroundTruthFrame ComputeGroundTruth(const World& world, const Grid& dog,
+                                    const TruthParams& params) {
   const GridGeometry& g = dog.geometry();
   GroundTruthFrame gt;
   gt.frame_index = dog.frame_index;

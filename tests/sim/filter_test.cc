@@ -1,9 +1,9 @@
 // Known-answer tests of the particle-filter DOG (Nuss et al.) through the whole simulator chain:
 // noise-free lidar, inverse sensor model, filter, ground truth.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "core/grid/derived.h"
 #include "sim/filter/particle_filter.h"
@@ -152,8 +152,8 @@ TEST(ParticleFilterTest, EgoMotionShiftsByWholeCellsAndKeepsWallInPlace) {
   // wall stays where it is in the world (occupied cells at y = 6 m beside the ego) and its
   // velocity across the wall is < 0.5 m/s. Along a uniform wall that extends beyond the grid the
   // velocity is unobservable for a lidar (aperture problem) and drifts towards the ego's speed,
-  // because particles moving with the grid are the only ones not flushed out of it; docs/simulator.md
-  // discusses this artefact, which the baseline mistakes for motion.
+  // because particles moving with the grid are the only ones not flushed out of it;
+  // docs/simulator.md discusses this artefact, which the baseline mistakes for motion.
   World w = testing::EmptyWorld();
   const int path = AddPath(w, LinePoints(Vec2(-20, 0), Vec2(80, 0), 1.0));
   SetEgo(w, path, 10.0, 10.0);

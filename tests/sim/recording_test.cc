@@ -1,11 +1,11 @@
 // Recordings are reproducible byte for byte; dataset splits never share a seed.
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <set>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "core/io/record_log.h"
 #include "dog/v1/ground_truth.pb.h"

@@ -94,6 +94,16 @@ tests:
       - eval_time: 10m
         alertname: DogserveInternalErrors
         exp_alerts: []
+      - eval_time: 10m
+        alertname: DogserveErrorBudgetSlowBurn
+        exp_alerts: []
+      - eval_time: 20m
+        alertname: DogserveErrorBudgetSlowBurn
+        exp_alerts:
+          - exp_labels: {job: dogserve, severity: ticket, slo: availability}
+            exp_annotations:
+              summary: "dogserve error budget burning (dogserve)"
+              description: "More than 0.6 % of inference requests failed with a server-side code in the last 6 hours and the last 30 minutes."
 
   # Client errors (INVALID_ARGUMENT) do not burn the availability budget.
   - interval: 1m
