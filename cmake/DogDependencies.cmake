@@ -10,6 +10,9 @@ find_package(prometheus-cpp CONFIG REQUIRED)
 find_package(yaml-cpp CONFIG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(ONNX CONFIG QUIET)
+# Annotation import/export of dogctl label (COCO / Label Studio JSON, CVAT XML).
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(tinyxml2 CONFIG REQUIRED)
 
 # Resolves an AUTO/ON/OFF option: sets OUT_VAR to TRUE when the feature is built.
 function(dog_resolve_feature option_name found out_var)

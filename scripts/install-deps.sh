@@ -11,6 +11,8 @@ packages=(
   libgrpc++-dev libgrpc-dev protobuf-compiler protobuf-compiler-grpc libprotobuf-dev
   libeigen3-dev libopencv-dev prometheus-cpp-dev libyaml-cpp-dev zlib1g-dev
   libdnnl-dev ocl-icd-opencl-dev libonnx-dev
+  # annotation formats of dogctl label: JSON (COCO, Label Studio) and XML (CVAT)
+  nlohmann-json3-dev libtinyxml2-dev
   # tests, benchmarks, fuzzing
   libgtest-dev libgmock-dev libbenchmark-dev clang-14 libfuzzer-14-dev libclang-rt-14-dev
   # end-to-end tests: a real Prometheus and promtool, Python clients generated from proto/

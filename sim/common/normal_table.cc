@@ -40,8 +40,7 @@ double InverseNormalCdf(double p) {
 }
 
 NormalTable::NormalTable() {
-  // Knot i sits at the centre of the i-th of 4097 equal-probability slices; sample u in
-  // [0, 65536) maps to knot position u / 16, so the 16 samples between two knots interpolate.
+  // Knot i sits at the centre of the i-th of 4097 equal-probability slices.
   for (uint32_t i = 0; i < knots_.size(); ++i) {
     knots_[i] = static_cast<float>(InverseNormalCdf((i + 0.5) / 4097.0));
   }

@@ -1,9 +1,9 @@
 // Standard normal samples from 16 random bits through a piecewise-linear inverse CDF: 4097
-// knots k_i = Phi^-1(q_i) at q_i = (i + 0.5) / 4097 ... interpolated with the low 4 bits. The
+// knots k_i = Phi^-1((i + 0.5) / 4097), linearly interpolated. The
 // table is 16 KiB, so it stays in L1 cache (a 65536-entry table thrashed L2 on the particle
 // filter's 2e6 draws per frame). Used for the particle filter's process noise and birth
 // velocities, where Box-Muller per particle would dominate the frame time. Tails are truncated
-// at |x| <= 3.7; mean 0 and variance 1 within 2e-3. Immutable after construction; thread-safe.
+// at |x| <= 3.7; mean 0 (symmetric) and variance 1 within 4e-3. Immutable after construction; thread-safe.
 #ifndef DOG_SIM_COMMON_NORMAL_TABLE_H_
 #define DOG_SIM_COMMON_NORMAL_TABLE_H_
 
@@ -18,8 +18,10 @@ class NormalTable {
   static const NormalTable& Get();
   // A standard normal from the low 16 bits of u16.
   float Sample(uint32_t u16) const {
-    const uint32_t i = (u16 & 0xFFFFu) >> 4;
-    const float f = static_cast<float>(u16 & 0xFu) * (1.0f / 16.0f);
+    // Knot coordinate t = (u + 0.5) / 16 in [1/32, 4096 - 1/32]: symmetric, so the mean is 0.
+    const uint32_t t32 = 2u * (u16 & 0xFFFFu) + 1u;  // t in units of 1/32
+    const uint32_t i = t32 >> 5;
+    const float f = static_cast<float>(t32 & 31u) * (1.0f / 32.0f);
     return knots_[i] + f * (knots_[i + 1] - knots_[i]);
   }
   // Four standard normals from one 64-bit random word.

@@ -83,8 +83,15 @@ def main():
         print("installed dogserve served health and metrics, exited 0 on SIGTERM")
 
         if a.systemd_analyze:
-            v = subprocess.run([a.systemd_analyze, "verify", f"--root={stage}",
-                                expected[4]], capture_output=True, text=True, timeout=60)
+            # verify checks that ExecStart= exists on this machine: check a copy of the
+            # installed unit whose paths point into the staging root.
+            check_dir = os.path.join(stage, "verify")
+            os.makedirs(check_dir)
+            copy = os.path.join(check_dir, "dogserve.service")
+            with open(copy, "w") as f:
+                f.write(unit.replace(f"ExecStart={a.bindir}/", f"ExecStart={bindir}/"))
+            v = subprocess.run([a.systemd_analyze, "verify", "--man=no", copy],
+                               capture_output=True, text=True, timeout=60)
             print(v.stdout + v.stderr, end="")
             du.check(v.returncode == 0, f"systemd-analyze verify exited {v.returncode}")
             du.check("dogserve.service" not in v.stderr,

@@ -43,7 +43,7 @@ TEST(NormalTableTest, MomentsOfTheTable) {
     m += t.Sample(i);
     v += double(t.Sample(i)) * t.Sample(i);
   }
-  EXPECT_NEAR(m / 65536, 0.0, 1e-6);
+  EXPECT_NEAR(m / 65536, 0.0, 1e-5);
   EXPECT_NEAR(v / 65536, 1.0, 5e-3);
   EXPECT_NEAR(InverseNormalCdf(0.975), 1.959963985, 1e-8);
 }

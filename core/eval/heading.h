@@ -1,0 +1,53 @@
+// Heading (direction of motion) errors per object, as training/dogtrain/evaluate.py and
+// metrics.py compute them (thesis §5.2): ground-truth objects are the 8-connected components of
+// ground-truth dynamic cells; each is compared on its cells that the method calls dynamic (at
+// least kMinObjectCells of them), with the ground-truth heading as the circular mean of the
+// per-cell truth headings, the velocity heading atan2(mean vy, mean vx) of the DOG velocities
+// (thesis eq. 3.9), and the CNN heading as the circular mean of the per-cell CNN headings.
+// Stateless and thread-safe.
+#ifndef DOG_CORE_EVAL_HEADING_H_
+#define DOG_CORE_EVAL_HEADING_H_
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/grid/grid.h"
+
+namespace dog::eval {
+
+inline constexpr int kMinObjectCells = 3;
+
+// |a - b| wrapped to [0, pi] (radians).
+double AngleDifference(double a, double b);
+
+// Mean and population standard deviation (numpy's default) of |pred - truth| in degrees; NaN
+// for both (and count 0) when there are no pairs.
+struct HeadingErrorStats {
+  double mean_deg = 0.0;
+  double std_deg = 0.0;
+  int64_t count = 0;
+};
+HeadingErrorStats HeadingErrors(std::span<const double> predicted, std::span<const double> truth);
+
+struct ObjectHeading {
+  double truth_rad = 0.0;
+  double velocity_rad = 0.0;
+  double speed_mps = 0.0;  // |mean velocity| over the compared cells
+  std::optional<double> cnn_rad;
+  int cells = 0;  // compared cells
+};
+
+// Per ground-truth object of one frame. `truth_labels` (CellClass bytes), `truth_heading`
+// (radians), `predicted_dynamic` (non-zero = the method calls the cell dynamic) have
+// grid.cell_count() entries; `cnn_heading` is empty or has as many (radians).
+// INVALID_ARGUMENT naming the argument when a size is wrong.
+absl::StatusOr<std::vector<ObjectHeading>> ObjectHeadings(
+    const Grid& grid, std::span<const uint8_t> truth_labels, std::span<const float> truth_heading,
+    std::span<const uint8_t> predicted_dynamic, std::span<const float> cnn_heading = {});
+
+}  // namespace dog::eval
+
+#endif  // DOG_CORE_EVAL_HEADING_H_
