@@ -15,6 +15,21 @@
 //   clustering:                     (file only)
 //     eps-cells: 2.0
 //     min-pts: 3
+//   models-dir: models              --models-dir (repositories, ':'-separated)
+//   backend: auto                   --backend (auto | cpu | cuda), default of every model
+//   default-model: ""               --default-model (Segment/Orient without model_name)
+//   model-scan: false               --model-scan (also serve every model found in models-dir)
+//   model-defaults:                 --model-defaults.KEY (backend, precision, sessions,
+//     max-batch: 4                    max-batch, max-queue-delay-us, queue-size)
+//   models:                         (file only) list of {name, versions, optional, KEY...}
+//     - name: vgg_fcn8s
+//       versions: latest            latest | all | [1, 2]
+//       optional: true              missing folder: a log line, not an error
+//   tls-cert, tls-key: PEM files    --tls-cert / --tls-key (both or neither: TLS)
+//   tls-client-ca: PEM file         --tls-client-ca (mTLS: clients must present a cert it signed)
+//   inference-token-file: FILE      --inference-token-file (bearer tokens, one per line)
+//   admin-token-file: FILE          --admin-token-file (tokens for dog.v1.DogAdmin)
+//   reflection: true                --reflection (server reflection on/off)
 #ifndef DOG_SERVER_CONFIG_H_
 #define DOG_SERVER_CONFIG_H_
 
@@ -26,6 +41,7 @@
 #include "absl/strings/string_view.h"
 #include "core/baseline/nuss_baseline.h"
 #include "core/objects/objects.h"
+#include "server/model_config.h"
 
 namespace dog::server {
 
@@ -41,6 +57,28 @@ struct ServerConfig {
   int stream_window = 8;        // frames of one stream in flight at once, 1..1024
   BaselineParams baseline;      // defaults for requests that leave thresholds unset
   ClusterParams clustering;
+
+  // Models (docs/serving.md). Repositories searched for <name>/<version>/model.onnx.
+  std::string models_dir = "models";
+  std::string backend = "auto";  // default backend of every model: auto, cpu, cuda
+  std::string default_model;     // "" = the first CNN model loaded
+  bool model_scan = false;       // serve every model folder found, with model_defaults
+  ModelSettings model_defaults;
+  std::vector<ModelSpec> models;
+
+  // Security (docs/serving.md, "Security"). Paths of PEM files / token files; empty = off.
+  std::string tls_cert;
+  std::string tls_key;
+  std::string tls_client_ca;
+  std::string inference_token_file;
+  std::string admin_token_file;
+  bool reflection = true;
+
+  // The --config file this config was read from ("" when none); SIGHUP and ReloadConfig re-read
+  // it. Not a key.
+  std::string config_path;
+  // The command-line flags applied after the file, re-applied on every re-read. Not a key.
+  std::vector<std::pair<std::string, std::string>> flag_overrides;
 };
 
 // INVALID_ARGUMENT naming the key when a value is out of range.
@@ -62,6 +100,11 @@ absl::StatusOr<CommandLine> ParseCommandLine(const std::vector<std::string>& arg
 
 // Usage text for --help.
 std::string UsageText();
+
+// Re-reads `previous.config_path` (when set) from scratch and applies `previous.flag_overrides`
+// again, as at start-up (SIGHUP, DogAdmin.ReloadConfig). INVALID_ARGUMENT / NOT_FOUND like
+// ParseCommandLine.
+absl::StatusOr<ServerConfig> RereadConfig(const ServerConfig& previous);
 
 }  // namespace dog::server
 

@@ -3,7 +3,8 @@
 // table is 16 KiB, so it stays in L1 cache (a 65536-entry table thrashed L2 on the particle
 // filter's 2e6 draws per frame). Used for the particle filter's process noise and birth
 // velocities, where Box-Muller per particle would dominate the frame time. Tails are truncated
-// at |x| <= 3.7; mean 0 (symmetric) and variance 1 within 4e-3. Immutable after construction; thread-safe.
+// at |x| <= 3.7; mean 0 (symmetric) and variance 1 within 4e-3. Immutable after construction;
+// thread-safe.
 #ifndef DOG_SIM_COMMON_NORMAL_TABLE_H_
 #define DOG_SIM_COMMON_NORMAL_TABLE_H_
 

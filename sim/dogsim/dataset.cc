@@ -85,11 +85,12 @@ absl::StatusOr<uint32_t> FileCrc32(const std::string& path) {
 }
 
 absl::Status GenerateRecording(const SimulatorConfig& config, int frames, const std::string& path,
-                               const std::function<void(int, int, double)>& progress) {
+                               const std::function<void(int, int, double)>& progress,
+                               PlaneDtype dtype) {
   absl::StatusOr<std::unique_ptr<Simulator>> sim = Simulator::Create(config);
   if (!sim.ok()) return sim.status();
-  absl::StatusOr<SimRecordingWriter> writer =
-      SimRecordingWriter::Create(path, config.scenario, config.seed, ConfigParameters(config));
+  absl::StatusOr<SimRecordingWriter> writer = SimRecordingWriter::Create(
+      path, config.scenario, config.seed, ConfigParameters(config), dtype);
   if (!writer.ok()) return writer.status();
   SimFrame frame = (*sim)->NewFrame();
   const auto t0 = std::chrono::steady_clock::now();
@@ -124,12 +125,12 @@ absl::Status WriteDataset(const DatasetOptions& o,
     c.scenario = e.scenario;
     c.seed = e.seed;
     const std::string path = (std::filesystem::path(o.out_dir) / e.file).string();
-    if (absl::Status s = GenerateRecording(c, o.frames, path,
-                                           [&](int f, int n, double) {
-                                             if (progress)
-                                               progress(static_cast<int>(i),
-                                                        static_cast<int>(plan->size()), f, n);
-                                           });
+    if (absl::Status s = GenerateRecording(
+            c, o.frames, path,
+            [&](int f, int n, double) {
+              if (progress) progress(static_cast<int>(i), static_cast<int>(plan->size()), f, n);
+            },
+            o.dtype);
         !s.ok()) {
       return s;
     }
@@ -159,9 +160,10 @@ absl::Status WriteDataset(const DatasetOptions& o,
   const std::string manifest = absl::StrFormat(
       "{\n  \"format\": \"dogsim-dataset\",\n  \"version\": %d,\n  \"producer\": \"%s\",\n"
       "  \"split_policy\": \"whole recordings per (scenario, seed); disjoint seeds per split\",\n"
-      "  \"scenarios\": [%s],\n  \"frames_per_recording\": %d,\n  \"parameters\": {\n%s\n  },\n"
+      "  \"scenarios\": [%s],\n  \"frames_per_recording\": %d,\n  \"dtype\": \"%s\",\n  "
+      "\"parameters\": {\n%s\n  },\n"
       "  \"recordings\": [\n%s\n  ]\n}\n",
-      kDatasetFormatVersion, kProducer, fam_list, o.frames, params, recs);
+      kDatasetFormatVersion, kProducer, fam_list, o.frames, DtypeName(o.dtype), params, recs);
   const std::string manifest_path = (std::filesystem::path(o.out_dir) / "manifest.json").string();
   std::ofstream out(manifest_path, std::ios::binary | std::ios::trunc);
   out << manifest;

@@ -13,6 +13,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/grid/plane_codec.h"
 #include "sim/simulator.h"
 
 namespace dog::sim {
@@ -28,6 +29,9 @@ struct DatasetOptions {
   int frames = 150;  // per recording
   uint64_t base_seed = 1;
   SimulatorConfig base;  // scenario and seed are set per recording
+  // Plane dtype of the recordings: FLOAT16 halves the size (12 -> 6 MiB per 600 x 600 frame)
+  // and keeps masses within 5e-4, inside the grid validator's tolerance.
+  PlaneDtype dtype = PlaneDtype::kFloat16;
 };
 
 struct DatasetEntry {
@@ -51,8 +55,10 @@ absl::Status WriteDataset(const DatasetOptions& options,
                           const std::function<void(int, int, int, int)>& progress);
 
 // Generates one recording: `frames` frames of `config` into `path`.
+// `progress` (may be empty) gets (frame, frames, frames per second).
 absl::Status GenerateRecording(const SimulatorConfig& config, int frames, const std::string& path,
-                               const std::function<void(int, int, double)>& progress);
+                               const std::function<void(int, int, double)>& progress,
+                               PlaneDtype dtype = PlaneDtype::kFloat32);
 
 }  // namespace dog::sim
 

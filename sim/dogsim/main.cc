@@ -1,6 +1,7 @@
 // dogsim: synthetic DOG recordings with ground truth.
 //   dogsim generate --scenario NAME --seed S --frames N --out FILE.dogrec [options]
-//   dogsim dataset --out DIR [--frames N --train-seeds K --val-seeds K --test-seeds K
+//   dogsim dataset --out DIR [--dtype float16 --frames N --train-seeds K --val-seeds K --test-seeds
+//   K
 //                  --base-seed S --scenarios a,b] [options]
 //   dogsim report [--frames N --seed S --scenarios a,b --images DIR] [options]
 //   dogsim list
@@ -27,8 +28,10 @@ using dog::sim::SimulatorConfig;
 
 constexpr char kUsage[] =
     "usage:\n"
-    "  dogsim generate --scenario NAME --seed S --frames N --out FILE.dogrec [options]\n"
-    "  dogsim dataset --out DIR [--frames N] [--train-seeds K] [--val-seeds K] [--test-seeds K]\n"
+    "  dogsim generate --scenario NAME --seed S --frames N --out FILE.dogrec\n"
+    "                  [--dtype float32|float16|uint8 (default float32)] [options]\n"
+    "  dogsim dataset --out DIR [--dtype float32|float16|uint8 (default float16)] [--frames N] "
+    "[--train-seeds K] [--val-seeds K] [--test-seeds K]\n"
     "                 [--base-seed S] [--scenarios a,b,...] [options]\n"
     "  dogsim report [--frames N] [--seed S] [--scenarios a,b,...] [--images DIR] [options]\n"
     "  dogsim list\n"
@@ -142,22 +145,41 @@ std::vector<std::string> Families(const std::string& list) {
   return out;
 }
 
+// "float32" | "float16" | "uint8" -> dtype; false for anything else.
+bool ParseDtype(const std::string& s, dog::PlaneDtype* out) {
+  if (s == "float32")
+    *out = dog::PlaneDtype::kFloat32;
+  else if (s == "float16")
+    *out = dog::PlaneDtype::kFloat16;
+  else if (s == "uint8")
+    *out = dog::PlaneDtype::kUint8;
+  else
+    return false;
+  return true;
+}
+
 int RunGenerate(Flags& f) {
   SimulatorConfig c;
   int frames = 100;
-  std::string out;
+  std::string out, dtype_name = "float32";
+  dog::PlaneDtype dtype = dog::PlaneDtype::kFloat32;
   ReadConfig(f, &c);
+  f.Get("dtype", &dtype_name);
+  if (!ParseDtype(dtype_name, &dtype)) return Fail("--dtype must be float32, float16 or uint8");
   f.Get("frames", &frames);
   f.Get("out", &out);
   if (!f.error().empty()) return Fail(f.error());
   if (!f.Unused().empty()) return Fail(absl::StrCat("unknown flag --", f.Unused()));
   if (out.empty()) return Fail("generate needs --out FILE.dogrec");
   if (frames < 1) return Fail("--frames must be >= 1");
-  absl::Status s = dog::sim::GenerateRecording(c, frames, out, [&](int i, int n, double fps) {
-    std::fprintf(stderr, "\r%s seed %llu: frame %d/%d (%.1f frames/s)", c.scenario.c_str(),
-                 static_cast<unsigned long long>(c.seed), i, n, fps);
-    if (i == n) std::fprintf(stderr, "\n");
-  });
+  absl::Status s = dog::sim::GenerateRecording(
+      c, frames, out,
+      [&](int i, int n, double fps) {
+        std::fprintf(stderr, "\r%s seed %llu: frame %d/%d (%.1f frames/s)", c.scenario.c_str(),
+                     static_cast<unsigned long long>(c.seed), i, n, fps);
+        if (i == n) std::fprintf(stderr, "\n");
+      },
+      dtype);
   if (!s.ok()) {
     std::fprintf(stderr, "\ndogsim: %s\n", s.ToString().c_str());
     return 1;
@@ -168,8 +190,10 @@ int RunGenerate(Flags& f) {
 
 int RunDataset(Flags& f) {
   dog::sim::DatasetOptions o;
-  std::string scen;
+  std::string scen, dtype_name = "float16";
   ReadConfig(f, &o.base);
+  f.Get("dtype", &dtype_name);
+  if (!ParseDtype(dtype_name, &o.dtype)) return Fail("--dtype must be float32, float16 or uint8");
   f.Get("out", &o.out_dir);
   f.Get("frames", &o.frames);
   f.Get("train-seeds", &o.train_seeds);

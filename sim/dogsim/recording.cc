@@ -18,13 +18,18 @@ std::string SerializeDeterministic(const google::protobuf::MessageLite& msg) {
   return out;
 }
 
-v1::GroundTruth TruthToProto(const GroundTruthFrame& truth) {
+v1::GroundTruth TruthToProto(const GroundTruthFrame& truth, PlaneDtype heading_dtype) {
   v1::GroundTruth msg;
   msg.set_frame_index(truth.frame_index);
   msg.set_rows(static_cast<uint32_t>(truth.rows));
   msg.set_cols(static_cast<uint32_t>(truth.cols));
   msg.set_cell_class(std::string(truth.cell_class.begin(), truth.cell_class.end()));
-  wire::SetPlane(truth.heading, PlaneDtype::kFloat32, msg.mutable_heading());
+  // Heading is FLOAT32 or FLOAT16 on the wire (ground_truth.proto).
+  wire::SetPlane(truth.heading,
+                 heading_dtype == PlaneDtype::kFloat16 || heading_dtype == PlaneDtype::kUint8
+                     ? PlaneDtype::kFloat16
+                     : PlaneDtype::kFloat32,
+                 msg.mutable_heading());
   for (const TruthObject& o : truth.objects) {
     v1::GroundTruthObject* m = msg.add_objects();
     m->set_id(o.id);
@@ -48,7 +53,12 @@ v1::GroundTruth TruthToProto(const GroundTruthFrame& truth) {
 
 absl::StatusOr<SimRecordingWriter> SimRecordingWriter::Create(
     const std::string& path, const std::string& scenario, uint64_t seed,
-    const std::map<std::string, std::string>& parameters) {
+    std::map<std::string, std::string> parameters, PlaneDtype dtype) {
+  if (dtype != PlaneDtype::kFloat32 && dtype != PlaneDtype::kFloat16 &&
+      dtype != PlaneDtype::kUint8) {
+    return absl::InvalidArgumentError("recording dtype must be FLOAT32, FLOAT16 or UINT8");
+  }
+  parameters["recording.dtype"] = std::string(DtypeName(dtype));
   absl::StatusOr<io::RecordWriter> w = io::RecordWriter::Create(path);
   if (!w.ok()) return w.status();
   v1::RecordingHeader header;
@@ -62,17 +72,17 @@ absl::StatusOr<SimRecordingWriter> SimRecordingWriter::Create(
       !s.ok()) {
     return s;
   }
-  return SimRecordingWriter(*std::move(w));
+  return SimRecordingWriter(*std::move(w), dtype);
 }
 
 absl::Status SimRecordingWriter::AppendFrame(const Grid& grid, const GroundTruthFrame& truth) {
-  if (absl::Status s =
-          writer_.Append(io::RecordType::kGrid, SerializeDeterministic(wire::GridToProto(grid)));
+  if (absl::Status s = writer_.Append(io::RecordType::kGrid,
+                                      SerializeDeterministic(wire::GridToProto(grid, dtype_)));
       !s.ok()) {
     return s;
   }
-  if (absl::Status s =
-          writer_.Append(io::RecordType::kGroundTruth, SerializeDeterministic(TruthToProto(truth)));
+  if (absl::Status s = writer_.Append(io::RecordType::kGroundTruth,
+                                      SerializeDeterministic(TruthToProto(truth, dtype_)));
       !s.ok()) {
     return s;
   }

@@ -12,6 +12,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/grid/grid.h"
+#include "core/grid/plane_codec.h"
 #include "core/io/record_log.h"
 #include "dog/v1/ground_truth.pb.h"
 #include "dog/v1/recording.pb.h"
@@ -22,7 +23,8 @@ namespace dog::sim {
 inline constexpr char kProducer[] = "dogsim 0.1.0";
 
 // Ground truth -> wire message (heading plane as FLOAT32).
-v1::GroundTruth TruthToProto(const GroundTruthFrame& truth);
+v1::GroundTruth TruthToProto(const GroundTruthFrame& truth,
+                             PlaneDtype heading_dtype = PlaneDtype::kFloat32);
 
 // Deterministic protobuf serialisation.
 std::string SerializeDeterministic(const google::protobuf::MessageLite& msg);
@@ -30,17 +32,22 @@ std::string SerializeDeterministic(const google::protobuf::MessageLite& msg);
 class SimRecordingWriter {
  public:
   // Creates `path` (written as "<path>.partial" until Close()).
-  static absl::StatusOr<SimRecordingWriter> Create(
-      const std::string& path, const std::string& scenario, uint64_t seed,
-      const std::map<std::string, std::string>& parameters);
+  // Grid planes and the heading plane are written as `dtype` (FLOAT32, FLOAT16 or UINT8; the
+  // header's parameters get "recording.dtype").
+  static absl::StatusOr<SimRecordingWriter> Create(const std::string& path,
+                                                   const std::string& scenario, uint64_t seed,
+                                                   std::map<std::string, std::string> parameters,
+                                                   PlaneDtype dtype = PlaneDtype::kFloat32);
 
   absl::Status AppendFrame(const Grid& grid, const GroundTruthFrame& truth);
   absl::Status Close();
   uint64_t frames() const { return frames_; }
 
  private:
-  explicit SimRecordingWriter(io::RecordWriter writer) : writer_(std::move(writer)) {}
+  SimRecordingWriter(io::RecordWriter writer, PlaneDtype dtype)
+      : writer_(std::move(writer)), dtype_(dtype) {}
   io::RecordWriter writer_;
+  PlaneDtype dtype_;
   uint64_t frames_ = 0;
 };
 

@@ -208,3 +208,60 @@ TEST(ParticleFilterTest, RejectsBadParametersAndFractionalShifts) {
 
 }  // namespace
 }  // namespace dog::sim
+
+namespace dog::sim {
+namespace {
+
+TEST(GroundTruthTest, DynamicCellsAreOccupiedAndInsideMovingFootprints) {
+  World w = MovingCarWorld();
+  Agent parked = w.MakeAgent(AgentClass::kCar, -1, 0.0);
+  parked.pose.position = Vec2(3.0, -5.0);
+  w.AddAgent(parked);
+  SimulatorConfig c = testing::SmallConfig(180);
+  auto sim = Simulator::CreateWithWorld(c, std::move(w));
+  ASSERT_TRUE(sim.ok());
+  SimFrame f = (*sim)->NewFrame();
+  for (int k = 0; k < 12; ++k) ASSERT_TRUE((*sim)->Next(&f).ok());
+  const GroundTruthFrame& gt = f.truth;
+  ASSERT_EQ(gt.objects.size(), 2u);
+  const Agent& car = (*sim)->world().agents.at(0);
+  const Polygon dilated = DilatePolygon(car.Footprint(), c.truth.footprint_margin_m + 1e-6);
+  const Polygon parked_fp = (*sim)->world().agents.at(1).Footprint();
+  int dynamic = 0, parked_static = 0;
+  for (int r = 0; r < f.grid.rows(); ++r) {
+    for (int col = 0; col < f.grid.cols(); ++col) {
+      const size_t i = static_cast<size_t>(r) * f.grid.cols() + col;
+      const Vec2 p(f.grid.geometry().CellCenterX(col), f.grid.geometry().CellCenterY(r));
+      const bool occupied =
+          PignisticOccupancy(f.grid.plane(Channel::kOccMass)[i],
+                             f.grid.plane(Channel::kFreeMass)[i]) >= kDefaultOccupancyThreshold;
+      const auto label = static_cast<CellLabel>(gt.cell_class[i]);
+      EXPECT_EQ(label != CellLabel::kFreeOrUnknown, occupied);
+      if (label == CellLabel::kDynamic) {
+        ++dynamic;
+        EXPECT_TRUE(PointInPolygon(p, dilated)) << r << "," << col;
+        EXPECT_NEAR(gt.heading[i], std::atan2(2.0, 7.0), 1e-5);
+      } else {
+        EXPECT_EQ(gt.heading[i], 0.0f);
+        if (occupied && PointInPolygon(p, dilated)) ADD_FAILURE() << "moving car cell not dynamic";
+      }
+      if (label == CellLabel::kStatic && PointInPolygon(p, DilatePolygon(parked_fp, 0.3))) {
+        ++parked_static;
+      }
+    }
+  }
+  EXPECT_GE(dynamic, 10);
+  EXPECT_GE(parked_static, 5);
+  for (const TruthObject& o : gt.objects) {
+    EXPECT_EQ(o.footprint.size(), 4u);
+    if (o.moving) {
+      EXPECT_NEAR(o.velocity.x(), 7.0, 1e-6);
+      EXPECT_NEAR(o.velocity.y(), 2.0, 1e-6);
+    } else {
+      EXPECT_EQ(o.velocity.norm(), 0.0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace dog::sim
