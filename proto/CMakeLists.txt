@@ -1,5 +1,6 @@
 # dog_proto: generated C++ messages and gRPC stubs for dog/v1/*.proto. Nothing else lives here.
 set(DOG_PROTO_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/dog/v1/admin.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/dog/v1/grid.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/dog/v1/ground_truth.proto
   ${CMAKE_CURRENT_SOURCE_DIR}/dog/v1/inference.proto

@@ -1,20 +1,30 @@
-# dog_server: the gRPC adapter over core — model registry, worker pool, callback service, metrics,
-# health, reflection, configuration. Nothing depends on it except the dogserve binary and tests.
+# dog_server: the gRPC adapter over core — model registry and manager, CNN servables (core/engine)
+# behind per-model dynamic batchers, worker pool, callback services (DogInference, DogAdmin),
+# metrics, health, reflection, TLS and tokens, configuration. Nothing depends on it except the dogserve binary and tests.
 add_library(dog_server
+  admin_service.cc
+  auth.cc
+  baseline_comparison.cc
   baseline_servable.cc
+  batcher.cc
+  cnn_loader.cc
+  cnn_servable.cc
   config.cc
   dog_server.cc
   inference_handler.cc
   inference_service.cc
   metrics.cc
+  model_config.cc
+  model_manager.cc
   model_registry.cc
   registry_setup.cc
   status_map.cc
   stream_reactor.cc
+  tls_credentials.cc
   worker_pool.cc)
 target_include_directories(dog_server PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dog_server
-  PUBLIC dog_wire dog_proto dog_core_grid dog_core_baseline dog_core_objects
+  PUBLIC dog_wire dog_proto dog_core_grid dog_core_baseline dog_core_objects dog_core_engine
          gRPC::grpc++ prometheus-cpp::core prometheus-cpp::pull
          absl::status absl::statusor absl::any_invocable Threads::Threads
   PRIVATE gRPC::grpc++_reflection yaml-cpp absl::strings absl::str_format)

@@ -54,6 +54,29 @@ std::function<absl::Status(absl::string_view, ServerConfig*)> FloatKey(const cha
 }
 
 template <typename Field>
+std::function<absl::Status(absl::string_view, ServerConfig*)> BoolKey(const char* name,
+                                                                      Field field) {
+  return [name, field](absl::string_view value, ServerConfig* config) -> absl::Status {
+    if (value == "true" || value == "yes" || value == "1") {
+      field(config) = true;
+    } else if (value == "false" || value == "no" || value == "0") {
+      field(config) = false;
+    } else {
+      return BadValue(name, value, "true or false");
+    }
+    return absl::OkStatus();
+  };
+}
+
+std::function<absl::Status(absl::string_view, ServerConfig*)> ModelDefaultKey(const char* name) {
+  return [name](absl::string_view value, ServerConfig* config) -> absl::Status {
+    absl::string_view key = name;
+    absl::ConsumePrefix(&key, "model-defaults.");
+    return SetModelSetting(key, value, name, &config->model_defaults);
+  };
+}
+
+template <typename Field>
 std::function<absl::Status(absl::string_view, ServerConfig*)> StringKey(Field field) {
   return [field](absl::string_view value, ServerConfig* config) -> absl::Status {
     field(config) = std::string(value);
@@ -89,6 +112,38 @@ const std::vector<Key>& Keys() {
                 [](ServerConfig* c) -> float& { return c->clustering.eps_cells; })},
       {"clustering.min-pts", "default DBSCAN minPts (>= 1)",
        IntKey("clustering.min-pts", [](ServerConfig* c) -> int& { return c->clustering.min_pts; })},
+      {"models-dir", "model repositories <dir>/<name>/<version>/model.onnx, ':'-separated",
+       StringKey([](ServerConfig* c) -> std::string& { return c->models_dir; })},
+      {"backend", "default backend of the models: auto (cuda with a GPU, else cpu), cpu, cuda",
+       StringKey([](ServerConfig* c) -> std::string& { return c->backend; })},
+      {"default-model", "model for Segment/Orient requests naming none (\"\": first CNN)",
+       StringKey([](ServerConfig* c) -> std::string& { return c->default_model; })},
+      {"model-scan", "also serve every model found in models-dir, newest version (true/false)",
+       BoolKey("model-scan", [](ServerConfig* c) -> bool& { return c->model_scan; })},
+      {"model-defaults.backend", "backend of models that set none (\"\": `backend`)",
+       ModelDefaultKey("model-defaults.backend")},
+      {"model-defaults.precision", "fp32, tf32, bf16, fp16 (\"\": the backend's default)",
+       ModelDefaultKey("model-defaults.precision")},
+      {"model-defaults.sessions", "engine sessions per model, run concurrently (1..64)",
+       ModelDefaultKey("model-defaults.sessions")},
+      {"model-defaults.max-batch", "largest batch of frames per engine call (1..256)",
+       ModelDefaultKey("model-defaults.max-batch")},
+      {"model-defaults.max-queue-delay-us", "longest wait for a batch to fill (0..1000000 us)",
+       ModelDefaultKey("model-defaults.max-queue-delay-us")},
+      {"model-defaults.queue-size", "frames waiting per model before UNAVAILABLE (1..100000)",
+       ModelDefaultKey("model-defaults.queue-size")},
+      {"tls-cert", "server certificate chain, PEM (with tls-key: TLS)",
+       StringKey([](ServerConfig* c) -> std::string& { return c->tls_cert; })},
+      {"tls-key", "server private key, PEM",
+       StringKey([](ServerConfig* c) -> std::string& { return c->tls_key; })},
+      {"tls-client-ca", "CA bundle, PEM: require and verify client certificates (mTLS)",
+       StringKey([](ServerConfig* c) -> std::string& { return c->tls_client_ca; })},
+      {"inference-token-file", "bearer tokens for DogInference, one per line (\"\": no check)",
+       StringKey([](ServerConfig* c) -> std::string& { return c->inference_token_file; })},
+      {"admin-token-file", "bearer tokens for DogAdmin, one per line",
+       StringKey([](ServerConfig* c) -> std::string& { return c->admin_token_file; })},
+      {"reflection", "serve gRPC server reflection (true/false)",
+       BoolKey("reflection", [](ServerConfig* c) -> bool& { return c->reflection; })},
   };
   return keys;
 }
@@ -104,6 +159,47 @@ std::string KnownKeys() {
   return absl::StrJoin(Keys(), ", ", [](std::string* out, const Key& k) { out->append(k.name); });
 }
 
+// `models:` — a list of mappings whose values are scalars (or, for `versions`, a scalar or a
+// list of scalars); replaces any earlier list.
+absl::Status ApplyModels(const YAML::Node& node, ServerConfig* config) {
+  config->models.clear();
+  if (node.IsNull()) return absl::OkStatus();
+  if (!node.IsSequence()) {
+    return absl::InvalidArgumentError("models: expected a list of {name: ..., ...} entries");
+  }
+  int index = 0;
+  for (const YAML::Node& item : node) {
+    const std::string prefix = absl::StrCat("models[", index, "]");
+    if (!item.IsMap()) {
+      return absl::InvalidArgumentError(absl::StrCat(prefix, ": expected a mapping"));
+    }
+    std::vector<std::pair<std::string, std::string>> entries;
+    for (const auto& kv : item) {
+      const std::string key = kv.first.as<std::string>();
+      if (kv.second.IsSequence() && (key == "versions" || key == "version")) {
+        for (const YAML::Node& v : kv.second) {
+          if (!v.IsScalar()) {
+            return absl::InvalidArgumentError(
+                absl::StrCat(prefix, ".", key, ": expected version names"));
+          }
+          entries.emplace_back(key, v.Scalar());
+        }
+        continue;
+      }
+      if (!kv.second.IsScalar() && !kv.second.IsNull()) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(prefix, ".", key, ": expected a single value"));
+      }
+      entries.emplace_back(key, kv.second.IsNull() ? "" : kv.second.Scalar());
+    }
+    absl::StatusOr<ModelSpec> spec = ParseModelSpec(index, entries);
+    if (!spec.ok()) return spec.status();
+    config->models.push_back(*std::move(spec));
+    ++index;
+  }
+  return absl::OkStatus();
+}
+
 absl::Status ApplyNode(const YAML::Node& node, const std::string& prefix, ServerConfig* config) {
   if (!node.IsMap()) {
     return absl::InvalidArgumentError(
@@ -111,6 +207,10 @@ absl::Status ApplyNode(const YAML::Node& node, const std::string& prefix, Server
   }
   for (const auto& entry : node) {
     const std::string name = prefix + entry.first.as<std::string>();
+    if (name == "models") {
+      if (absl::Status s = ApplyModels(entry.second, config); !s.ok()) return s;
+      continue;
+    }
     if (entry.second.IsMap()) {
       if (absl::Status s = ApplyNode(entry.second, name + ".", config); !s.ok()) return s;
       continue;
@@ -148,6 +248,22 @@ absl::Status CheckConfig(const ServerConfig& c) {
   if (s.ok()) s = CheckRange("stream-window", c.stream_window, 1, 1024);
   if (s.ok()) s = CheckBaselineParams(c.baseline);
   if (s.ok()) s = CheckClusterParams(c.clustering);
+  if (s.ok() && c.backend != "auto" && c.backend != "cpu" && c.backend != "cuda") {
+    s = absl::InvalidArgumentError(
+        absl::StrCat("backend: expected auto, cpu or cuda, got \"", c.backend, "\""));
+  }
+  if (s.ok()) s = CheckModelSettings(c.model_defaults, "model-defaults.");
+  if (s.ok()) s = CheckModelSpecs(c.models);
+  if (s.ok() && !c.default_model.empty() && !IsSafeModelName(c.default_model)) {
+    s = absl::InvalidArgumentError(
+        absl::StrCat("default-model: expected a model name, got \"", c.default_model, "\""));
+  }
+  if (s.ok() && c.tls_cert.empty() != c.tls_key.empty()) {
+    s = absl::InvalidArgumentError("tls-cert, tls-key: expected both (TLS) or neither");
+  }
+  if (s.ok() && !c.tls_client_ca.empty() && c.tls_cert.empty()) {
+    s = absl::InvalidArgumentError("tls-client-ca: needs tls-cert and tls-key (mTLS is TLS)");
+  }
   return s;
 }
 
@@ -199,42 +315,59 @@ absl::StatusOr<CommandLine> ParseCommandLine(const std::vector<std::string>& arg
       flags.emplace_back(key, value);
     }
   }
-  if (!config_path.empty()) {
-    std::ifstream in(config_path);
+  ServerConfig base;
+  base.config_path = config_path;
+  for (const auto& [key, value] : flags) base.flag_overrides.emplace_back(key->name, value);
+  absl::StatusOr<ServerConfig> config = RereadConfig(base);
+  if (!config.ok()) return config.status();
+  out.config = *std::move(config);
+  return out;
+}
+
+absl::StatusOr<ServerConfig> RereadConfig(const ServerConfig& previous) {
+  ServerConfig config;
+  config.config_path = previous.config_path;
+  config.flag_overrides = previous.flag_overrides;
+  if (!config.config_path.empty()) {
+    std::ifstream in(config.config_path);
     if (!in) {
-      return absl::NotFoundError(absl::StrCat("--config: cannot read \"", config_path, "\""));
+      return absl::NotFoundError(
+          absl::StrCat("--config: cannot read \"", config.config_path, "\""));
     }
     std::stringstream text;
     text << in.rdbuf();
-    if (absl::Status s = ApplyYamlConfig(text.str(), &out.config); !s.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat(config_path, ": ", s.message()));
+    if (absl::Status s = ApplyYamlConfig(text.str(), &config); !s.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat(config.config_path, ": ", s.message()));
     }
   }
-  for (const auto& [key, value] : flags) {
-    if (absl::Status s = key->set(value, &out.config); !s.ok()) {
+  for (const auto& [name, value] : config.flag_overrides) {
+    const Key* key = FindKey(name);
+    if (key == nullptr) return absl::InvalidArgumentError(absl::StrCat("unknown flag --", name));
+    if (absl::Status s = key->set(value, &config); !s.ok()) {
       return absl::InvalidArgumentError(absl::StrCat("--", s.message()));
     }
   }
-  if (absl::Status s = CheckConfig(out.config); !s.ok()) return s;
-  return out;
+  if (absl::Status s = CheckConfig(config); !s.ok()) return s;
+  return config;
 }
 
 std::string UsageText() {
   std::string text =
       "Usage: dogserve [--config FILE] [--KEY VALUE | --KEY=VALUE]...\n"
       "Serves dog.v1.DogInference over gRPC and Prometheus metrics over HTTP.\n"
-      "Flags override the YAML file; YAML keys are the flag names (nested for baseline.* and\n"
-      "clustering.*).\n\n"
-      "  --config FILE              YAML configuration file\n";
+      "Flags override the YAML file; YAML keys are the flag names (nested for baseline.*,\n"
+      "clustering.* and model-defaults.*). The models: list is file only (docs/serving.md).\n"
+      "SIGHUP re-reads the file and loads, reloads or unloads models to match it.\n\n"
+      "  --config FILE                        YAML configuration file\n";
   const ServerConfig defaults;
   for (const Key& key : Keys()) {
     absl::StrAppend(&text, "  --", key.name,
-                    std::string(key.name).size() < 25
-                        ? std::string(25 - std::string(key.name).size(), ' ')
+                    std::string(key.name).size() < 35
+                        ? std::string(35 - std::string(key.name).size(), ' ')
                         : " ",
                     key.help, "\n");
   }
-  absl::StrAppend(&text, "  --help                     this text\n",
+  absl::StrAppend(&text, "  --help                               this text\n",
                   "\nExit status: 0 after a clean shutdown (SIGTERM/SIGINT), 1 when serving "
                   "fails, 2 for a bad command line or configuration.\n");
   return text;

@@ -1,6 +1,7 @@
 #include "server/dog_server.h"
 
 #include <chrono>
+#include <cstdio>
 #include <exception>
 #include <string>
 #include <utility>
@@ -9,11 +10,31 @@
 #include "absl/strings/str_cat.h"
 #include "grpcpp/ext/proto_server_reflection_plugin.h"
 #include "grpcpp/health_check_service_interface.h"
+#include "grpcpp/impl/server_builder_option.h"
 #include "grpcpp/security/server_credentials.h"
 #include "grpcpp/server_builder.h"
 #include "server/registry_setup.h"
+#include "server/tls_credentials.h"
 
 namespace dog::server {
+namespace {
+
+// Adds server reflection to one builder only (InitProtoReflectionServerBuilderPlugin would turn
+// it on for every server of the process).
+class ReflectionOption final : public grpc::ServerBuilderOption {
+ public:
+  void UpdateArguments(grpc::ChannelArguments* /*args*/) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    plugins->push_back(std::make_unique<grpc::reflection::ProtoServerReflectionPlugin>());
+  }
+};
+
+void StderrLog(const std::string& line) {
+  std::fprintf(stderr, "dogserve: %s\n", line.c_str());
+  std::fflush(stderr);
+}
+
+}  // namespace
 
 std::string WithPort(const std::string& address, int port) {
   const std::size_t colon = address.rfind(':');
@@ -21,10 +42,13 @@ std::string WithPort(const std::string& address, int port) {
   return absl::StrCat(host, ":", port);
 }
 
-absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& config) {
+absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& config,
+                                                            ModelManager::Logger log) {
   if (absl::Status s = CheckConfig(config); !s.ok()) return s;
   auto server = absl::WrapUnique(new DogServer());
   server->config_ = config;
+  server->applied_ = config;
+  server->log_ = log ? std::move(log) : ModelManager::Logger(StderrLog);
   server->metrics_ = std::make_unique<ServerMetrics>();
   absl::StatusOr<std::unique_ptr<ModelRegistry>> registry = BuildModelRegistry(config);
   if (!registry.ok()) return registry.status();
@@ -33,30 +57,20 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
   server->pool_ =
       std::make_unique<WorkerPool>(config.workers, static_cast<std::size_t>(config.queue_size),
                                    [depth](std::size_t d) { depth->Set(static_cast<double>(d)); });
-  server->handler_ = std::make_unique<InferenceHandler>(*server->registry_, *server->metrics_);
-  ServiceDeps deps;
-  deps.registry = server->registry_.get();
-  deps.handler = server->handler_.get();
-  deps.pool = server->pool_.get();
-  deps.metrics = server->metrics_.get();
-  deps.stream_window = config.stream_window;
-  server->service_ = std::make_unique<InferenceService>(deps);
-
-  // Process-wide switches of gRPC; both must precede BuildAndStart.
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
-  grpc::ServerBuilder builder;
-  int bound_port = 0;
-  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &bound_port);
-  builder.RegisterService(server->service_.get());
-  builder.SetMaxReceiveMessageSize(config.max_receive_mib * (1 << 20));
-  server->server_ = builder.BuildAndStart();
-  if (server->server_ == nullptr || bound_port == 0) {
-    return absl::UnavailableError(
-        absl::StrCat("cannot serve gRPC on ", config.listen, " (address in use or invalid)"));
+  server->lifecycle_ = std::make_unique<WorkerPool>(1, 16);
+  server->auth_ = std::make_unique<Authorizer>();
+  if (absl::Status s = server->auth_->Update(config); !s.ok()) {
+    return absl::InvalidArgumentError(s.message());
   }
-  server->port_ = bound_port;
-  server->address_ = WithPort(config.listen, bound_port);
+  WorkerPool* pool = server->pool_.get();
+  server->manager_ = std::make_unique<ModelManager>(
+      server->registry_.get(), server->metrics_.get(),
+      [pool](absl::AnyInvocable<void() &&> task) { pool->Submit(std::move(task)); },
+      server->log_);
+  // Every configured model is loaded and warmed up before the port opens.
+  server->manager_->ApplyConfig(config);
+  server->handler_ = std::make_unique<InferenceHandler>(*server->registry_, *server->metrics_);
+  if (absl::Status s = server->StartGrpc(); !s.ok()) return s;
 
   if (!config.metrics_listen.empty()) {
     try {
@@ -69,16 +83,86 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
           absl::StrCat("cannot serve metrics on ", config.metrics_listen, ": ", e.what()));
     }
   }
-
-  grpc::HealthCheckServiceInterface* health = server->server_->GetHealthCheckService();
-  if (health != nullptr) {
-    health->SetServingStatus("", true);
-    health->SetServingStatus(kServiceName, true);
-    for (const std::string& name : server->registry_->Names()) {
-      health->SetServingStatus(name, true);
-    }
-  }
+  server->RefreshHealth();
+  DogServer* raw = server.get();
+  server->manager_->SetOnChange([raw] { raw->RefreshHealth(); });
   return server;
+}
+
+absl::Status DogServer::StartGrpc() {
+  ServiceDeps deps;
+  deps.registry = registry_.get();
+  deps.handler = handler_.get();
+  deps.pool = pool_.get();
+  deps.metrics = metrics_.get();
+  deps.auth = auth_.get();
+  deps.stream_window = config_.stream_window;
+  service_ = std::make_unique<InferenceService>(deps);
+  AdminDeps admin;
+  admin.manager = manager_.get();
+  admin.auth = auth_.get();
+  admin.metrics = metrics_.get();
+  admin.lifecycle = lifecycle_.get();
+  admin.reload_config = [this] { return ReloadConfig(); };
+  admin_ = std::make_unique<AdminService>(std::move(admin));
+
+  absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> credentials =
+      ServerCredentialsFor(config_);
+  if (!credentials.ok()) return credentials.status();
+  // Process-wide switch of gRPC; must precede BuildAndStart.
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  if (config_.reflection) builder.SetOption(std::make_unique<ReflectionOption>());
+  int bound_port = 0;
+  builder.AddListeningPort(config_.listen, *credentials, &bound_port);
+  builder.RegisterService(service_.get());
+  builder.RegisterService(admin_.get());
+  builder.SetMaxReceiveMessageSize(config_.max_receive_mib * (1 << 20));
+  server_ = builder.BuildAndStart();
+  if (server_ == nullptr || bound_port == 0) {
+    return absl::UnavailableError(
+        absl::StrCat("cannot serve gRPC on ", config_.listen, " (address in use or invalid)"));
+  }
+  port_ = bound_port;
+  address_ = WithPort(config_.listen, bound_port);
+  return absl::OkStatus();
+}
+
+void DogServer::RefreshHealth() {
+  std::lock_guard<std::mutex> lock(health_mu_);
+  grpc::HealthCheckServiceInterface* health =
+      server_ == nullptr ? nullptr : server_->GetHealthCheckService();
+  if (health == nullptr) return;
+  health->SetServingStatus("", true);
+  health->SetServingStatus(kServiceName, true);
+  health->SetServingStatus(kAdminServiceName, true);
+  const std::vector<std::string> served = registry_->Names();
+  for (const std::string& name : manager_->KnownNames()) health_names_.insert(name);
+  for (const std::string& name : served) health_names_.insert(name);
+  // Names never served (failed loads) and names unloaded are NOT_SERVING; SERVING needs a version.
+  for (const std::string& name : health_names_) {
+    const bool up = std::find(served.begin(), served.end(), name) != served.end();
+    health->SetServingStatus(name, up);
+  }
+}
+
+absl::StatusOr<std::vector<v1::ModelStatus>> DogServer::ReloadConfig() {
+  std::lock_guard<std::mutex> lock(reload_mu_);
+  absl::StatusOr<ServerConfig> next = RereadConfig(applied_);
+  if (!next.ok()) {
+    log_(absl::StrCat("config reload failed, keeping the running config: ",
+                      next.status().message()));
+    return next.status();
+  }
+  if (absl::Status s = auth_->Update(*next); !s.ok()) {
+    log_(absl::StrCat("config reload failed, keeping the running config: ", s.message()));
+    return absl::InvalidArgumentError(s.message());
+  }
+  applied_ = *next;
+  log_(absl::StrCat("config reloaded", applied_.config_path.empty()
+                                           ? std::string()
+                                           : absl::StrCat(" from ", applied_.config_path)));
+  return manager_->ApplyConfig(applied_);
 }
 
 DogServer::~DogServer() { Shutdown(); }
@@ -93,6 +177,9 @@ void DogServer::Shutdown() {
           std::chrono::duration<double>(config_.drain_timeout_s));
       server_->Shutdown(std::chrono::system_clock::now() + drain);
     }
+    if (lifecycle_ != nullptr) lifecycle_->Shutdown();
+    // Model queues drain while the workers still run their post-processing.
+    if (manager_ != nullptr) manager_->DrainAll();
     if (pool_ != nullptr) pool_->Shutdown();
     if (server_ != nullptr) server_->Wait();
   });

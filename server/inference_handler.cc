@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <memory>
 #include <utility>
 
@@ -29,18 +30,23 @@ absl::string_view TaskName(v1::Task task) {
 FrameOutcome InferenceHandler::Handle(v1::Task task, absl::string_view rpc,
                                       const v1::InferenceRequest& request, SteadyTime received,
                                       SteadyTime started, v1::InferenceResponse* response) const {
-  FrameOutcome outcome = Compute(task, request, received, started, response);
-  const grpc::StatusCode code = ToGrpcCode(outcome.status.code());
-  metrics_.CountRequest(outcome.model, rpc, code);
-  metrics_.CountRejected(outcome.reason);
-  if (outcome.status.ok()) metrics_.ObserveTiming(outcome.model, rpc, response->timing());
-  return outcome;
+  std::promise<FrameOutcome> promise;
+  std::future<FrameOutcome> future = promise.get_future();
+  Start(task, rpc, request, received, started, CallInfo{}, response,
+        [&promise](FrameOutcome outcome) mutable { promise.set_value(std::move(outcome)); });
+  return future.get();
 }
 
 void InferenceHandler::CountUnhandled(absl::string_view rpc, const absl::Status& status,
-                                      RejectReason reason) const {
-  metrics_.CountRequest("unknown", rpc, ToGrpcCode(status.code()));
+                                      RejectReason reason, absl::string_view model) const {
+  metrics_.CountRequest(model, rpc, ToGrpcCode(status.code()));
   metrics_.CountRejected(reason);
+}
+
+std::string InferenceHandler::ModelLabel(v1::Task task, const v1::InferenceRequest& request) const {
+  absl::StatusOr<std::shared_ptr<const Servable>> s =
+      registry_.Resolve(task, request.model_name(), request.model_version());
+  return s.ok() ? (*s)->info().name() : "unknown";
 }
 
 std::string InferenceHandler::DefaultModelLabel(v1::Task task) const {
@@ -48,64 +54,114 @@ std::string InferenceHandler::DefaultModelLabel(v1::Task task) const {
   return s.ok() ? (*s)->info().name() : "unknown";
 }
 
-FrameOutcome InferenceHandler::Compute(v1::Task task, const v1::InferenceRequest& request,
-                                       SteadyTime received, SteadyTime started,
-                                       v1::InferenceResponse* response) const {
+void InferenceHandler::Answer(FrameOutcome outcome, absl::string_view rpc,
+                              v1::InferenceResponse* response, OutcomeCallback done) const {
+  metrics_.CountRequest(outcome.model, rpc, ToGrpcCode(outcome.status.code()));
+  metrics_.CountRejected(outcome.reason);
+  if (outcome.status.ok()) metrics_.ObserveTiming(outcome.model, rpc, response->timing());
+  std::move(done)(std::move(outcome));
+}
+
+void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
+                             const v1::InferenceRequest& request, SteadyTime received,
+                             SteadyTime started, CallInfo call, v1::InferenceResponse* response,
+                             OutcomeCallback done) const {
   FrameOutcome outcome;
+  auto fail = [&](absl::Status status, RejectReason reason) {
+    outcome.status = std::move(status);
+    outcome.reason = reason;
+    Answer(std::move(outcome), rpc, response, std::move(done));
+  };
   if (task != v1::TASK_SEGMENT && task != v1::TASK_ORIENT && task != v1::TASK_BASELINE) {
-    outcome.status = absl::InvalidArgumentError(absl::StrCat(
-        "task: expected TASK_SEGMENT, TASK_ORIENT or TASK_BASELINE, got ", static_cast<int>(task)));
-    outcome.reason = RejectReason::kInvalidParameters;
-    return outcome;
+    return fail(absl::InvalidArgumentError(absl::StrCat(
+                    "task: expected TASK_SEGMENT, TASK_ORIENT or TASK_BASELINE, got ",
+                    static_cast<int>(task))),
+                RejectReason::kInvalidParameters);
   }
   StageClock clock(started);
   absl::StatusOr<std::shared_ptr<const Servable>> servable =
       registry_.Resolve(task, request.model_name(), request.model_version());
   if (!servable.ok()) {
-    outcome.status = servable.status();
-    outcome.reason = absl::IsUnavailable(outcome.status) ? RejectReason::kModelUnavailable
-                     : absl::IsNotFound(outcome.status)  ? RejectReason::kUnknownModel
-                                                         : RejectReason::kInvalidParameters;
-    return outcome;
+    const RejectReason reason = absl::IsUnavailable(servable.status())
+                                    ? RejectReason::kModelUnavailable
+                                : absl::IsNotFound(servable.status())
+                                    ? RejectReason::kUnknownModel
+                                    : RejectReason::kInvalidParameters;
+    return fail(servable.status(), reason);
   }
   outcome.model = (*servable)->info().name();
   if (absl::Status s = (*servable)->CheckRequest(task, request); !s.ok()) {
-    outcome.status = s;
-    outcome.reason = RejectReason::kInvalidParameters;
-    return outcome;
+    return fail(s, RejectReason::kInvalidParameters);
   }
   if (!request.has_grid()) {
-    outcome.status = absl::InvalidArgumentError("grid: required field is missing");
-    outcome.reason = RejectReason::kInvalidGrid;
-    return outcome;
+    return fail(absl::InvalidArgumentError("grid: required field is missing"),
+                RejectReason::kInvalidGrid);
   }
   absl::StatusOr<Grid> grid = wire::GridFromProto(request.grid());
-  if (!grid.ok()) {
-    outcome.status = grid.status();
-    outcome.reason = RejectReason::kInvalidGrid;
-    return outcome;
-  }
+  if (!grid.ok()) return fail(grid.status(), RejectReason::kInvalidGrid);
   const double decode_us = clock.LapUs();
 
-  ServableTiming stages;
-  absl::StatusOr<FrameResult> result = (*servable)->Run(task, request, *grid, &stages);
+  FrameWork work;
+  work.task = task;
+  work.request = &request;
+  work.grid = std::make_shared<const Grid>(*std::move(grid));
+  work.deadline = call.deadline;
+  work.is_cancelled = std::move(call.is_cancelled);
+  work.is_superseded = std::move(call.is_superseded);
+  std::shared_ptr<const Servable> held = *servable;
+  const Servable& target = *held;
+  // `held` keeps the servable alive until the frame is answered, even when it is unloaded.
+  target.Submit(std::move(work),
+                [this, task, rpc, &request, received, started, decode_us, held = std::move(held),
+                 response, done = std::move(done)](absl::StatusOr<FrameResult> result,
+                                                   ServableTiming stages) mutable {
+                  Finish(task, rpc, request, received, started, decode_us, std::move(held),
+                         std::move(result), stages, response, std::move(done));
+                });
+}
+
+void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
+                              const v1::InferenceRequest& request, SteadyTime received,
+                              SteadyTime started, double decode_us,
+                              std::shared_ptr<const Servable> servable,
+                              absl::StatusOr<FrameResult> result, const ServableTiming& stages,
+                              v1::InferenceResponse* response, OutcomeCallback done) const {
+  const v1::ModelInfo& info = servable->info();
+  FrameOutcome outcome;
+  outcome.model = info.name();
   if (!result.ok()) {
     outcome.status = result.status();
-    outcome.reason = absl::IsInvalidArgument(outcome.status) ? RejectReason::kInvalidParameters
-                                                             : RejectReason::kInternal;
-    return outcome;
+    switch (result.status().code()) {
+      case absl::StatusCode::kInvalidArgument:
+        outcome.reason = RejectReason::kInvalidParameters;
+        break;
+      case absl::StatusCode::kUnavailable:
+        outcome.reason = RejectReason::kQueueFull;
+        break;
+      case absl::StatusCode::kDeadlineExceeded:
+        outcome.reason = RejectReason::kDeadlineExceeded;
+        break;
+      case absl::StatusCode::kCancelled:
+        outcome.reason = RejectReason::kCancelled;
+        break;
+      case absl::StatusCode::kAborted:
+        outcome.reason = RejectReason::kSuperseded;
+        metrics_.CountStale(info.name());
+        break;
+      default:
+        outcome.reason = RejectReason::kInternal;
+    }
+    return Answer(std::move(outcome), rpc, response, std::move(done));
   }
-  clock.LapUs();  // the servable timed its own stages
-
-  const v1::ModelInfo& info = (*servable)->info();
+  StageClock clock;
   response->Clear();
   response->set_task(task);
   response->set_model_name(info.name());
   response->set_model_version(info.version());
-  response->set_frame_index(grid->frame_index);
-  response->set_timestamp_us(grid->timestamp_us);
-  response->set_rows(static_cast<uint32_t>(grid->rows()));
-  response->set_cols(static_cast<uint32_t>(grid->cols()));
+  response->set_frame_index(request.grid().frame_index());
+  response->set_timestamp_us(request.grid().timestamp_us());
+  response->set_rows(request.grid().rows());
+  response->set_cols(request.grid().cols());
   response->set_labels(wire::LabelsToBytes(result->labels));
   if (!result->dynamic_probability.empty() && !request.omit_probability()) {
     wire::SetProbabilityPlane(result->dynamic_probability, request.probability_dtype(),
@@ -120,15 +176,26 @@ FrameOutcome InferenceHandler::Compute(v1::Task task, const v1::InferenceRequest
   response->set_occupancy_threshold(result->occupancy_threshold);
   response->set_mahalanobis_threshold(result->mahalanobis_threshold);
   response->set_decision_threshold(result->decision_threshold);
+  if (result->comparison) {
+    const BaselineAgreement& a = *result->comparison;
+    v1::BaselineAgreement* c = response->mutable_comparison();
+    c->set_dynamic_f1(a.dynamic_f1);
+    c->set_disagreement_ratio(a.disagreement_ratio);
+    for (uint32_t id : a.objects_only_cnn) c->add_objects_only_cnn(id);
+    c->set_objects_only_baseline(a.objects_only_baseline);
+    c->set_baseline_labels(wire::LabelsToBytes(a.baseline_labels));
+    metrics_.ObserveComparison(info.name(), a.disagreement_ratio);
+  }
   const double encode_us = clock.LapUs();
 
   v1::StageTiming* timing = response->mutable_timing();
   timing->set_decode_us(decode_us);
-  timing->set_queue_us(MicrosBetween(received, started));
+  timing->set_queue_us(MicrosBetween(received, started) + stages.queue_us);
   timing->set_preprocess_us(stages.preprocess_us);
   timing->set_infer_us(stages.infer_us);
   timing->set_postprocess_us(stages.postprocess_us);
   timing->set_encode_us(encode_us);
+  timing->set_batch_size(static_cast<uint32_t>(stages.batch_size));
   timing->set_total_us(MicrosBetween(received, std::chrono::steady_clock::now()));
 
   const auto dynamic = static_cast<std::size_t>(std::count(
@@ -137,7 +204,7 @@ FrameOutcome InferenceHandler::Compute(v1::Task task, const v1::InferenceRequest
       result->labels.begin(), result->labels.end(), static_cast<uint8_t>(CellLabel::kStatic)));
   metrics_.ObserveFrame(outcome.model, result->objects.size(), dynamic, dynamic + is_static);
   outcome.status = absl::OkStatus();
-  return outcome;
+  Answer(std::move(outcome), rpc, response, std::move(done));
 }
 
 }  // namespace dog::server

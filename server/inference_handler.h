@@ -1,12 +1,17 @@
 // The full per-frame path without any networking: resolve the model, check parameters, decode
-// and validate the grid, run the servable, encode the response, fill the stage timing, count the
-// outcome in the metrics. Called on worker threads (and directly by the fuzz target).
-// Thread-safe; holds references only.
+// and validate the grid, hand the frame to the servable (computed inline for the baseline,
+// queued in the model's batcher for CNN models), encode the response, fill the stage timing,
+// count the outcome in the metrics. Start() runs on worker threads; its callback may run on
+// another thread (the server's executor) when the servable batches. Handle() is the synchronous
+// form (fuzz target, tests). Thread-safe; holds references only.
 #ifndef DOG_SERVER_INFERENCE_HANDLER_H_
 #define DOG_SERVER_INFERENCE_HANDLER_H_
 
+#include <chrono>
+#include <functional>
 #include <string>
 
+#include "absl/functional/any_invocable.h"
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.pb.h"
@@ -23,29 +28,55 @@ struct FrameOutcome {
   std::string model = "unknown";
 };
 
+// What queued work needs to know about its call.
+struct CallInfo {
+  std::chrono::system_clock::time_point deadline = std::chrono::system_clock::time_point::max();
+  std::function<bool()> is_cancelled;   // thread-safe; null = never
+  std::function<bool()> is_superseded;  // thread-safe; null = never (stream latest_wins)
+};
+
+using OutcomeCallback = absl::AnyInvocable<void(FrameOutcome) &&>;
+
 class InferenceHandler {
  public:
   InferenceHandler(const ModelRegistry& registry, ServerMetrics& metrics)
       : registry_(registry), metrics_(metrics) {}
 
-  // Computes `task` for `request` into `response`. `received` is when the request arrived,
-  // `started` when a worker picked it up (queue time = started - received). Records
+  // Computes `task` for `request` into `response` and calls `done` exactly once (inline, or
+  // later on the servable's executor). `request` and `response` must stay valid until then.
+  // `received` is when the request arrived, `started` when a worker picked it up. Records
   // dog_requests_total, stage durations, domain metrics and rejections under `rpc`.
+  void Start(v1::Task task, absl::string_view rpc, const v1::InferenceRequest& request,
+             SteadyTime received, SteadyTime started, CallInfo call,
+             v1::InferenceResponse* response, OutcomeCallback done) const;
+
+  // Synchronous Start() (no deadline, never cancelled). Must not be called on the thread pool
+  // that runs the servables' post-processing.
   FrameOutcome Handle(v1::Task task, absl::string_view rpc, const v1::InferenceRequest& request,
                       SteadyTime received, SteadyTime started,
                       v1::InferenceResponse* response) const;
 
-  // Counts a frame that was answered without reaching Handle() (queue full, deadline passed,
-  // cancelled) under `rpc`.
-  void CountUnhandled(absl::string_view rpc, const absl::Status& status, RejectReason reason) const;
+  // Counts a frame that was answered without reaching Start() (queue full, deadline passed,
+  // cancelled, superseded) under `rpc`, with `model` from ModelLabel().
+  void CountUnhandled(absl::string_view rpc, const absl::Status& status, RejectReason reason,
+                      absl::string_view model = "unknown") const;
+
+  // The model label for metrics of `request` before it is computed: the model it resolves to,
+  // or "unknown" (never the client's text, so label values stay bounded).
+  std::string ModelLabel(v1::Task task, const v1::InferenceRequest& request) const;
 
   // The model label for metrics of a request that never resolved: the task's default model,
   // or "unknown".
   std::string DefaultModelLabel(v1::Task task) const;
 
  private:
-  FrameOutcome Compute(v1::Task task, const v1::InferenceRequest& request, SteadyTime received,
-                       SteadyTime started, v1::InferenceResponse* response) const;
+  void Finish(v1::Task task, absl::string_view rpc, const v1::InferenceRequest& request,
+              SteadyTime received, SteadyTime started, double decode_us,
+              std::shared_ptr<const Servable> servable, absl::StatusOr<FrameResult> result,
+              const ServableTiming& stages, v1::InferenceResponse* response,
+              OutcomeCallback done) const;
+  void Answer(FrameOutcome outcome, absl::string_view rpc, v1::InferenceResponse* response,
+              OutcomeCallback done) const;
 
   const ModelRegistry& registry_;
   ServerMetrics& metrics_;

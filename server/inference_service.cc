@@ -28,12 +28,24 @@ grpc::ServerUnaryReactor* InferenceService::Baseline(grpc::CallbackServerContext
   return Unary(v1::TASK_BASELINE, "Baseline", context, request, response);
 }
 
+absl::Status InferenceService::Authorize(grpc::CallbackServerContext* context,
+                                         absl::string_view rpc) {
+  absl::Status s = deps_.auth == nullptr ? absl::OkStatus()
+                                         : deps_.auth->Check(*context, AuthScope::kInference);
+  if (!s.ok()) deps_.handler->CountUnhandled(rpc, s, RejectReason::kUnauthenticated);
+  return s;
+}
+
 grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_view rpc,
                                                   grpc::CallbackServerContext* context,
                                                   const v1::InferenceRequest* request,
                                                   v1::InferenceResponse* response) {
   const SteadyTime received = std::chrono::steady_clock::now();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (absl::Status s = Authorize(context, rpc); !s.ok()) {
+    reactor->Finish(ToGrpcStatus(s));
+    return reactor;
+  }
   deps_.metrics->inflight().Increment();
   // The context, request, response and reactor stay valid until Finish() is called.
   const bool queued =
@@ -45,15 +57,30 @@ grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_vi
           status = absl::DeadlineExceededError(absl::StrFormat(
               "the deadline passed while the request waited %.1f ms in the queue; no work was done",
               MicrosBetween(received, started) / 1000.0));
-          deps_.handler->CountUnhandled(rpc, status, RejectReason::kDeadlineExceeded);
+          const std::string model = deps_.handler->ModelLabel(task, *request);
+          deps_.handler->CountUnhandled(rpc, status, RejectReason::kDeadlineExceeded, model);
+          deps_.metrics->CountExpired(model, "worker");
         } else if (context->IsCancelled()) {
           status = absl::CancelledError("the call was cancelled before compute started");
-          deps_.handler->CountUnhandled(rpc, status, RejectReason::kCancelled);
-        } else {
-          status = deps_.handler->Handle(task, rpc, *request, received, started, response).status;
+          deps_.handler->CountUnhandled(rpc, status, RejectReason::kCancelled,
+                                        deps_.handler->ModelLabel(task, *request));
         }
-        deps_.metrics->inflight().Decrement();
-        reactor->Finish(ToGrpcStatus(status));
+        if (!status.ok()) {
+          deps_.metrics->inflight().Decrement();
+          reactor->Finish(ToGrpcStatus(status));
+          return;
+        }
+        CallInfo call;
+        call.deadline = context->deadline();
+        call.is_cancelled = [context] { return context->IsCancelled(); };
+        deps_.handler->Start(task, rpc, *request, received, started, std::move(call), response,
+                             [this, context, reactor](FrameOutcome outcome) {
+                               if (outcome.reason == RejectReason::kQueueFull) {
+                                 context->AddTrailingMetadata(kRetryPushbackKey, kRetryPushbackMs);
+                               }
+                               deps_.metrics->inflight().Decrement();
+                               reactor->Finish(ToGrpcStatus(outcome.status));
+                             });
       });
   if (!queued) {
     const absl::Status status = absl::UnavailableError(
@@ -70,12 +97,18 @@ grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_vi
 grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse>* InferenceService::Stream(
     grpc::CallbackServerContext* context) {
   // gRPC's reactor contract: the service allocates the reactor; it deletes itself in OnDone().
-  return new StreamReactor(context, deps_);
+  // An unauthorised stream is finished at once by the reactor.
+  return new StreamReactor(context, deps_, Authorize(context, "Stream"));
 }
 
 grpc::ServerUnaryReactor* InferenceService::ListModels(grpc::CallbackServerContext* context,
                                                        const v1::ListModelsRequest* /*request*/,
                                                        v1::ListModelsResponse* response) {
+  if (absl::Status s = Authorize(context, "ListModels"); !s.ok()) {
+    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    reactor->Finish(ToGrpcStatus(s));
+    return reactor;
+  }
   *response = deps_.registry->List();
   deps_.metrics->CountRequest("all", "ListModels", grpc::StatusCode::OK);
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
@@ -89,6 +122,10 @@ grpc::ServerUnaryReactor* InferenceService::GetModelInfo(grpc::CallbackServerCon
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   absl::Status status;
   std::string model = "unknown";
+  if (absl::Status s = Authorize(context, "GetModelInfo"); !s.ok()) {
+    reactor->Finish(ToGrpcStatus(s));
+    return reactor;
+  }
   if (request->name().empty()) {
     status = absl::InvalidArgumentError("name: required (see ListModels for loaded models)");
   } else if (auto servable = deps_.registry->Find(request->name(), request->version());

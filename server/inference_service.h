@@ -1,12 +1,14 @@
 // dog.v1.DogInference on gRPC's callback API. Unary inference calls are queued on the worker
 // pool (never computed on gRPC's callback threads); a full queue is answered UNAVAILABLE at
 // once, a deadline that passed while queued DEADLINE_EXCEEDED and a cancelled call CANCELLED,
-// both without doing the work. ListModels/GetModelInfo are cheap and answered inline.
+// both without doing the work. ListModels/GetModelInfo are cheap and answered inline. Every call
+// is authorised first (auth.h, inference scope).
 #ifndef DOG_SERVER_INFERENCE_SERVICE_H_
 #define DOG_SERVER_INFERENCE_SERVICE_H_
 
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.grpc.pb.h"
+#include "server/auth.h"
 #include "server/inference_handler.h"
 #include "server/metrics.h"
 #include "server/model_registry.h"
@@ -21,6 +23,7 @@ struct ServiceDeps {
   const InferenceHandler* handler = nullptr;
   WorkerPool* pool = nullptr;
   ServerMetrics* metrics = nullptr;
+  const Authorizer* auth = nullptr;  // inference scope checked first on every call
   int stream_window = 8;
 };
 
@@ -51,6 +54,9 @@ class InferenceService final : public v1::DogInference::CallbackService {
                                   grpc::CallbackServerContext* context,
                                   const v1::InferenceRequest* request,
                                   v1::InferenceResponse* response);
+
+  // OK, or the auth failure after counting it under `rpc`.
+  absl::Status Authorize(grpc::CallbackServerContext* context, absl::string_view rpc);
 
   ServiceDeps deps_;
 };

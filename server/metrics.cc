@@ -10,6 +10,30 @@ namespace {
 
 std::string Str(absl::string_view s) { return std::string(s); }
 
+// BatchObserver of one model: pointers into the server's families (owned by the registry, which
+// outlives every observer because the server owns both). Thread-safe (prometheus-cpp metrics are).
+class ModelObserver final : public BatchObserver {
+ public:
+  ModelObserver(prometheus::Histogram* batch_size, prometheus::Gauge* depth,
+                prometheus::Counter* device_frames, prometheus::Counter* expired)
+      : batch_size_(batch_size), depth_(depth), device_frames_(device_frames), expired_(expired) {}
+  void OnQueueDepth(std::size_t depth) override { depth_->Set(static_cast<double>(depth)); }
+  void OnBatch(int frames, double /*infer_us*/) override {
+    batch_size_->Observe(frames);
+    device_frames_->Increment(frames);
+  }
+  // Cancellations are counted by the handler (dog_rejected_requests_total{reason="cancelled"}).
+  void OnDropped(bool deadline_exceeded) override {
+    if (deadline_exceeded) expired_->Increment();
+  }
+
+ private:
+  prometheus::Histogram* batch_size_;
+  prometheus::Gauge* depth_;
+  prometheus::Counter* device_frames_;
+  prometheus::Counter* expired_;
+};
+
 }  // namespace
 
 absl::string_view RejectReasonName(RejectReason reason) {
@@ -34,6 +58,8 @@ absl::string_view RejectReasonName(RejectReason reason) {
       return "superseded";
     case RejectReason::kInternal:
       return "internal";
+    case RejectReason::kUnauthenticated:
+      return "unauthenticated";
   }
   return "internal";
 }
@@ -85,7 +111,50 @@ ServerMetrics::ServerMetrics()
       duration_buckets_{50e-6, 100e-6, 250e-6, 500e-6, 1e-3, 2.5e-3, 5e-3, 10e-3, 25e-3,
                         50e-3, 100e-3, 250e-3, 500e-3, 1.0,  2.5,    5.0,  10.0},
       object_buckets_{0, 1, 2, 5, 10, 20, 50, 100, 200, 500},
-      ratio_buckets_{0.001, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0} {
+      ratio_buckets_{0.001, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0},
+      batch_buckets_{1, 2, 4, 8, 16, 32, 64, 128, 256} {
+  batch_size_ = &prometheus::BuildHistogram()
+                     .Name("dog_batch_size")
+                     .Help("Frames per engine call (dynamic batching), per model.")
+                     .Register(*registry_);
+  model_queue_depth_ = &prometheus::BuildGauge()
+                            .Name("dog_model_queue_depth")
+                            .Help("Frames waiting in a model's batching queue.")
+                            .Register(*registry_);
+  device_frames_ = &prometheus::BuildCounter()
+                        .Name("dog_device_frames_total")
+                        .Help("Frames run through a model's engine (device work done).")
+                        .Register(*registry_);
+  expired_ = &prometheus::BuildCounter()
+                  .Name("dog_expired_requests_total")
+                  .Help(
+                      "Requests dropped because their deadline passed while queued, before any "
+                      "compute, by model and queue (worker, model).")
+                  .Register(*registry_);
+  stale_ = &prometheus::BuildCounter()
+                .Name("dog_stream_stale_frames_dropped_total")
+                .Help("Stream frames skipped by latest_wins before compute, by model.")
+                .Register(*registry_);
+  disagreement_ = &prometheus::BuildHistogram()
+                       .Name("dog_cnn_baseline_disagreement_ratio")
+                       .Help(
+                           "compare_with_baseline: per frame, occupied cells labelled differently "
+                           "by the CNN and the baseline / occupied cells.")
+                       .Register(*registry_);
+  model_memory_ = &prometheus::BuildGauge()
+                       .Name("dog_model_memory_bytes")
+                       .Help(
+                           "Estimated memory held by a loaded model version (weights and session "
+                           "buffers; device memory on cuda), bytes.")
+                       .Register(*registry_);
+  model_loaded_ = &prometheus::BuildGauge()
+                       .Name("dog_model_loaded")
+                       .Help("1 for every model version being served, with backend and precision.")
+                       .Register(*registry_);
+  model_loads_ = &prometheus::BuildCounter()
+                      .Name("dog_model_loads_total")
+                      .Help("Model version load attempts (start, admin RPC, SIGHUP), by result.")
+                      .Register(*registry_);
   requests_ = &prometheus::BuildCounter()
                    .Name("dog_requests_total")
                    .Help(
@@ -167,6 +236,52 @@ void ServerMetrics::ObserveFrame(absl::string_view model, std::size_t objects,
     dynamic_ratio_->Add({{"model", Str(model)}}, ratio_buckets_)
         .Observe(static_cast<double>(dynamic_cells) / static_cast<double>(occupied_cells));
   }
+}
+
+std::shared_ptr<BatchObserver> ServerMetrics::ForModel(const std::string& model) {
+  return std::make_shared<ModelObserver>(
+      &batch_size_->Add({{"model", model}}, batch_buckets_),
+      &model_queue_depth_->Add({{"model", model}}), &device_frames_->Add({{"model", model}}),
+      &expired_->Add({{"model", model}, {"queue", "model"}}));
+}
+
+void ServerMetrics::CountExpired(absl::string_view model, absl::string_view queue) {
+  expired_->Add({{"model", Str(model)}, {"queue", Str(queue)}}).Increment();
+}
+
+void ServerMetrics::CountStale(absl::string_view model) {
+  stale_->Add({{"model", Str(model)}}).Increment();
+}
+
+void ServerMetrics::ObserveComparison(absl::string_view model, double disagreement_ratio) {
+  disagreement_->Add({{"model", Str(model)}}, ratio_buckets_).Observe(disagreement_ratio);
+}
+
+void ServerMetrics::ModelLoaded(const std::string& model, const std::string& version,
+                                const std::string& backend, const std::string& precision,
+                                int64_t bytes) {
+  ModelUnloaded(model, version);  // a reload may change backend or precision
+  std::lock_guard<std::mutex> lock(loaded_mu_);
+  model_memory_->Add({{"model", model}, {"version", version}}).Set(static_cast<double>(bytes));
+  prometheus::Gauge& loaded = model_loaded_->Add(
+      {{"model", model}, {"version", version}, {"backend", backend}, {"precision", precision}});
+  loaded.Set(1);
+  loaded_[{model, version}] = &loaded;
+}
+
+void ServerMetrics::ModelUnloaded(const std::string& model, const std::string& version) {
+  std::lock_guard<std::mutex> lock(loaded_mu_);
+  const prometheus::Labels labels = {{"model", model}, {"version", version}};
+  if (model_memory_->Has(labels)) model_memory_->Remove(&model_memory_->Add(labels));
+  auto it = loaded_.find({model, version});
+  if (it != loaded_.end()) {
+    model_loaded_->Remove(it->second);
+    loaded_.erase(it);
+  }
+}
+
+void ServerMetrics::CountModelLoad(const std::string& model, bool ok) {
+  model_loads_->Add({{"model", model}, {"result", ok ? "ok" : "failed"}}).Increment();
 }
 
 }  // namespace dog::server

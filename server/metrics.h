@@ -5,8 +5,11 @@
 #ifndef DOG_SERVER_METRICS_H_
 #define DOG_SERVER_METRICS_H_
 
+#include <map>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <utility>
 
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.pb.h"
@@ -16,6 +19,7 @@
 #include "prometheus/gauge.h"
 #include "prometheus/histogram.h"
 #include "prometheus/registry.h"
+#include "server/batcher.h"
 
 namespace dog::server {
 
@@ -31,6 +35,7 @@ enum class RejectReason {
   kCancelled,          // client cancelled before compute started
   kSuperseded,         // stream latest_wins skipped the frame
   kInternal,           // server bug
+  kUnauthenticated,    // missing or wrong bearer token (UNAUTHENTICATED / PERMISSION_DENIED)
 };
 absl::string_view RejectReasonName(RejectReason reason);
 
@@ -53,6 +58,22 @@ class ServerMetrics {
   void ObserveFrame(absl::string_view model, std::size_t objects, std::size_t dynamic_cells,
                     std::size_t occupied_cells);
 
+  // The batcher observer of model `model` (label values: the configured model name): batch
+  // sizes, model queue depth, frames run on the device, frames dropped before device work.
+  std::shared_ptr<BatchObserver> ForModel(const std::string& model);
+  // A frame that expired waiting in `queue` ("worker" or "model"); `model` as for CountRequest.
+  void CountExpired(absl::string_view model, absl::string_view queue);
+  // A latest_wins stream frame skipped before compute.
+  void CountStale(absl::string_view model);
+  // compare_with_baseline: the frame's disagreement ratio.
+  void ObserveComparison(absl::string_view model, double disagreement_ratio);
+  // Model (version) lifecycle: a successful load sets dog_model_memory_bytes and
+  // dog_model_loaded; an unload removes both; every attempt counts in dog_model_loads_total.
+  void ModelLoaded(const std::string& model, const std::string& version,
+                   const std::string& backend, const std::string& precision, int64_t bytes);
+  void ModelUnloaded(const std::string& model, const std::string& version);
+  void CountModelLoad(const std::string& model, bool ok);
+
   prometheus::Gauge& inflight() { return *inflight_; }
   prometheus::Gauge& streams_active() { return *streams_active_; }
   prometheus::Gauge& queue_depth() { return *queue_depth_; }
@@ -67,6 +88,18 @@ class ServerMetrics {
   prometheus::Family<prometheus::Histogram>* duration_;
   prometheus::Family<prometheus::Histogram>* objects_;
   prometheus::Family<prometheus::Histogram>* dynamic_ratio_;
+  prometheus::Family<prometheus::Histogram>* batch_size_;
+  prometheus::Family<prometheus::Gauge>* model_queue_depth_;
+  prometheus::Family<prometheus::Counter>* device_frames_;
+  prometheus::Family<prometheus::Counter>* expired_;
+  prometheus::Family<prometheus::Counter>* stale_;
+  prometheus::Family<prometheus::Histogram>* disagreement_;
+  prometheus::Family<prometheus::Gauge>* model_memory_;
+  prometheus::Family<prometheus::Gauge>* model_loaded_;
+  prometheus::Family<prometheus::Counter>* model_loads_;
+  const prometheus::Histogram::BucketBoundaries batch_buckets_;
+  std::mutex loaded_mu_;  // guards loaded_ and the add/remove pairs of the two model gauges
+  std::map<std::pair<std::string, std::string>, prometheus::Gauge*> loaded_;
   prometheus::Gauge* inflight_;
   prometheus::Gauge* streams_active_;
   prometheus::Gauge* queue_depth_;

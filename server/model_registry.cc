@@ -47,7 +47,12 @@ bool Serves(const Servable& servable, v1::Task task) {
   return std::find(tasks.begin(), tasks.end(), task) != tasks.end();
 }
 
-absl::Status ModelRegistry::Register(std::shared_ptr<const Servable> servable) {
+std::shared_ptr<const ModelRegistry::State> ModelRegistry::Snapshot() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return state_;
+}
+
+absl::Status ModelRegistry::CheckServable(const Servable* servable) {
   if (servable == nullptr) return absl::InvalidArgumentError("servable is null");
   const v1::ModelInfo& info = servable->info();
   if (info.name().empty() || info.version().empty()) {
@@ -56,21 +61,82 @@ absl::Status ModelRegistry::Register(std::shared_ptr<const Servable> servable) {
   if (info.tasks().empty()) {
     return absl::InvalidArgumentError(absl::StrCat("model \"", info.name(), "\" serves no task"));
   }
-  for (const auto& s : servables_) {
+  return absl::OkStatus();
+}
+
+absl::Status ModelRegistry::Register(std::shared_ptr<const Servable> servable) {
+  if (absl::Status s = CheckServable(servable.get()); !s.ok()) return s;
+  const v1::ModelInfo& info = servable->info();
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& s : state_->servables) {
     if (s->info().name() == info.name() && s->info().version() == info.version()) {
       return absl::AlreadyExistsError(absl::StrCat("model \"", info.name(), "\" version \"",
                                                    info.version(), "\" is already registered"));
     }
   }
-  servables_.push_back(std::move(servable));
+  auto next = std::make_shared<State>(*state_);
+  next->servables.push_back(std::move(servable));
+  state_ = std::move(next);
   return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Replace(
+    std::shared_ptr<const Servable> servable) {
+  if (absl::Status s = CheckServable(servable.get()); !s.ok()) return s;
+  const v1::ModelInfo& info = servable->info();
+  std::lock_guard<std::mutex> lock(mu_);
+  auto next = std::make_shared<State>(*state_);
+  std::shared_ptr<const Servable> old;
+  for (auto& s : next->servables) {
+    if (s->info().name() == info.name() && s->info().version() == info.version()) {
+      old = std::move(s);
+      s = std::move(servable);
+      break;
+    }
+  }
+  if (old == nullptr) next->servables.push_back(std::move(servable));
+  state_ = std::move(next);
+  return old;
+}
+
+absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Unregister(
+    absl::string_view name, absl::string_view version) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto next = std::make_shared<State>(*state_);
+  for (auto it = next->servables.begin(); it != next->servables.end(); ++it) {
+    if ((*it)->info().name() == name && (*it)->info().version() == version) {
+      std::shared_ptr<const Servable> removed = std::move(*it);
+      next->servables.erase(it);
+      state_ = std::move(next);
+      return removed;
+    }
+  }
+  return absl::NotFoundError(
+      absl::StrCat("model \"", name, "\" version \"", version, "\" is not loaded"));
+}
+
+void ModelRegistry::SetDefaultModel(std::string name) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto next = std::make_shared<State>(*state_);
+  next->default_model = std::move(name);
+  state_ = std::move(next);
+}
+
+std::vector<std::shared_ptr<const Servable>> ModelRegistry::All() const {
+  return Snapshot()->servables;
 }
 
 absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Find(
     absl::string_view name, absl::string_view version) const {
+  return FindIn(*Snapshot(), name, version);
+}
+
+absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::FindIn(const State& state,
+                                                                      absl::string_view name,
+                                                                      absl::string_view version) {
   std::shared_ptr<const Servable> best;
   std::vector<std::string> versions;
-  for (const auto& s : servables_) {
+  for (const auto& s : state.servables) {
     if (s->info().name() != name) continue;
     versions.push_back(s->info().version());
     if (!version.empty()) {
@@ -81,35 +147,42 @@ absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Find(
   }
   if (best != nullptr) return best;
   if (versions.empty()) {
-    return absl::NotFoundError(
-        absl::StrCat("model \"", name, "\" is not loaded; loaded models: ", QuotedNames(Names())));
+    return absl::NotFoundError(absl::StrCat("model \"", name, "\" is not loaded; loaded models: ",
+                                            QuotedNames(NamesIn(state))));
   }
   return absl::NotFoundError(
       absl::StrCat("model \"", name, "\" version \"", version,
                    "\" is not loaded; loaded versions: ", QuotedNames(versions)));
 }
 
-absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Resolve(
-    v1::Task task, absl::string_view name, absl::string_view version) const {
-  std::shared_ptr<const Servable> default_for_task;
-  for (const auto& s : servables_) {
-    if (Serves(*s, task)) {
-      default_for_task = s;
-      break;
+std::shared_ptr<const Servable> ModelRegistry::DefaultFor(const State& state, v1::Task task) {
+  if (!state.default_model.empty() && task != v1::TASK_BASELINE) {
+    for (const auto& s : state.servables) {
+      if (s->info().name() == state.default_model && Serves(*s, task)) return s;
     }
   }
+  for (const auto& s : state.servables) {
+    if (Serves(*s, task)) return s;
+  }
+  return nullptr;
+}
+
+absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Resolve(
+    v1::Task task, absl::string_view name, absl::string_view version) const {
+  const std::shared_ptr<const State> state = Snapshot();
+  const std::shared_ptr<const Servable> default_for_task = DefaultFor(*state, task);
   if (default_for_task == nullptr) {
     return absl::UnavailableError(
         absl::StrCat("no ", TaskNoun(task), " model is loaded (requested \"",
                      name.empty() ? absl::string_view("default") : name,
-                     "\"); this server serves only ", QuotedNames(Names())));
+                     "\"); this server serves only ", QuotedNames(NamesIn(*state))));
   }
   if (task == v1::TASK_BASELINE) {
     // Baseline ignores model_name (inference.proto); newest version of the default baseline.
-    return Find(default_for_task->info().name(), "");
+    return FindIn(*state, default_for_task->info().name(), "");
   }
-  if (name.empty()) return Find(default_for_task->info().name(), version);
-  absl::StatusOr<std::shared_ptr<const Servable>> found = Find(name, version);
+  if (name.empty()) return FindIn(*state, default_for_task->info().name(), version);
+  absl::StatusOr<std::shared_ptr<const Servable>> found = FindIn(*state, name, version);
   if (!found.ok()) return found.status();
   if (!Serves(**found, task)) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -119,22 +192,23 @@ absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::Resolve(
 }
 
 v1::ListModelsResponse ModelRegistry::List() const {
+  const std::shared_ptr<const State> state = Snapshot();
   v1::ListModelsResponse response;
-  for (const auto& s : servables_) *response.add_models() = s->info();
+  for (const auto& s : state->servables) *response.add_models() = s->info();
   for (v1::Task task : {v1::TASK_SEGMENT, v1::TASK_BASELINE}) {
-    for (const auto& s : servables_) {
-      if (Serves(*s, task)) {
-        response.set_default_model(s->info().name());
-        return response;
-      }
+    if (auto s = DefaultFor(*state, task); s != nullptr) {
+      response.set_default_model(s->info().name());
+      break;
     }
   }
   return response;
 }
 
-std::vector<std::string> ModelRegistry::Names() const {
+std::vector<std::string> ModelRegistry::Names() const { return NamesIn(*Snapshot()); }
+
+std::vector<std::string> ModelRegistry::NamesIn(const State& state) {
   std::vector<std::string> names;
-  for (const auto& s : servables_) names.push_back(s->info().name());
+  for (const auto& s : state.servables) names.push_back(s->info().name());
   std::sort(names.begin(), names.end());
   names.erase(std::unique(names.begin(), names.end()), names.end());
   return names;

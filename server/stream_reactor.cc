@@ -8,9 +8,15 @@
 
 namespace dog::server {
 
-StreamReactor::StreamReactor(grpc::CallbackServerContext* context, const ServiceDeps& deps)
+StreamReactor::StreamReactor(grpc::CallbackServerContext* context, const ServiceDeps& deps,
+                             const absl::Status& admission)
     : context_(context), deps_(deps) {
   deps_.metrics->streams_active().Increment();
+  if (!admission.ok()) {
+    finished_ = true;
+    Finish(ToGrpcStatus(admission));
+    return;
+  }
   read_outstanding_ = true;
   StartRead(&incoming_);
 }
@@ -40,8 +46,13 @@ void StreamReactor::OnReadDone(bool ok) {
                 older->response.mutable_status());
             older->ready = true;
             deps_.metrics->inflight().Decrement();
+            const std::string model =
+                deps_.handler->ModelLabel(older->request.task(), older->request.request());
             deps_.handler->CountUnhandled("Stream", absl::AbortedError(""),
-                                          RejectReason::kSuperseded);
+                                          RejectReason::kSuperseded, model);
+            deps_.metrics->CountStale(model);
+          } else if (!older->ready) {
+            older->stale = true;  // running: dropped if still in a model queue
           }
         }
       }
@@ -82,11 +93,16 @@ void StreamReactor::Compute(Slot* slot) {
     Complete(slot, absl::CancelledError("the stream was cancelled"));
     return;
   }
-  const FrameOutcome outcome =
-      deps_.handler->Handle(slot->request.task(), "Stream", slot->request.request(), slot->received,
-                            started, slot->response.mutable_response());
-  if (!outcome.status.ok()) slot->response.clear_response();
-  Complete(slot, outcome.status);
+  CallInfo call;
+  call.deadline = context_->deadline();
+  call.is_cancelled = [context = context_] { return context->IsCancelled(); };
+  call.is_superseded = [slot] { return slot->stale.load(); };
+  deps_.handler->Start(slot->request.task(), "Stream", slot->request.request(), slot->received,
+                       started, std::move(call), slot->response.mutable_response(),
+                       [this, slot](FrameOutcome outcome) {
+                         if (!outcome.status.ok()) slot->response.clear_response();
+                         Complete(slot, outcome.status);
+                       });
 }
 
 void StreamReactor::Complete(Slot* slot, const absl::Status& status) {

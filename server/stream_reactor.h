@@ -6,8 +6,9 @@
 //     UNAVAILABLE;
 //   - at most `stream_window` frames are in flight; reading pauses while the window is full
 //     (flow control back to the client);
-//   - latest_wins: a newer frame supersedes frames of this stream still waiting in the queue
-//     (answered ABORTED "superseded");
+//   - latest_wins: a newer frame supersedes frames of this stream still waiting — in the worker
+//     queue or in a model's batching queue — before compute (answered ABORTED "superseded",
+//     counted in dog_stream_stale_frames_dropped_total);
 //   - the call finishes OK after the client half-closes and every response is written, CANCELLED
 //     when the client cancels (no further work is started).
 // Owns itself: created by InferenceService::Stream, deleted in OnDone (gRPC's contract).
@@ -27,7 +28,9 @@ namespace dog::server {
 
 class StreamReactor final : public grpc::ServerBidiReactor<v1::StreamRequest, v1::StreamResponse> {
  public:
-  StreamReactor(grpc::CallbackServerContext* context, const ServiceDeps& deps);
+  // A non-OK `admission` (auth) finishes the call with it before reading anything.
+  StreamReactor(grpc::CallbackServerContext* context, const ServiceDeps& deps,
+                const absl::Status& admission);
 
   void OnReadDone(bool ok) override;
   void OnWriteDone(bool ok) override;
@@ -41,6 +44,9 @@ class StreamReactor final : public grpc::ServerBidiReactor<v1::StreamRequest, v1
     v1::StreamResponse response;
     SteadyTime received;
     std::atomic<SlotState> state{SlotState::kQueued};
+    // Set by a newer latest_wins frame while this one runs; its model queue drops it unless the
+    // device already has it.
+    std::atomic<bool> stale{false};
     bool ready = false;  // response filled (guarded by mu_)
   };
   // What to do after releasing mu_ (gRPC operations are started outside the lock).

@@ -24,6 +24,22 @@ bool WorkerPool::TrySubmit(Task task) {
   return true;
 }
 
+void WorkerPool::Submit(Task task) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!stopping_) {
+      queue_.push_back(std::move(task));
+      if (observer_) observer_(queue_.size());
+      task = nullptr;
+    }
+  }
+  if (task) {
+    std::move(task)();
+    return;
+  }
+  cv_.notify_one();
+}
+
 std::size_t WorkerPool::depth() const {
   std::lock_guard<std::mutex> lock(mu_);
   return queue_.size();

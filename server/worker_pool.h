@@ -32,6 +32,10 @@ class WorkerPool {
   // pool is shut down; the caller answers UNAVAILABLE.
   bool TrySubmit(Task task);
 
+  // Queues `task` regardless of capacity (continuations of work already admitted, e.g. the
+  // post-processing of a computed batch). After Shutdown() began, runs `task` on the caller.
+  void Submit(Task task);
+
   std::size_t depth() const;
   std::size_t capacity() const { return capacity_; }
 

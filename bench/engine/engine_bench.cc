@@ -114,10 +114,14 @@ void Register(Fixtures& f, int iterations) {
         if (!session.ok()) continue;
         f.loaded.push_back(*model);
         std::shared_ptr<Session> s = *std::move(session);
+        {  // warm-up: first touch of every buffer, lazy initialisation in the libraries
+          std::vector<Tensor> out;
+          (void)s->Run(std::span(*input).first(max_batch * in.elements()), max_batch, out);
+        }
         f.sessions.push_back(s);
         for (int b : batches) {
-          const std::string tag = absl::StrCat(m.name, "/b", b, "/", backend_name, "-",
-                                               PrecisionName(p));
+          const std::string tag =
+              absl::StrCat(m.name, "/b", b, "/", backend_name, "-", PrecisionName(p));
           benchmark::RegisterBenchmark(
               ("engine/" + tag).c_str(),
               [s, input, b, in, gmac](benchmark::State& st) {
@@ -126,21 +130,26 @@ void Register(Fixtures& f, int iterations) {
                   auto status = s->Run(std::span(*input).first(b * in.elements()), b, out);
                   if (!status.ok()) st.SkipWithError(status.ToString().c_str());
                 }
-                st.counters["GMAC/s"] = benchmark::Counter(
-                    gmac * b, benchmark::Counter::kIsIterationInvariantRate);
+                st.counters["GMAC/s"] =
+                    benchmark::Counter(gmac * b, benchmark::Counter::kIsIterationInvariantRate);
               })
-              ->Unit(benchmark::kMillisecond)->Iterations(iterations)->UseRealTime();
-          benchmark::RegisterBenchmark(
-              ("frame/" + tag).c_str(),
-              [s, grid, b](benchmark::State& st) {
-                std::vector<const Grid*> grids(b, grid.get());
-                std::vector<FrameResult> results;
-                for (auto _ : st) {
-                  auto status = s->RunFrames(grids, FrameOptions{}, results);
-                  if (!status.ok()) st.SkipWithError(status.ToString().c_str());
-                }
-              })
-              ->Unit(benchmark::kMillisecond)->Iterations(iterations)->UseRealTime();
+              ->Unit(benchmark::kMillisecond)
+              ->Iterations(iterations)
+              ->UseRealTime();
+          benchmark::RegisterBenchmark(("frame/" + tag).c_str(),
+                                       [s, grid, b](benchmark::State& st) {
+                                         std::vector<const Grid*> grids(b, grid.get());
+                                         std::vector<FrameResult> results;
+                                         for (auto _ : st) {
+                                           auto status =
+                                               s->RunFrames(grids, FrameOptions{}, results);
+                                           if (!status.ok())
+                                             st.SkipWithError(status.ToString().c_str());
+                                         }
+                                       })
+              ->Unit(benchmark::kMillisecond)
+              ->Iterations(iterations)
+              ->UseRealTime();
         }
       }
     }
@@ -148,6 +157,7 @@ void Register(Fixtures& f, int iterations) {
     for (const auto& peer : MakePeers(m.path, in.c, in.h, in.w)) {
       for (int b : batches) {
         std::shared_ptr<Peer> p = peer;
+        (void)p->Run(input->data(), b);  // warm-up
         benchmark::RegisterBenchmark(
             absl::StrCat("engine/", m.name, "/b", b, "/", p->name()).c_str(),
             [p, input, b, in](benchmark::State& st) {
@@ -157,7 +167,9 @@ void Register(Fixtures& f, int iterations) {
                 }
               }
             })
-            ->Unit(benchmark::kMillisecond)->Iterations(iterations)->UseRealTime();
+            ->Unit(benchmark::kMillisecond)
+            ->Iterations(iterations)
+            ->UseRealTime();
       }
     }
   }
@@ -202,7 +214,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   dog::engine::bench::Fixtures fixtures;
-  const int iterations = std::max(1, std::atoi(dog::engine::bench::Env("DOG_BENCH_ITERATIONS", "5").c_str()));
+  const int iterations =
+      std::max(1, std::atoi(dog::engine::bench::Env("DOG_BENCH_ITERATIONS", "5").c_str()));
   dog::engine::bench::Register(fixtures, iterations);
   dog::engine::bench::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);

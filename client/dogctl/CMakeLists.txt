@@ -26,3 +26,30 @@ target_link_libraries(dogctl_lib
 
 add_executable(dogctl main.cc)
 target_link_libraries(dogctl PRIVATE dogctl_lib)
+
+# The bench, label, eval and dataset subcommands and their helpers.
+add_library(dogctl_tools
+  annotation_geometry.cc
+  annotation_model.cc
+  auto_filter.cc
+  coco_format.cc
+  cvat_format.cc
+  dataset_command.cc
+  dataset_manifest.cc
+  dataset_shard.cc
+  json_fields.cc
+  label_command.cc
+  label_import.cc
+  label_import_command.cc
+  label_runner.cc
+  label_truth.cc
+  labelstudio_format.cc
+  output_files.cc
+  truth_planes.cc)
+target_include_directories(dogctl_tools PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(dogctl_tools
+  PUBLIC dogctl_lib dog_core_eval dog_core_grid dog_core_io dog_core_objects
+         nlohmann_json::nlohmann_json
+  PRIVATE dog_wire dog_render tinyxml2::tinyxml2 opencv_core opencv_imgproc opencv_imgcodecs
+          absl::strings absl::str_format)
+target_link_libraries(dogctl PRIVATE dogctl_tools)

@@ -21,6 +21,10 @@ constexpr Command kCommands[] = {
      &dog::dogctl::RunReplayCommand},
     {"render", "Render one frame of a recording as a PNG (DOG colour coding)",
      &dog::dogctl::RunRenderCommand},
+    {"label", "Pre-label a recording for CVAT / Label Studio; 'label import' reads labels back",
+     &dog::dogctl::RunLabelCommand},
+    {"dataset", "Turn recordings with ground truth into NPY shards for training",
+     &dog::dogctl::RunDatasetCommand},
 };
 
 void PrintUsage(std::FILE* out) {

@@ -13,7 +13,8 @@ add_library(dog_core_engine_base
   frame_path.cc
   graph.cc
   model_description.cc
-  onnx_import.cc)
+  onnx_import.cc
+  onnx_tensor.cc)
 target_include_directories(dog_core_engine_base PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dog_core_engine_base
   PUBLIC dog_core_grid absl::status absl::statusor

@@ -8,10 +8,14 @@ namespace dog::engine {
 
 const char* PrecisionName(Precision precision) {
   switch (precision) {
-    case Precision::kFp32: return "fp32";
-    case Precision::kTf32: return "tf32";
-    case Precision::kBf16: return "bf16";
-    case Precision::kFp16: return "fp16";
+    case Precision::kFp32:
+      return "fp32";
+    case Precision::kTf32:
+      return "tf32";
+    case Precision::kBf16:
+      return "bf16";
+    case Precision::kFp16:
+      return "fp16";
   }
   return "?";
 }
@@ -51,10 +55,9 @@ absl::Status CheckRunArguments(const ModelInfo& info, std::span<const float> inp
   }
   const auto expect = static_cast<std::size_t>(batch) * info.input.elements();
   if (input.size() != expect) {
-    return absl::InvalidArgumentError(absl::StrCat("input has ", input.size(),
-                                                   " values; expected ", expect, " (", batch,
-                                                   " x ", info.input.c, " x ", info.input.h,
-                                                   " x ", info.input.w, ")"));
+    return absl::InvalidArgumentError(absl::StrCat("input has ", input.size(), " values; expected ",
+                                                   expect, " (", batch, " x ", info.input.c, " x ",
+                                                   info.input.h, " x ", info.input.w, ")"));
   }
   return absl::OkStatus();
 }
@@ -69,9 +72,9 @@ absl::Status CheckFrameArguments(const ModelInfo& info, std::span<const Grid* co
   for (const Grid* g : grids) {
     if (g == nullptr) return absl::InvalidArgumentError("null grid");
     if (g->rows() != info.description.rows || g->cols() != info.description.cols) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "grid is ", g->rows(), " x ", g->cols(), " cells; the model serves ",
-          info.description.rows, " x ", info.description.cols));
+      return absl::InvalidArgumentError(
+          absl::StrCat("grid is ", g->rows(), " x ", g->cols(), " cells; the model serves ",
+                       info.description.rows, " x ", info.description.cols));
     }
   }
   if (!std::isfinite(options.occupancy_threshold) || options.occupancy_threshold < 0.0f ||

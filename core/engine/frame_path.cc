@@ -21,8 +21,7 @@ absl::Status EncodePadded(const Grid& grid, const InputEncoding& encoding, int p
   const std::size_t plane = static_cast<std::size_t>(padded_rows) * padded_cols;
   if (rows > padded_rows || cols > padded_cols || out.size() != kEncodedChannels * plane) {
     return absl::InvalidArgumentError(absl::StrCat("cannot pad a ", rows, " x ", cols,
-                                                   " grid into ", padded_rows, " x ",
-                                                   padded_cols));
+                                                   " grid into ", padded_rows, " x ", padded_cols));
   }
   scratch.resize(kEncodedChannels * grid.cell_count());
   if (absl::Status s = EncodeInput(grid, encoding, scratch); !s.ok()) return s;
@@ -70,7 +69,8 @@ void Postprocess(const NetworkPlanes& planes, const Grid& grid, const ModelDescr
     } else {
       for (int c = 0; c < cols; ++c) {
         float m = -INFINITY;
-        for (int k = 0; k < planes.classes; ++k) m = std::max(m, planes.scores[k * plane + src_row + c]);
+        for (int k = 0; k < planes.classes; ++k)
+          m = std::max(m, planes.scores[k * plane + src_row + c]);
         float sum = 0.f, mine = 0.f;
         for (int k = 0; k < planes.classes; ++k) {
           const float e = std::exp(planes.scores[k * plane + src_row + c] - m);

@@ -9,8 +9,7 @@ namespace dog::engine {
 namespace {
 
 absl::Status NodeError(const Node& n, const std::string& what) {
-  return absl::InvalidArgumentError(
-      absl::StrCat(OpTypeName(n.op), " node '", n.name, "': ", what));
+  return absl::InvalidArgumentError(absl::StrCat(OpTypeName(n.op), " node '", n.name, "': ", what));
 }
 
 bool SpatialOk(int v) { return v >= 1 && v <= kMaxSpatial; }
@@ -19,16 +18,26 @@ bool SpatialOk(int v) { return v >= 1 && v <= kMaxSpatial; }
 
 const char* OpTypeName(OpType op) {
   switch (op) {
-    case OpType::kConv: return "Conv";
-    case OpType::kConvTranspose: return "ConvTranspose";
-    case OpType::kMaxPool: return "MaxPool";
-    case OpType::kRelu: return "Relu";
-    case OpType::kSigmoid: return "Sigmoid";
-    case OpType::kTanh: return "Tanh";
-    case OpType::kAdd: return "Add";
-    case OpType::kSlice: return "Slice";
-    case OpType::kConcat: return "Concat";
-    case OpType::kSoftmax: return "Softmax";
+    case OpType::kConv:
+      return "Conv";
+    case OpType::kConvTranspose:
+      return "ConvTranspose";
+    case OpType::kMaxPool:
+      return "MaxPool";
+    case OpType::kRelu:
+      return "Relu";
+    case OpType::kSigmoid:
+      return "Sigmoid";
+    case OpType::kTanh:
+      return "Tanh";
+    case OpType::kAdd:
+      return "Add";
+    case OpType::kSlice:
+      return "Slice";
+    case OpType::kConcat:
+      return "Concat";
+    case OpType::kSoftmax:
+      return "Softmax";
   }
   return "?";
 }
@@ -107,8 +116,8 @@ absl::Status Graph::InferShapes() {
   for (Node& n : nodes) {
     const std::size_t want_inputs = n.op == OpType::kAdd ? 2 : n.op == OpType::kConcat ? 0 : 1;
     if (want_inputs != 0 && n.inputs.size() != want_inputs) {
-      return NodeError(n, absl::StrCat("has ", n.inputs.size(), " activation inputs; expected ",
-                                       want_inputs));
+      return NodeError(
+          n, absl::StrCat("has ", n.inputs.size(), " activation inputs; expected ", want_inputs));
     }
     if (n.inputs.empty()) return NodeError(n, "has no inputs");
     const Shape x = values[n.inputs[0]].shape;
@@ -149,7 +158,8 @@ absl::Status Graph::InferShapes() {
           if (conv) {
             out = xs + pad < span ? 0 : (xs + pad - span) / n.stride[a] + 1;
           } else {
-            if (n.output_padding[a] < 0 || n.output_padding[a] >= std::max(n.stride[a], n.dilation[a])) {
+            if (n.output_padding[a] < 0 ||
+                n.output_padding[a] >= std::max(n.stride[a], n.dilation[a])) {
               return NodeError(n, "output_padding must be smaller than stride or dilation");
             }
             out = (xs - 1) * n.stride[a] + span - pad + n.output_padding[a];

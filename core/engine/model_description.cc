@@ -24,8 +24,8 @@ constexpr std::pair<OrientationHeads, const char*> kHeads[] = {
 };
 
 absl::Status Malformed(const std::string& key, const std::string& value, const char* expected) {
-  return absl::InvalidArgumentError(absl::StrCat("model metadata '", key, "' is '", value,
-                                                 "'; expected ", expected));
+  return absl::InvalidArgumentError(
+      absl::StrCat("model metadata '", key, "' is '", value, "'; expected ", expected));
 }
 
 class Reader {
@@ -58,8 +58,9 @@ class Reader {
     float out = 0;
     if (!absl::SimpleAtof(*value, &out) || !std::isfinite(out) || out > hi ||
         (open_lo ? out <= lo : out < lo)) {
-      return Malformed(key, *value,
-                       absl::StrCat("a number in ", open_lo ? "(" : "[", lo, ", ", hi, "]").c_str());
+      return Malformed(
+          key, *value,
+          absl::StrCat("a number in ", open_lo ? "(" : "[", lo, ", ", hi, "]").c_str());
     }
     return out;
   }
@@ -127,11 +128,11 @@ absl::StatusOr<ModelDescription> ParseModelDescription(
     const std::map<std::string, std::string>& props) {
   Reader r(props);
   ModelDescription d;
-#define DOG_ASSIGN(lhs, expr)          \
-  do {                                 \
-    auto _v = (expr);                  \
-    if (!_v.ok()) return _v.status();  \
-    lhs = *std::move(_v);              \
+#define DOG_ASSIGN(lhs, expr)         \
+  do {                                \
+    auto _v = (expr);                 \
+    if (!_v.ok()) return _v.status(); \
+    lhs = *std::move(_v);             \
   } while (0)
   DOG_ASSIGN(d.format_version, r.Int("dog.format_version", 1, 1));
   std::string text;

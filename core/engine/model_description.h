@@ -38,8 +38,8 @@ struct ModelDescription {
   OrientationHeads orientation_heads = OrientationHeads::kNone;
   float decision_threshold = 0.5f;  // dynamic when P(dynamic) >= this
   std::string training_data;
-  std::map<std::string, double> metrics;      // dog.metrics "name=value;..." (may be empty)
-  std::map<std::string, std::string> extra;   // every other metadata entry, verbatim
+  std::map<std::string, double> metrics;     // dog.metrics "name=value;..." (may be empty)
+  std::map<std::string, std::string> extra;  // every other metadata entry, verbatim
 
   int padded_rows() const { return (rows + stride - 1) / stride * stride; }
   int padded_cols() const { return (cols + stride - 1) / stride * stride; }

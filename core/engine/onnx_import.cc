@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "core/engine/onnx_tensor.h"
 #include "onnx/onnx_pb.h"
 
 namespace dog::engine {
@@ -16,129 +17,6 @@ namespace {
 
 constexpr int kMinOpset = 13;
 constexpr int kMaxOpset = 17;
-constexpr int64_t kMaxInitializerElements = int64_t{1} << 28;
-
-// A decoded initializer or Constant: float data for weights, int64 for Slice parameters.
-struct ConstTensor {
-  std::vector<int64_t> dims;
-  std::vector<float> f;
-  std::vector<int64_t> i;
-  bool is_float = false;
-};
-
-float HalfToFloat(uint16_t h) {
-  const uint32_t sign = static_cast<uint32_t>(h & 0x8000u) << 16;
-  uint32_t exp = (h >> 10) & 0x1fu;
-  uint32_t mant = h & 0x3ffu;
-  uint32_t bits;
-  if (exp == 0) {
-    if (mant == 0) {
-      bits = sign;
-    } else {  // subnormal: renormalise
-      exp = 127 - 15 + 1;
-      while ((mant & 0x400u) == 0) {
-        mant <<= 1;
-        --exp;
-      }
-      bits = sign | (exp << 23) | ((mant & 0x3ffu) << 13);
-    }
-  } else if (exp == 31) {
-    bits = sign | 0x7f800000u | (mant << 13);
-  } else {
-    bits = sign | ((exp + 127 - 15) << 23) | (mant << 13);
-  }
-  float out;
-  std::memcpy(&out, &bits, sizeof(out));
-  return out;
-}
-
-absl::StatusOr<ConstTensor> DecodeTensor(const onnx::TensorProto& t, const std::string& what) {
-  auto err = [&](const std::string& msg) {
-    return absl::InvalidArgumentError(absl::StrCat(what, " '", t.name(), "': ", msg));
-  };
-  if (t.data_location() == onnx::TensorProto::EXTERNAL) {
-    return err("external data is not supported; embed the weights in the model file");
-  }
-  ConstTensor out;
-  int64_t count = 1;
-  for (int64_t d : t.dims()) {
-    if (d < 0 || d > kMaxInitializerElements || count * std::max<int64_t>(d, 1) > kMaxInitializerElements) {
-      return err("dimensions out of range");
-    }
-    out.dims.push_back(d);
-    count *= d;
-  }
-  const std::string& raw = t.raw_data();
-  const bool has_raw = t.has_raw_data();
-  auto check_count = [&](int64_t n) -> absl::Status {
-    if (n != count) {
-      return err(absl::StrCat("holds ", n, " values; its dimensions say ", count));
-    }
-    return absl::OkStatus();
-  };
-  switch (t.data_type()) {
-    case onnx::TensorProto::FLOAT: {
-      out.is_float = true;
-      if (has_raw) {
-        if (raw.size() % 4 != 0) return err("raw_data size is not a multiple of 4");
-        if (auto s = check_count(static_cast<int64_t>(raw.size() / 4)); !s.ok()) return s;
-        out.f.resize(count);
-        if (count > 0) std::memcpy(out.f.data(), raw.data(), raw.size());
-      } else {
-        if (auto s = check_count(t.float_data_size()); !s.ok()) return s;
-        out.f.assign(t.float_data().begin(), t.float_data().end());
-      }
-      return out;
-    }
-    case onnx::TensorProto::FLOAT16: {
-      out.is_float = true;
-      out.f.resize(count);
-      if (has_raw) {
-        if (raw.size() % 2 != 0) return err("raw_data size is not a multiple of 2");
-        if (auto s = check_count(static_cast<int64_t>(raw.size() / 2)); !s.ok()) return s;
-        for (int64_t k = 0; k < count; ++k) {
-          uint16_t h;
-          std::memcpy(&h, raw.data() + 2 * k, 2);
-          out.f[k] = HalfToFloat(h);
-        }
-      } else {
-        if (auto s = check_count(t.int32_data_size()); !s.ok()) return s;
-        for (int64_t k = 0; k < count; ++k) {
-          out.f[k] = HalfToFloat(static_cast<uint16_t>(t.int32_data(static_cast<int>(k))));
-        }
-      }
-      return out;
-    }
-    case onnx::TensorProto::INT64:
-    case onnx::TensorProto::INT32: {
-      const int width = t.data_type() == onnx::TensorProto::INT64 ? 8 : 4;
-      if (has_raw) {
-        if (raw.size() % width != 0) return err("raw_data size does not match its type");
-        if (auto s = check_count(static_cast<int64_t>(raw.size() / width)); !s.ok()) return s;
-        out.i.resize(count);
-        for (int64_t k = 0; k < count; ++k) {
-          if (width == 8) {
-            std::memcpy(&out.i[k], raw.data() + 8 * k, 8);
-          } else {
-            int32_t v;
-            std::memcpy(&v, raw.data() + 4 * k, 4);
-            out.i[k] = v;
-          }
-        }
-      } else if (width == 8) {
-        if (auto s = check_count(t.int64_data_size()); !s.ok()) return s;
-        out.i.assign(t.int64_data().begin(), t.int64_data().end());
-      } else {
-        if (auto s = check_count(t.int32_data_size()); !s.ok()) return s;
-        out.i.assign(t.int32_data().begin(), t.int32_data().end());
-      }
-      return out;
-    }
-    default:
-      return err(absl::StrCat("data type ", t.data_type(),
-                              " is not supported (float32, float16, int64, int32)"));
-  }
-}
 
 class Importer {
  public:
@@ -164,8 +42,7 @@ class Importer {
 };
 
 absl::Status NodeError(const onnx::NodeProto& n, const std::string& msg) {
-  return absl::InvalidArgumentError(
-      absl::StrCat(n.op_type(), " node '", n.name(), "': ", msg));
+  return absl::InvalidArgumentError(absl::StrCat(n.op_type(), " node '", n.name(), "': ", msg));
 }
 
 const onnx::AttributeProto* FindAttr(const onnx::NodeProto& n, const char* name) {
@@ -177,8 +54,8 @@ const onnx::AttributeProto* FindAttr(const onnx::NodeProto& n, const char* name)
 
 // Reads an INTS attribute of exactly `count` values in [lo, hi] into out (unchanged if absent).
 template <std::size_t N>
-absl::Status ReadInts(const onnx::NodeProto& n, const char* name, std::size_t count, int lo,
-                      int hi, std::array<int, N>& out) {
+absl::Status ReadInts(const onnx::NodeProto& n, const char* name, std::size_t count, int lo, int hi,
+                      std::array<int, N>& out) {
   const onnx::AttributeProto* a = FindAttr(n, name);
   if (a == nullptr) return absl::OkStatus();
   if (static_cast<std::size_t>(a->ints_size()) != count) {
@@ -188,8 +65,8 @@ absl::Status ReadInts(const onnx::NodeProto& n, const char* name, std::size_t co
   for (std::size_t k = 0; k < count; ++k) {
     const int64_t v = a->ints(static_cast<int>(k));
     if (v < lo || v > hi) {
-      return NodeError(n, absl::StrCat("attribute '", name, "' value ", v, " is outside [", lo,
-                                       ", ", hi, "]"));
+      return NodeError(
+          n, absl::StrCat("attribute '", name, "' value ", v, " is outside [", lo, ", ", hi, "]"));
     }
     out[k] = static_cast<int>(v);
   }
@@ -208,8 +85,8 @@ absl::StatusOr<int64_t> ReadInt(const onnx::NodeProto& n, const char* name, int6
 absl::Status CheckAutoPad(const onnx::NodeProto& n) {
   const onnx::AttributeProto* a = FindAttr(n, "auto_pad");
   if (a == nullptr || a->s() == "NOTSET" || a->s() == "VALID") return absl::OkStatus();
-  return NodeError(n, absl::StrCat("auto_pad '", a->s(),
-                                   "' is not supported; export explicit pads"));
+  return NodeError(n,
+                   absl::StrCat("auto_pad '", a->s(), "' is not supported; export explicit pads"));
 }
 
 absl::Status Importer::CheckOpset(const onnx::ModelProto& model) {
@@ -239,8 +116,8 @@ absl::Status Importer::ReadInput(const onnx::GraphProto& g) {
   for (const auto& vi : g.input()) {
     if (constants_.count(vi.name()) != 0) continue;  // initializers listed as inputs (IR < 4)
     if (input != nullptr) {
-      return absl::InvalidArgumentError(absl::StrCat("model has more than one input ('",
-                                                     input->name(), "', '", vi.name(), "')"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("model has more than one input ('", input->name(), "', '", vi.name(), "')"));
     }
     input = &vi;
   }
@@ -252,15 +129,15 @@ absl::Status Importer::ReadInput(const onnx::GraphProto& g) {
   }
   const auto& shape = input->type().tensor_type().shape();
   if (shape.dim_size() != 4) {
-    return absl::InvalidArgumentError(absl::StrCat(where, " has rank ", shape.dim_size(),
-                                                   "; expected N x C x H x W"));
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, " has rank ", shape.dim_size(), "; expected N x C x H x W"));
   }
   int dims[3];
   for (int k = 1; k < 4; ++k) {
     const auto& d = shape.dim(k);
     if (!d.has_dim_value() || d.dim_value() < 1 || d.dim_value() > kMaxSpatial) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          where, " dimension ", k, " must be static and in [1, ", kMaxSpatial, "]"));
+      return absl::InvalidArgumentError(
+          absl::StrCat(where, " dimension ", k, " must be static and in [1, ", kMaxSpatial, "]"));
     }
     dims[k - 1] = static_cast<int>(d.dim_value());
   }
@@ -274,8 +151,8 @@ absl::StatusOr<int> Importer::Activation(const onnx::NodeProto& n, const std::st
   auto it = value_ids_.find(name);
   if (it != value_ids_.end()) return it->second;
   if (constants_.count(name) != 0) {
-    return NodeError(n, absl::StrCat("input '", name,
-                                     "' is a constant; only activations are supported here"));
+    return NodeError(
+        n, absl::StrCat("input '", name, "' is a constant; only activations are supported here"));
   }
   // Not produced yet: nodes may come in any order; Finalize checks that something produces it.
   const int id = graph_.AddValue(name);
@@ -354,8 +231,8 @@ absl::Status Importer::ReadSlice(const onnx::NodeProto& n, Node& node) {
     if (n.input(k).empty()) continue;
     params[k - 1] = Constant(n.input(k));
     if (params[k - 1] == nullptr || params[k - 1]->is_float || params[k - 1]->dims.size() != 1) {
-      return NodeError(n, absl::StrCat("input '", n.input(k),
-                                       "' must be a constant 1-D integer tensor"));
+      return NodeError(
+          n, absl::StrCat("input '", n.input(k), "' must be a constant 1-D integer tensor"));
     }
   }
   const auto& starts = params[0]->i;
@@ -398,7 +275,8 @@ absl::Status Importer::ReadNode(const onnx::NodeProto& n) {
   if (n.output_size() < 1 || n.output(0).empty()) return NodeError(n, "has no output");
   if (op == "Constant") {
     const onnx::AttributeProto* v = FindAttr(n, "value");
-    if (v == nullptr || !v->has_t()) return NodeError(n, "only the 'value' tensor form is supported");
+    if (v == nullptr || !v->has_t())
+      return NodeError(n, "only the 'value' tensor form is supported");
     auto decoded = DecodeTensor(v->t(), "Constant");
     if (!decoded.ok()) return decoded.status();
     constants_[n.output(0)] = *std::move(decoded);
@@ -449,8 +327,8 @@ absl::Status Importer::ReadNode(const onnx::NodeProto& n) {
     if (!in.ok()) return in.status();
     node.inputs.push_back(*in);
   }
-  if (node.op != OpType::kConv && node.op != OpType::kConvTranspose &&
-      node.op != OpType::kSlice && n.input_size() != activations) {
+  if (node.op != OpType::kConv && node.op != OpType::kConvTranspose && node.op != OpType::kSlice &&
+      n.input_size() != activations) {
     return NodeError(n, "unexpected extra inputs");
   }
   for (int k = 1; k < n.output_size(); ++k) {
@@ -507,17 +385,17 @@ absl::StatusOr<ImportedModel> Importer::Run(const onnx::ModelProto& model) {
   const ModelDescription& d = out.description;
   const Shape in = graph_.shape(graph_.input);
   if (in.c != kEncodedChannels || in.h != d.padded_rows() || in.w != d.padded_cols()) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "model input is ", in.c, " x ", in.h, " x ", in.w, "; the metadata (dog.rows ", d.rows,
-        ", dog.cols ", d.cols, ", dog.stride ", d.stride, ") needs ", kEncodedChannels, " x ",
-        d.padded_rows(), " x ", d.padded_cols()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("model input is ", in.c, " x ", in.h, " x ", in.w, "; the metadata (dog.rows ",
+                     d.rows, ", dog.cols ", d.cols, ", dog.stride ", d.stride, ") needs ",
+                     kEncodedChannels, " x ", d.padded_rows(), " x ", d.padded_cols()));
   }
   if (out.scores_output < 0) return absl::InvalidArgumentError("model has no output 'scores'");
   auto check_output = [&](int index, const char* name, int channels) -> absl::Status {
     if (index < 0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "model has no output '", name, "' but dog.orientation_heads is '",
-          OrientationHeadsName(d.orientation_heads), "'"));
+      return absl::InvalidArgumentError(
+          absl::StrCat("model has no output '", name, "' but dog.orientation_heads is '",
+                       OrientationHeadsName(d.orientation_heads), "'"));
     }
     const Shape s = graph_.shape(graph_.outputs[index]);
     if (s.c != channels || s.h != in.h || s.w != in.w) {
@@ -538,8 +416,7 @@ absl::StatusOr<ImportedModel> Importer::Run(const onnx::ModelProto& model) {
     out.sin_output = out.cos_output = -1;
   }
   const int producer = graph_.values[graph_.outputs[out.scores_output]].producer;
-  out.scores_are_probabilities =
-      producer >= 0 && graph_.nodes[producer].op == OpType::kSoftmax;
+  out.scores_are_probabilities = producer >= 0 && graph_.nodes[producer].op == OpType::kSoftmax;
   out.producer = model.producer_name();
   out.graph = std::move(graph_);
   return out;
@@ -549,8 +426,8 @@ absl::StatusOr<ImportedModel> Importer::Run(const onnx::ModelProto& model) {
 
 absl::StatusOr<ImportedModel> ImportOnnx(std::string_view bytes) {
   if (bytes.size() > kMaxModelBytes) {
-    return absl::InvalidArgumentError(absl::StrCat("model file is ", bytes.size(),
-                                                   " bytes; the limit is ", kMaxModelBytes));
+    return absl::InvalidArgumentError(
+        absl::StrCat("model file is ", bytes.size(), " bytes; the limit is ", kMaxModelBytes));
   }
   onnx::ModelProto model;
   if (!model.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
@@ -567,8 +444,7 @@ absl::StatusOr<ImportedModel> ImportOnnxFile(const std::string& path) {
   buffer << in.rdbuf();
   auto model = ImportOnnx(buffer.str());
   if (!model.ok()) {
-    return absl::Status(model.status().code(),
-                        absl::StrCat(path, ": ", model.status().message()));
+    return absl::Status(model.status().code(), absl::StrCat(path, ": ", model.status().message()));
   }
   return model;
 }

@@ -30,8 +30,9 @@ absl::StatusOr<std::unique_ptr<Backend>> CreateBackend(std::string_view name) {
 #if DOG_HAVE_CUDA
   if (name == "cuda") return cuda::CreateCudaBackend();
 #endif
-  return absl::NotFoundError(absl::StrCat("backend '", std::string(name), "' is not compiled in; this build has: ",
-                                          absl::StrJoin(CompiledBackends(), ", ")));
+  return absl::NotFoundError(absl::StrCat(
+      "backend '", std::string(name),
+      "' is not compiled in; this build has: ", absl::StrJoin(CompiledBackends(), ", ")));
 }
 
 }  // namespace dog::engine

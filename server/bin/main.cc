@@ -1,11 +1,12 @@
 // dogserve: the DOG inference server. Parses flags / YAML into a ServerConfig, serves until
 // SIGTERM or SIGINT, then shuts down gracefully (health NOT_SERVING, stop accepting, drain
-// in-flight work up to drain-timeout-s) and exits 0. Exit 2: bad command line or config;
-// exit 1: the server could not start.
+// in-flight work up to drain-timeout-s) and exits 0. SIGHUP re-reads the config file and loads,
+// reloads or unloads models to match it (DogServer::ReloadConfig). Exit 2: bad command line or
+// config; exit 1: the server could not start.
 //
-// Signals: SIGTERM/SIGINT are blocked in every thread (the mask is set before any thread starts
-// and inherited by gRPC's threads) and taken synchronously by sigwait() on the main thread — no
-// signal handler, no global state.
+// Signals: SIGTERM/SIGINT/SIGHUP are blocked in every thread (the mask is set before any thread
+// starts and inherited by gRPC's threads) and taken synchronously by sigwait() on the main
+// thread — no signal handler, no global state.
 #include <csignal>
 #include <cstdio>
 #include <string>
@@ -34,9 +35,16 @@ int Serve(const dog::server::ServerConfig& config, const sigset_t& signals) {
   std::fflush(stdout);
 
   int signal_number = 0;
-  if (sigwait(&signals, &signal_number) != 0) {
-    std::fprintf(stderr, "dogserve: sigwait failed\n");
-    return 1;
+  for (;;) {
+    if (sigwait(&signals, &signal_number) != 0) {
+      std::fprintf(stderr, "dogserve: sigwait failed\n");
+      return 1;
+    }
+    if (signal_number != SIGHUP) break;
+    std::printf("dogserve: received SIGHUP, reloading the configuration\n");
+    std::fflush(stdout);
+    // Errors are logged by the server; it keeps serving with the running configuration.
+    (void)(*server)->ReloadConfig();
   }
   std::printf("dogserve: received %s, draining (up to %g s)\n",
               signal_number == SIGTERM ? "SIGTERM" : "SIGINT", config.drain_timeout_s);
@@ -54,6 +62,7 @@ int main(int argc, char** argv) {
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);
   sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
   const std::vector<std::string> args(argv, argv + argc);

@@ -16,15 +16,24 @@ namespace {
 
 const char* IsaName(dnnl::cpu_isa isa) {
   switch (isa) {
-    case dnnl::cpu_isa::avx512_core_amx: return "avx512_core_amx";
-    case dnnl::cpu_isa::avx512_core_bf16: return "avx512_core_bf16";
-    case dnnl::cpu_isa::avx512_core_vnni: return "avx512_core_vnni";
-    case dnnl::cpu_isa::avx512_core: return "avx512_core";
-    case dnnl::cpu_isa::avx2_vnni: return "avx2_vnni";
-    case dnnl::cpu_isa::avx2: return "avx2";
-    case dnnl::cpu_isa::avx: return "avx";
-    case dnnl::cpu_isa::sse41: return "sse41";
-    default: return "other";
+    case dnnl::cpu_isa::avx512_core_amx:
+      return "avx512_core_amx";
+    case dnnl::cpu_isa::avx512_core_bf16:
+      return "avx512_core_bf16";
+    case dnnl::cpu_isa::avx512_core_vnni:
+      return "avx512_core_vnni";
+    case dnnl::cpu_isa::avx512_core:
+      return "avx512_core";
+    case dnnl::cpu_isa::avx2_vnni:
+      return "avx2_vnni";
+    case dnnl::cpu_isa::avx2:
+      return "avx2";
+    case dnnl::cpu_isa::avx:
+      return "avx";
+    case dnnl::cpu_isa::sse41:
+      return "sse41";
+    default:
+      return "other";
   }
 }
 
@@ -120,9 +129,8 @@ absl::Status DnnlSession::Init() {
         }
         for (const auto& [arg, mem] : step.constants) args[arg] = mem;
         if (step.uses_scratchpad) {
-          const dnnl::memory::desc md(
-              {static_cast<dnnl::memory::dim>(plan.scratchpad_bytes())},
-              dnnl::memory::data_type::u8, dnnl::memory::format_tag::x);
+          const dnnl::memory::desc md({static_cast<dnnl::memory::dim>(plan.scratchpad_bytes())},
+                                      dnnl::memory::data_type::u8, dnnl::memory::format_tag::x);
           args[DNNL_ARG_SCRATCHPAD] = dnnl::memory(md, eng, scratchpad_.get());
         }
         bound.args.push_back(std::move(args));
@@ -165,8 +173,7 @@ absl::Status DnnlSession::Run(std::span<const float> input, int batch,
   return absl::OkStatus();
 }
 
-absl::Status DnnlSession::RunFrames(std::span<const Grid* const> grids,
-                                    const FrameOptions& options,
+absl::Status DnnlSession::RunFrames(std::span<const Grid* const> grids, const FrameOptions& options,
                                     std::vector<FrameResult>& results) {
   const ModelInfo& info = model_.info();
   if (absl::Status s = CheckFrameArguments(info, grids, options); !s.ok()) return s;
@@ -174,9 +181,9 @@ absl::Status DnnlSession::RunFrames(std::span<const Grid* const> grids,
   const std::size_t per = static_cast<std::size_t>(info.input.elements());
   frame_input_.resize(batch * per);
   for (int b = 0; b < batch; ++b) {
-    if (absl::Status s = EncodePadded(*grids[b], info.description.encoding, info.input.h,
-                                      info.input.w, std::span(frame_input_).subspan(b * per, per),
-                                      encode_scratch_);
+    if (absl::Status s =
+            EncodePadded(*grids[b], info.description.encoding, info.input.h, info.input.w,
+                         std::span(frame_input_).subspan(b * per, per), encode_scratch_);
         !s.ok()) {
       return s;
     }
@@ -227,9 +234,9 @@ class DnnlBackend final : public Backend {
                                                     const LoadOptions& options) const override {
     if (options.precision != Precision::kFp32 &&
         !(options.precision == Precision::kBf16 && CpuHasNativeBf16())) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "the cpu backend runs fp32", CpuHasNativeBf16() ? " and bf16" : "",
-          " on this machine, not ", PrecisionName(options.precision)));
+      return absl::InvalidArgumentError(
+          absl::StrCat("the cpu backend runs fp32", CpuHasNativeBf16() ? " and bf16" : "",
+                       " on this machine, not ", PrecisionName(options.precision)));
     }
     if (options.max_batch < 1 || options.max_batch > 64) {
       return absl::InvalidArgumentError("max_batch must be in 1..64");

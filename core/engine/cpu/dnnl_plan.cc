@@ -19,10 +19,14 @@ std::size_t AlignUp(std::size_t v) { return (v + kAlign - 1) / kAlign * kAlign; 
 
 dnnl::algorithm EltwiseAlgorithm(Activation a) {
   switch (a) {
-    case Activation::kRelu: return dnnl::algorithm::eltwise_relu;
-    case Activation::kSigmoid: return dnnl::algorithm::eltwise_logistic;
-    case Activation::kTanh: return dnnl::algorithm::eltwise_tanh;
-    case Activation::kNone: break;
+    case Activation::kRelu:
+      return dnnl::algorithm::eltwise_relu;
+    case Activation::kSigmoid:
+      return dnnl::algorithm::eltwise_logistic;
+    case Activation::kTanh:
+      return dnnl::algorithm::eltwise_tanh;
+    case Activation::kNone:
+      break;
   }
   return dnnl::algorithm::undef;
 }
@@ -53,7 +57,8 @@ std::size_t PlanArena(const std::vector<memory::desc>& buffers, const std::vecto
   for (int b : order) {
     if (last[b] < 0) continue;
     std::erase_if(live, [&](const Live& l) { return l.last < first[b]; });
-    std::sort(live.begin(), live.end(), [](const Live& x, const Live& y) { return x.offset < y.offset; });
+    std::sort(live.begin(), live.end(),
+              [](const Live& x, const Live& y) { return x.offset < y.offset; });
     const std::size_t size = AlignUp(std::max<std::size_t>(buffers[b].get_size(), 1));
     std::size_t at = 0;
     for (const Live& l : live) {
@@ -86,7 +91,12 @@ class DnnlPlan::Builder {
  public:
   Builder(const Graph& g, Precision p, int batch, const dnnl::engine& eng, WeightCache& w,
           DnnlPlan& plan)
-      : g_(g), batch_(batch), eng_(eng), stream_(eng), weights_(w), plan_(plan),
+      : g_(g),
+        batch_(batch),
+        eng_(eng),
+        stream_(eng),
+        weights_(w),
+        plan_(plan),
         dt_(p == Precision::kBf16 ? dt::bf16 : dt::f32) {
     attr_.set_scratchpad_mode(dnnl::scratchpad_mode::user);
   }
@@ -189,8 +199,7 @@ class DnnlPlan::Builder {
       dims = {n.group, o / n.group, cin / n.group, n.kernel[0], n.kernel[1]};
       t = transpose ? tag::giohw : tag::goihw;
     }
-    dnnl::memory user(memory::desc(dims, dt::f32, t), eng_,
-                      const_cast<float*>(n.weights.data()));
+    dnnl::memory user(memory::desc(dims, dt::f32, t), eng_, const_cast<float*>(n.weights.data()));
     dnnl::memory w = weights_.Get(index, user, weights_md, eng_, stream_);
     dnnl::memory bias(memory::desc({o}, dt::f32, tag::x), eng_);
     float* b = static_cast<float*>(bias.get_data_handle());
@@ -236,13 +245,12 @@ class DnnlPlan::Builder {
     } else {
       pad_r = {n.pads[2] - n.output_padding[0], n.pads[3] - n.output_padding[1]};
       if (pad_r[0] < 0 || pad_r[1] < 0) {
-        return absl::UnimplementedError(absl::StrCat(
-            "ConvTranspose node '", n.name, "': output_padding larger than the end pads"));
+        return absl::UnimplementedError(absl::StrCat("ConvTranspose node '", n.name,
+                                                     "': output_padding larger than the end pads"));
       }
-      dnnl::deconvolution_forward::desc d(dnnl::prop_kind::forward_inference,
-                                          dnnl::algorithm::deconvolution_direct, Any(in, in_dt),
-                                          w_any, b_md, Any(out, out_dt), strides, dil, pad_l,
-                                          pad_r);
+      dnnl::deconvolution_forward::desc d(
+          dnnl::prop_kind::forward_inference, dnnl::algorithm::deconvolution_direct, Any(in, in_dt),
+          w_any, b_md, Any(out, out_dt), strides, dil, pad_l, pad_r);
       dnnl::deconvolution_forward::primitive_desc pd(d, attr, eng_);
       src_md = pd.src_desc();
       w_md = pd.weights_desc();
@@ -281,11 +289,10 @@ class DnnlPlan::Builder {
       case OpType::kConvTranspose:
         return AddConv(index, n);
       case OpType::kMaxPool: {
-        dnnl::pooling_forward::desc d(dnnl::prop_kind::forward_inference,
-                                      dnnl::algorithm::pooling_max, in_md,
-                                      Any(out, in_md.data_type()),
-                                      {n.stride[0], n.stride[1]}, {n.kernel[0], n.kernel[1]},
-                                      {n.pads[0], n.pads[1]}, {n.pads[2], n.pads[3]});
+        dnnl::pooling_forward::desc d(
+            dnnl::prop_kind::forward_inference, dnnl::algorithm::pooling_max, in_md,
+            Any(out, in_md.data_type()), {n.stride[0], n.stride[1]}, {n.kernel[0], n.kernel[1]},
+            {n.pads[0], n.pads[1]}, {n.pads[2], n.pads[3]});
         dnnl::pooling_forward::primitive_desc pd(d, attr_, eng_);
         const int dst = NewBuffer(pd.dst_desc());
         step.primitive = dnnl::pooling_forward(pd);
@@ -319,7 +326,8 @@ class DnnlPlan::Builder {
         dnnl::binary::primitive_desc pd(d, attr_, eng_);
         const int dst = NewBuffer(pd.dst_desc());
         step.primitive = dnnl::binary(pd);
-        step.args = {{DNNL_ARG_SRC_0, BufferRef{a}}, {DNNL_ARG_SRC_1, BufferRef{b}},
+        step.args = {{DNNL_ARG_SRC_0, BufferRef{a}},
+                     {DNNL_ARG_SRC_1, BufferRef{b}},
                      {DNNL_ARG_DST, BufferRef{dst}}};
         value_buffer_[n.output] = dst;
         Push(std::move(step), pd);
@@ -333,8 +341,8 @@ class DnnlPlan::Builder {
           src_md = memory::desc(Dims(in), in_md.data_type(), tag::nchw);
           src = Need(in0, src_md);
         }
-        memory::desc sub = src_md.submemory_desc(
-            Dims(out), {0, n.begin[0], n.begin[1], n.begin[2]});
+        memory::desc sub =
+            src_md.submemory_desc(Dims(out), {0, n.begin[0], n.begin[1], n.begin[2]});
         const memory::desc dst_md = SameLayout(src_md, in, out);
         const int dst = NewBuffer(dst_md);
         value_buffer_[n.output] = dst;
@@ -391,8 +399,8 @@ class DnnlPlan::Builder {
 };
 
 absl::StatusOr<std::unique_ptr<DnnlPlan>> DnnlPlan::Build(const Graph& graph, Precision precision,
-                                                         int batch, const dnnl::engine& engine,
-                                                         WeightCache& weights) {
+                                                          int batch, const dnnl::engine& engine,
+                                                          WeightCache& weights) {
   auto plan = std::make_unique<DnnlPlan>();
   plan->batch_ = batch;
   std::string at = "input";
@@ -400,9 +408,9 @@ absl::StatusOr<std::unique_ptr<DnnlPlan>> DnnlPlan::Build(const Graph& graph, Pr
     Builder builder(graph, precision, batch, engine, weights, *plan);
     if (absl::Status s = builder.Build(&at); !s.ok()) return s;
   } catch (const dnnl::error& e) {
-    return absl::InternalError(absl::StrCat("oneDNN could not build the ",
-                                            PrecisionName(precision), " network for batch ",
-                                            batch, " at '", at, "': ", e.what()));
+    return absl::InternalError(absl::StrCat("oneDNN could not build the ", PrecisionName(precision),
+                                            " network for batch ", batch, " at '", at,
+                                            "': ", e.what()));
   }
   return plan;
 }

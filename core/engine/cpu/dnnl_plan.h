@@ -35,7 +35,7 @@ struct BufferRef {
 struct Step {
   std::string name;  // graph node name (or "reorder ...")
   dnnl::primitive primitive;
-  std::vector<std::pair<int, BufferRef>> args;         // DNNL_ARG_* -> activation buffer
+  std::vector<std::pair<int, BufferRef>> args;          // DNNL_ARG_* -> activation buffer
   std::vector<std::pair<int, dnnl::memory>> constants;  // DNNL_ARG_* -> weights / bias
   bool uses_scratchpad = false;
 };
@@ -55,8 +55,8 @@ class DnnlPlan {
  public:
   DnnlPlan() = default;  // empty; use Build
   static absl::StatusOr<std::unique_ptr<DnnlPlan>> Build(const Graph& graph, Precision precision,
-                                                        int batch, const dnnl::engine& engine,
-                                                        WeightCache& weights);
+                                                         int batch, const dnnl::engine& engine,
+                                                         WeightCache& weights);
 
   int batch() const { return batch_; }
   const std::vector<dnnl::memory::desc>& buffers() const { return buffers_; }

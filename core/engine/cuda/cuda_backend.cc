@@ -15,8 +15,8 @@ class CudaBackend final : public Backend {
     info.name = "cuda";
     cudaDeviceProp prop{};
     if (cudaGetDeviceProperties(&prop, 0) == cudaSuccess) {
-      info.device = absl::StrCat(prop.name, ", sm_", prop.major, prop.minor, ", cuDNN ",
-                                 cudnnGetVersion());
+      info.device =
+          absl::StrCat(prop.name, ", sm_", prop.major, prop.minor, ", cuDNN ", cudnnGetVersion());
     }
     info.precisions = {Precision::kFp16, Precision::kTf32, Precision::kFp32};
     return info;

@@ -33,11 +33,11 @@ inline absl::Status CublasStatus(cublasStatus_t e, const char* what, const char*
 
 }  // namespace dog::engine::cuda
 
-#define DOG_STATUS_RETURN_IF_ERROR_(expr)      \
-  do {                                         \
+#define DOG_STATUS_RETURN_IF_ERROR_(expr)       \
+  do {                                          \
     if (::absl::Status _s = (expr); !_s.ok()) { \
-      return _s;                               \
-    }                                          \
+      return _s;                                \
+    }                                           \
   } while (0)
 #define DOG_CUDA_RETURN_IF_ERROR(call) \
   DOG_STATUS_RETURN_IF_ERROR_(::dog::engine::cuda::CudaStatus((call), #call, __FILE__, __LINE__))

@@ -46,8 +46,13 @@ absl::Status CudaModel::Pack() {
         for (int y = 0; y < kh; ++y) {
           for (int x = 0; x < kw; ++x) {
             // ONNX Conv [cout][cin_g][kh][kw]; ConvTranspose [cin][cout_g][kh][kw].
-            const float v = conv ? n.weights[((static_cast<std::size_t>(o) * cin_g + cl) * kh + y) * kw + x]
-                                 : n.weights[((static_cast<std::size_t>(ci) * cout_g + (o - group * cout_g)) * kh + y) * kw + x];
+            const float v =
+                conv ? n.weights[((static_cast<std::size_t>(o) * cin_g + cl) * kh + y) * kw + x]
+                     : n.weights[((static_cast<std::size_t>(ci) * cout_g + (o - group * cout_g)) *
+                                      kh +
+                                  y) *
+                                     kw +
+                                 x];
             const int a = conv ? o : ci, b = conv ? ci : o;
             filter[((static_cast<std::size_t>(a) * kh + y) * kw + x) * inner + b] = v;
           }
@@ -75,14 +80,14 @@ absl::StatusOr<std::shared_ptr<const CudaModel>> CudaModel::Create(const Importe
   for (const Node& n : model.graph.nodes) {
     if ((n.op == OpType::kConv || n.op == OpType::kConvTranspose) &&
         (n.pads[0] != n.pads[2] || n.pads[1] != n.pads[3])) {
-      return absl::UnimplementedError(absl::StrCat(
-          OpTypeName(n.op), " node '", n.name, "': cuDNN needs symmetric padding"));
+      return absl::UnimplementedError(
+          absl::StrCat(OpTypeName(n.op), " node '", n.name, "': cuDNN needs symmetric padding"));
     }
   }
   DOG_CUDA_RETURN_IF_ERROR(cudaSetDevice(options.device));
   const DevType type = options.precision == Precision::kFp16 ? DevType::kF16 : DevType::kF32;
-  auto out = std::make_shared<CudaModel>(ModelInfo::From(model, "cuda", options), model.graph,
-                                         type, options.device);
+  auto out = std::make_shared<CudaModel>(ModelInfo::From(model, "cuda", options), model.graph, type,
+                                         options.device);
   DOG_RETURN_IF_ERROR(out->Pack());
   return std::shared_ptr<const CudaModel>(std::move(out));
 }

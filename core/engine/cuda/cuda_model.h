@@ -23,7 +23,7 @@ struct PackedWeights {
 class CudaModel final : public Model {
  public:
   static absl::StatusOr<std::shared_ptr<const CudaModel>> Create(const ImportedModel& model,
-                                                                const LoadOptions& options);
+                                                                 const LoadOptions& options);
   CudaModel(ModelInfo info, Graph graph, DevType type, int device)
       : Model(std::move(info)), graph_(std::move(graph)), type_(type), device_(device) {}
 

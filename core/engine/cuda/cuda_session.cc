@@ -15,10 +15,14 @@ constexpr std::size_t kThresholdBytes = 4 * sizeof(float);
 
 int ActivationCode(Activation a) {
   switch (a) {
-    case Activation::kNone: return 0;
-    case Activation::kRelu: return 1;
-    case Activation::kSigmoid: return 2;
-    case Activation::kTanh: return 3;
+    case Activation::kNone:
+      return 0;
+    case Activation::kRelu:
+      return 1;
+    case Activation::kSigmoid:
+      return 2;
+    case Activation::kTanh:
+      return 3;
   }
   return 0;
 }
@@ -66,13 +70,13 @@ absl::Status CudaSession::SetupConvs(int batch, BatchPlan& plan, void* find_ws,
     DOG_RETURN_IF_ERROR(SetTensor(c.bias, dt, ActShape{1, 1, 1, ys.c, ys.cp}));
     DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateFilterDescriptor(c.w.out()));
     // Conv filter K = out channels, C = in; backward-data filter K = dy (deconv input) channels.
-    DOG_CUDNN_RETURN_IF_ERROR(cudnnSetFilter4dDescriptor(
-        c.w.get(), dt, CUDNN_TENSOR_NHWC, conv ? ys.cp : xs.cp, conv ? xs.cp : ys.cp,
-        n.kernel[0], n.kernel[1]));
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnSetFilter4dDescriptor(c.w.get(), dt, CUDNN_TENSOR_NHWC,
+                                                         conv ? ys.cp : xs.cp, conv ? xs.cp : ys.cp,
+                                                         n.kernel[0], n.kernel[1]));
     DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateConvolutionDescriptor(c.conv.out()));
     DOG_CUDNN_RETURN_IF_ERROR(cudnnSetConvolution2dDescriptor(
-        c.conv.get(), n.pads[0], n.pads[1], n.stride[0], n.stride[1], n.dilation[0],
-        n.dilation[1], CUDNN_CROSS_CORRELATION, CUDNN_DATA_FLOAT));
+        c.conv.get(), n.pads[0], n.pads[1], n.stride[0], n.stride[1], n.dilation[0], n.dilation[1],
+        CUDNN_CROSS_CORRELATION, CUDNN_DATA_FLOAT));
     DOG_CUDNN_RETURN_IF_ERROR(cudnnSetConvolutionMathType(c.conv.get(), math));
     c.fused = conv && n.activation == Activation::kRelu;
     if (c.fused) {
@@ -112,8 +116,8 @@ absl::Status CudaSession::SetupConvs(int batch, BatchPlan& plan, void* find_ws,
       }
     }
     if (!found) {
-      return absl::UnimplementedError(absl::StrCat("cuDNN has no algorithm for ",
-                                                   OpTypeName(n.op), " node '", n.name, "'"));
+      return absl::UnimplementedError(
+          absl::StrCat("cuDNN has no algorithm for ", OpTypeName(n.op), " node '", n.name, "'"));
     }
     workspace_bytes_ = std::max(workspace_bytes_, memory);
   }
@@ -144,10 +148,10 @@ absl::Status CudaSession::EnqueueNetwork(int batch, const BatchPlan& plan) {
           break;
         }
         if (n.op == OpType::kConv) {
-          DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionForward(
-              cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(), c.conv.get(),
-              static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), workspace_.get(), workspace_bytes_,
-              &zero, c.y.get(), y));
+          DOG_CUDNN_RETURN_IF_ERROR(
+              cudnnConvolutionForward(cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(),
+                                      c.conv.get(), static_cast<cudnnConvolutionFwdAlgo_t>(c.algo),
+                                      workspace_.get(), workspace_bytes_, &zero, c.y.get(), y));
         } else {
           DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBackwardData(
               cudnn_.get(), &one, c.w.get(), w.filter.get(), c.x.get(), x, c.conv.get(),
@@ -172,8 +176,7 @@ absl::Status CudaSession::EnqueueNetwork(int batch, const BatchPlan& plan) {
         break;
       }
       case OpType::kAdd:
-        DOG_CUDA_RETURN_IF_ERROR(
-            LaunchAdd(t, x, values_[n.inputs[1]].get(), y, ys.elements(), st));
+        DOG_CUDA_RETURN_IF_ERROR(LaunchAdd(t, x, values_[n.inputs[1]].get(), y, ys.elements(), st));
         break;
       case OpType::kSlice:
         DOG_CUDA_RETURN_IF_ERROR(LaunchSlice(t, x, xs, y, ys, static_cast<int>(n.begin[0]),
@@ -200,7 +203,8 @@ absl::Status CudaSession::EnqueueNetwork(int batch, const BatchPlan& plan) {
 absl::Status CudaSession::EnqueueEngine(int batch, const BatchPlan& plan) {
   const Graph& g = model_.graph();
   const int in = g.input;
-  DOG_CUDA_RETURN_IF_ERROR(LaunchNchwToNhwc(model_.type(), static_cast<const float*>(engine_in_.get()),
+  DOG_CUDA_RETURN_IF_ERROR(LaunchNchwToNhwc(model_.type(),
+                                            static_cast<const float*>(engine_in_.get()),
                                             values_[in].get(), Act(in, batch), stream_.get()));
   DOG_RETURN_IF_ERROR(EnqueueNetwork(batch, plan));
   for (std::size_t k = 0; k < g.outputs.size(); ++k) {
@@ -254,8 +258,7 @@ absl::Status CudaSession::EnqueueFrame(int batch, const BatchPlan& plan) {
   return absl::OkStatus();
 }
 
-absl::Status CudaSession::Capture(const std::function<absl::Status()>& enqueue,
-                                  GraphExec& exec) {
+absl::Status CudaSession::Capture(const std::function<absl::Status()>& enqueue, GraphExec& exec) {
   // One eager pass first: lazy module loading and cuDNN's first-call setup stay out of capture.
   DOG_RETURN_IF_ERROR(enqueue());
   DOG_CUDA_RETURN_IF_ERROR(cudaStreamSynchronize(stream_.get()));
@@ -285,8 +288,8 @@ absl::Status CudaSession::Init() {
       DOG_CUDA_RETURN_IF_ERROR(cudaMemset(values_[v].get(), 0, values_[v].bytes()));
     }
   }
-  DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(max_batch * info.input.elements() * sizeof(float),
-                                             engine_in_));
+  DOG_RETURN_IF_ERROR(
+      DeviceBuffer::Allocate(max_batch * info.input.elements() * sizeof(float), engine_in_));
   engine_out_.resize(g.outputs.size());
   for (std::size_t k = 0; k < g.outputs.size(); ++k) {
     DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(
@@ -325,9 +328,8 @@ absl::Status CudaSession::Run(std::span<const float> input, int batch,
   DOG_RETURN_IF_ERROR(CheckRunArguments(info, input, batch));
   DOG_CUDA_RETURN_IF_ERROR(cudaSetDevice(model_.device()));
   cudaStream_t st = stream_.get();
-  DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(engine_in_.get(), input.data(),
-                                           input.size() * sizeof(float), cudaMemcpyHostToDevice,
-                                           st));
+  DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(
+      engine_in_.get(), input.data(), input.size() * sizeof(float), cudaMemcpyHostToDevice, st));
   DOG_CUDA_RETURN_IF_ERROR(cudaGraphLaunch(plans_[batch - 1].engine_graph.get(), st));
   outputs.resize(info.output_names.size());
   for (std::size_t k = 0; k < outputs.size(); ++k) {
@@ -340,15 +342,14 @@ absl::Status CudaSession::Run(std::span<const float> input, int batch,
     t.w = s.w;
     t.data.resize(static_cast<std::size_t>(batch) * s.elements());
     DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(t.data.data(), engine_out_[k].get(),
-                                             t.data.size() * sizeof(float),
-                                             cudaMemcpyDeviceToHost, st));
+                                             t.data.size() * sizeof(float), cudaMemcpyDeviceToHost,
+                                             st));
   }
   DOG_CUDA_RETURN_IF_ERROR(cudaStreamSynchronize(st));
   return absl::OkStatus();
 }
 
-absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids,
-                                    const FrameOptions& options,
+absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const FrameOptions& options,
                                     std::vector<FrameResult>& results) {
   const ModelInfo& info = model_.info();
   DOG_RETURN_IF_ERROR(CheckFrameArguments(info, grids, options));
@@ -369,8 +370,8 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids,
     }
   }
   cudaStream_t st = stream_.get();
-  DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(frame_in_.get(), in, FrameInputBytes(batch),
-                                           cudaMemcpyHostToDevice, st));
+  DOG_CUDA_RETURN_IF_ERROR(
+      cudaMemcpyAsync(frame_in_.get(), in, FrameInputBytes(batch), cudaMemcpyHostToDevice, st));
   DOG_CUDA_RETURN_IF_ERROR(cudaGraphLaunch(plans_[batch - 1].frame_graph.get(), st));
   DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(pinned_out_.get(), frame_out_.get(),
                                            FrameOutputBytes(batch), cudaMemcpyDeviceToHost, st));

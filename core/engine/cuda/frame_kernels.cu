@@ -18,7 +18,9 @@ constexpr float kSingular = 1e-9f;  // core/grid/derived.h kSingularDeterminant
 __device__ __forceinline__ float Load(const float* p, std::size_t i) { return p[i]; }
 __device__ __forceinline__ float Load(const __half* p, std::size_t i) { return __half2float(p[i]); }
 __device__ __forceinline__ void Store(float* p, std::size_t i, float v) { p[i] = v; }
-__device__ __forceinline__ void Store(__half* p, std::size_t i, float v) { p[i] = __float2half_rn(v); }
+__device__ __forceinline__ void Store(__half* p, std::size_t i, float v) {
+  p[i] = __float2half_rn(v);
+}
 
 __device__ float Clamp(float x, float lo, float hi) { return fminf(fmaxf(x, lo), hi); }
 __device__ float Quantize8(float x) { return rintf(x * 255.0f) / 255.0f; }
@@ -158,9 +160,11 @@ cudaError_t LaunchEncode(DevType t, const float* planes, int rows, int cols, Enc
   const std::size_t n = static_cast<std::size_t>(ds.n) * ds.h * ds.w;
   if (n == 0) return cudaSuccess;
   if (t == DevType::kF16) {
-    Encode<__half><<<Blocks(n), kThreads, 0, st>>>(planes, rows, cols, p, static_cast<__half*>(dst), ds);
+    Encode<__half>
+        <<<Blocks(n), kThreads, 0, st>>>(planes, rows, cols, p, static_cast<__half*>(dst), ds);
   } else {
-    Encode<float><<<Blocks(n), kThreads, 0, st>>>(planes, rows, cols, p, static_cast<float*>(dst), ds);
+    Encode<float>
+        <<<Blocks(n), kThreads, 0, st>>>(planes, rows, cols, p, static_cast<float*>(dst), ds);
   }
   return cudaGetLastError();
 }

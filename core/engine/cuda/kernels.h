@@ -32,8 +32,8 @@ cudaError_t LaunchMaxPool(DevType t, const void* x, ActShape xs, void* y, ActSha
                           int kw, int sh, int sw, int pt, int pl, cudaStream_t st);
 cudaError_t LaunchAdd(DevType t, const void* a, const void* b, void* y, std::size_t count,
                       cudaStream_t st);
-cudaError_t LaunchSlice(DevType t, const void* x, ActShape xs, void* y, ActShape ys, int c0,
-                        int h0, int w0, cudaStream_t st);
+cudaError_t LaunchSlice(DevType t, const void* x, ActShape xs, void* y, ActShape ys, int c0, int h0,
+                        int w0, cudaStream_t st);
 // Copies x's c channels into y's channels [c_offset, c_offset + c).
 cudaError_t LaunchConcatCopy(DevType t, const void* x, ActShape xs, void* y, ActShape ys,
                              int c_offset, cudaStream_t st);

@@ -18,14 +18,20 @@ inline unsigned Blocks(std::size_t n) {
 __device__ __forceinline__ float Load(const float* p, std::size_t i) { return p[i]; }
 __device__ __forceinline__ float Load(const __half* p, std::size_t i) { return __half2float(p[i]); }
 __device__ __forceinline__ void Store(float* p, std::size_t i, float v) { p[i] = v; }
-__device__ __forceinline__ void Store(__half* p, std::size_t i, float v) { p[i] = __float2half_rn(v); }
+__device__ __forceinline__ void Store(__half* p, std::size_t i, float v) {
+  p[i] = __float2half_rn(v);
+}
 
 __device__ __forceinline__ float Activate(float v, int act) {
   switch (act) {
-    case 1: return fmaxf(v, 0.0f);
-    case 2: return 1.0f / (1.0f + expf(-v));
-    case 3: return tanhf(v);
-    default: return v;
+    case 1:
+      return fmaxf(v, 0.0f);
+    case 2:
+      return 1.0f / (1.0f + expf(-v));
+    case 3:
+      return tanhf(v);
+    default:
+      return v;
   }
 }
 
@@ -39,7 +45,8 @@ __global__ void NchwToNhwc(const float* src, T* dst, ActShape s) {
   rest /= s.w;
   const int h = static_cast<int>(rest % s.h);
   const int n = static_cast<int>(rest / s.h);
-  const float v = c < s.c ? src[((static_cast<std::size_t>(n) * s.c + c) * s.h + h) * s.w + w] : 0.0f;
+  const float v =
+      c < s.c ? src[((static_cast<std::size_t>(n) * s.c + c) * s.h + h) * s.w + w] : 0.0f;
   Store(dst, i, v);
 }
 
@@ -141,11 +148,14 @@ __global__ void BiasActivation(T* y, const T* bias, ActShape s, int act) {
 
 }  // namespace
 
-
 template <typename T>
-static T* As(void* p) { return static_cast<T*>(p); }
+static T* As(void* p) {
+  return static_cast<T*>(p);
+}
 template <typename T>
-static const T* As(const void* p) { return static_cast<const T*>(p); }
+static const T* As(const void* p) {
+  return static_cast<const T*>(p);
+}
 
 cudaError_t LaunchNchwToNhwc(DevType t, const float* src, void* dst, ActShape s, cudaStream_t st) {
   if (t == DevType::kF16) {
@@ -187,15 +197,16 @@ cudaError_t LaunchAdd(DevType t, const void* a, const void* b, void* y, std::siz
                       cudaStream_t st) {
   if (count == 0) return cudaSuccess;
   if (t == DevType::kF16) {
-    Add<__half><<<Blocks(count), kThreads, 0, st>>>(As<__half>(a), As<__half>(b), As<__half>(y), count);
+    Add<__half>
+        <<<Blocks(count), kThreads, 0, st>>>(As<__half>(a), As<__half>(b), As<__half>(y), count);
   } else {
     Add<float><<<Blocks(count), kThreads, 0, st>>>(As<float>(a), As<float>(b), As<float>(y), count);
   }
   return cudaGetLastError();
 }
 
-cudaError_t LaunchSlice(DevType t, const void* x, ActShape xs, void* y, ActShape ys, int c0,
-                        int h0, int w0, cudaStream_t st) {
+cudaError_t LaunchSlice(DevType t, const void* x, ActShape xs, void* y, ActShape ys, int c0, int h0,
+                        int w0, cudaStream_t st) {
   const std::size_t n = ys.elements();
   if (n == 0) return cudaSuccess;
   if (t == DevType::kF16) {
@@ -211,7 +222,8 @@ cudaError_t LaunchConcatCopy(DevType t, const void* x, ActShape xs, void* y, Act
   const std::size_t n = static_cast<std::size_t>(xs.n) * xs.h * xs.w * xs.c;
   if (n == 0) return cudaSuccess;
   if (t == DevType::kF16) {
-    ConcatCopy<__half><<<Blocks(n), kThreads, 0, st>>>(As<__half>(x), xs, As<__half>(y), ys, c_offset);
+    ConcatCopy<__half>
+        <<<Blocks(n), kThreads, 0, st>>>(As<__half>(x), xs, As<__half>(y), ys, c_offset);
   } else {
     ConcatCopy<float><<<Blocks(n), kThreads, 0, st>>>(As<float>(x), xs, As<float>(y), ys, c_offset);
   }

@@ -76,8 +76,8 @@ Mismatch Compare(const std::vector<float>& ours, const std::vector<float>& ref, 
 }
 
 // OpenCV DNN on the same file; returns the named outputs (NCHW float32) or an error string.
-std::string RunOpenCv(const std::string& path, const std::vector<float>& input, int n, int h,
-                      int w, const std::vector<std::string>& names,
+std::string RunOpenCv(const std::string& path, const std::vector<float>& input, int n, int h, int w,
+                      const std::vector<std::string>& names,
                       std::vector<std::vector<float>>& outputs) {
   try {
     cv::dnn::Net net = cv::dnn::readNetFromONNX(path);
@@ -179,8 +179,8 @@ TEST_P(ConformanceTest, NetworkMatchesPyTorchAndOpenCv) {
     ASSERT_EQ(outputs[k].data.size(), ref->data.size());
     const Mismatch torch = Compare(outputs[k].data, ref->data, tol_);
     EXPECT_EQ(torch.count, 0u) << "vs PyTorch: worst relative error " << torch.worst
-                               << ", first at " << torch.first << ": " << outputs[k].data[torch.first]
-                               << " vs " << ref->data[torch.first];
+                               << ", first at " << torch.first << ": "
+                               << outputs[k].data[torch.first] << " vs " << ref->data[torch.first];
     if (cv_error.empty()) {
       const Mismatch cv = Compare(outputs[k].data, cv_out[k], tol_);
       EXPECT_EQ(cv.count, 0u) << "vs OpenCV: worst relative error " << cv.worst;
@@ -228,9 +228,9 @@ TEST_P(ConformanceTest, FramePathMatchesHostFramePathOnOpenCv) {
   const std::size_t per = static_cast<std::size_t>(info.input.elements());
   std::vector<float> input(2 * per), scratch;
   for (int b = 0; b < 2; ++b) {
-    ASSERT_TRUE(EncodePadded(*grids[b], d.encoding, h, w, std::span(input).subspan(b * per, per),
-                             scratch)
-                    .ok());
+    ASSERT_TRUE(
+        EncodePadded(*grids[b], d.encoding, h, w, std::span(input).subspan(b * per, per), scratch)
+            .ok());
   }
   std::vector<std::vector<float>> cv_out;
   const std::string cv_error = RunOpenCv(path_, input, 2, h, w, info.output_names, cv_out);
@@ -242,9 +242,13 @@ TEST_P(ConformanceTest, FramePathMatchesHostFramePathOnOpenCv) {
       const std::size_t size = static_cast<std::size_t>(info.output_shapes[output].elements());
       return std::span<const float>(cv_out[output]).subspan(b * size, size);
     };
-    NetworkPlanes planes{plane(info.scores_output), info.output_shapes[info.scores_output].c,
-                         info.scores_are_probabilities, plane(info.sin_output),
-                         plane(info.cos_output), h, w};
+    NetworkPlanes planes{plane(info.scores_output),
+                         info.output_shapes[info.scores_output].c,
+                         info.scores_are_probabilities,
+                         plane(info.sin_output),
+                         plane(info.cos_output),
+                         h,
+                         w};
     FrameResult want;
     Postprocess(planes, *grids[b], d, options, want);
     const FrameResult& got = results[b];

@@ -42,8 +42,7 @@ TEST(CpuBackendTest, RejectsBadArguments) {
   Grid wrong = *Grid::Create(GridGeometry{61, 90, 0.15f, 0, 0});
   const Grid* grids[] = {&wrong};
   std::vector<FrameResult> results;
-  EXPECT_THAT(session->RunFrames(grids, FrameOptions{}, results).message(),
-              HasSubstr("61 x 90"));
+  EXPECT_THAT(session->RunFrames(grids, FrameOptions{}, results).message(), HasSubstr("61 x 90"));
 }
 
 TEST(CpuBackendTest, SessionsOfOneModelRunConcurrently) {

@@ -30,7 +30,8 @@ TEST(CudaKernelsTest, EncodingIsBitIdenticalToTheHost) {
       const float a = (r + c) % 7 == 0 ? 0.0f : var(rng), b = var(rng);  // some singular
       g.at(Channel::kVarVx, r, c) = a;
       g.at(Channel::kVarVy, r, c) = b;
-      g.at(Channel::kCovVxy, r, c) = (r % 5 == 0 ? 1.0f : 0.9f) * std::sqrt(a * b) * (2 * u(rng) - 1);
+      g.at(Channel::kCovVxy, r, c) =
+          (r % 5 == 0 ? 1.0f : 0.9f) * std::sqrt(a * b) * (2 * u(rng) - 1);
     }
   }
   const std::size_t cells = g.cell_count();

@@ -62,7 +62,7 @@ TEST(FramePathTest, RefinesWithOccupancyAndDecodesAngles) {
   // Column 0 occupied (BetP 0.9), column 1 at exactly the threshold (0.7), column 2 free.
   for (int r = 0; r < rows; ++r) {
     g.at(Channel::kOccMass, r, 0) = 0.9f;
-    g.at(Channel::kOccMass, r, 1) = 0.4f;   // BetP = 0.4 + 0.3 = 0.7
+    g.at(Channel::kOccMass, r, 1) = 0.4f;  // BetP = 0.4 + 0.3 = 0.7
     g.at(Channel::kFreeMass, r, 1) = 0.0f;
     g.at(Channel::kFreeMass, r, 2) = 0.9f;
   }

@@ -9,13 +9,20 @@ namespace {
 using ::testing::HasSubstr;
 
 std::map<std::string, std::string> Complete() {
-  return {{"dog.format_version", "1"},      {"dog.architecture", "alex_fcn4s"},
-          {"dog.input_encoding", "3"},      {"dog.input_range", "15"},
-          {"dog.discretized_8bit", "false"}, {"dog.rows", "600"},
-          {"dog.cols", "590"},              {"dog.stride", "32"},
-          {"dog.classes", "static,dynamic"}, {"dog.orientation_heads", "linear"},
-          {"dog.decision_threshold", "0.35"}, {"dog.training_data", "sim v1, 12 recordings"},
-          {"dog.metrics", "auc=0.93; f1=0.71"}, {"dog.width", "48"}};
+  return {{"dog.format_version", "1"},
+          {"dog.architecture", "alex_fcn4s"},
+          {"dog.input_encoding", "3"},
+          {"dog.input_range", "15"},
+          {"dog.discretized_8bit", "false"},
+          {"dog.rows", "600"},
+          {"dog.cols", "590"},
+          {"dog.stride", "32"},
+          {"dog.classes", "static,dynamic"},
+          {"dog.orientation_heads", "linear"},
+          {"dog.decision_threshold", "0.35"},
+          {"dog.training_data", "sim v1, 12 recordings"},
+          {"dog.metrics", "auc=0.93; f1=0.71"},
+          {"dog.width", "48"}};
 }
 
 TEST(ModelDescriptionTest, ParsesEveryKey) {
@@ -59,13 +66,20 @@ TEST(ModelDescriptionTest, EveryRequiredKeyIsChecked) {
 
 TEST(ModelDescriptionTest, MalformedValuesAreNamed) {
   const std::pair<const char*, const char*> bad[] = {
-      {"dog.architecture", "resnet"},   {"dog.input_encoding", "6"},
-      {"dog.input_range", "0"},         {"dog.input_range", "nan"},
-      {"dog.rows", "-3"},               {"dog.rows", "12x"},
-      {"dog.classes", "static,moving"}, {"dog.classes", "dynamic"},
-      {"dog.orientation_heads", "sin"}, {"dog.decision_threshold", "1.5"},
-      {"dog.metrics", "auc"},           {"dog.metrics", "auc=1;auc=2"},
-      {"dog.format_version", "2"},      {"dog.discretized_8bit", "1"},
+      {"dog.architecture", "resnet"},
+      {"dog.input_encoding", "6"},
+      {"dog.input_range", "0"},
+      {"dog.input_range", "nan"},
+      {"dog.rows", "-3"},
+      {"dog.rows", "12x"},
+      {"dog.classes", "static,moving"},
+      {"dog.classes", "dynamic"},
+      {"dog.orientation_heads", "sin"},
+      {"dog.decision_threshold", "1.5"},
+      {"dog.metrics", "auc"},
+      {"dog.metrics", "auc=1;auc=2"},
+      {"dog.format_version", "2"},
+      {"dog.discretized_8bit", "1"},
   };
   for (const auto& [key, value] : bad) {
     auto props = Complete();

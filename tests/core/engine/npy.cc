@@ -39,8 +39,8 @@ absl::StatusOr<NpyArray> ReadNpy(const std::string& path) {
   const auto close = header.find(')', open);
   NpyArray out;
   int64_t count = 1;
-  for (absl::string_view d : absl::StrSplit(header.substr(open + 10, close - open - 10), ',',
-                                            absl::SkipWhitespace())) {
+  for (absl::string_view d :
+       absl::StrSplit(header.substr(open + 10, close - open - 10), ',', absl::SkipWhitespace())) {
     int64_t v;
     if (!absl::SimpleAtoi(absl::StripAsciiWhitespace(d), &v)) {
       return absl::InvalidArgumentError("bad shape");

@@ -12,8 +12,8 @@
 namespace dog::engine {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::FixturePath;
+using ::testing::HasSubstr;
 using testing::OnnxBuilder;
 
 // A 2-class 1x1 conv + softmax network over a 3 x 4 x 6 input.
@@ -190,9 +190,9 @@ TEST(OnnxImportTest, RejectsWeightsThatDoNotMatchTheInput) {
 }
 
 TEST(OnnxImportTest, ImportsEveryCommittedFixture) {
-  const char* names[] = {"vgg_fcn32s",  "vgg_fcn16s",  "vgg_fcn8s",        "alex_fcn32s",
-                         "alex_fcn16s", "alex_fcn4s",  "vgg_fcn32s_orient", "vgg_fcn8s_orient",
-                         "alex_fcn4s_orient"};
+  const char* names[] = {"vgg_fcn32s",        "vgg_fcn16s",       "vgg_fcn8s",
+                         "alex_fcn32s",       "alex_fcn16s",      "alex_fcn4s",
+                         "vgg_fcn32s_orient", "vgg_fcn8s_orient", "alex_fcn4s_orient"};
   for (const char* name : names) {
     SCOPED_TRACE(name);
     auto m = ImportOnnxFile(FixturePath(std::string(name) + "/model.onnx"));

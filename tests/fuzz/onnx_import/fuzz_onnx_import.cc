@@ -8,8 +8,7 @@
 #include "core/engine/onnx_import.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  auto model = dog::engine::ImportOnnx(
-      std::string_view(reinterpret_cast<const char*>(data), size));
+  auto model = dog::engine::ImportOnnx(std::string_view(reinterpret_cast<const char*>(data), size));
   if (model.ok()) {
     const auto& g = model->graph;
     if (model->scores_output < 0 || g.outputs.empty() || g.input < 0) std::abort();
