@@ -62,9 +62,8 @@ class ModelRegistry {
   std::vector<std::string> Names() const;
 
  private:
-  using List = std::vector<std::shared_ptr<const Servable>>;
   struct State {
-    List servables;  // registration order
+    std::vector<std::shared_ptr<const Servable>> servables;  // registration order
     std::string default_model;
   };
   std::shared_ptr<const State> Snapshot() const;

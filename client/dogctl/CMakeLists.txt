@@ -37,6 +37,9 @@ add_library(dogctl_tools
   dataset_command.cc
   dataset_manifest.cc
   dataset_shard.cc
+  eval_command.cc
+  eval_report.cc
+  eval_runner.cc
   json_fields.cc
   label_command.cc
   label_import.cc
@@ -44,6 +47,7 @@ add_library(dogctl_tools
   label_runner.cc
   label_truth.cc
   labelstudio_format.cc
+  line_plot.cc
   output_files.cc
   truth_planes.cc)
 target_include_directories(dogctl_tools PUBLIC ${CMAKE_SOURCE_DIR})

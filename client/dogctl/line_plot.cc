@@ -81,7 +81,7 @@ absl::StatusOr<cv::Mat> DrawLinePlot(const LinePlot& plot) {
       const cv::Point b = axis == 0 ? px(t, y1) : px(x1, t);
       cv::line(image, a, b, grid, 1);
       const std::string label = TickLabel(t, step);
-      const cv::Point at = axis == 0 ? a + cv::Point(-12, 18) : a + cv::Point(-70, 5);
+      const cv::Point at = axis == 0 ? a + cv::Point(-12, 18) : a + cv::Point(-44, 5);
       cv::putText(image, label, at, font, 0.4, black, 1, cv::LINE_AA);
     }
   }
@@ -98,7 +98,7 @@ absl::StatusOr<cv::Mat> DrawLinePlot(const LinePlot& plot) {
               cv::LINE_AA);
   cv::Mat rotated;
   cv::rotate(ylabel, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
-  rotated.copyTo(image(cv::Rect(5, area.y, rotated.cols, rotated.rows)));
+  rotated.copyTo(image(cv::Rect(2, area.y, rotated.cols, rotated.rows)));
   for (std::size_t k = 0; k < plot.series.size(); ++k) {
     const PlotSeries& s = plot.series[k];
     const cv::Scalar colour = kColours[k % std::size(kColours)];
@@ -111,7 +111,10 @@ absl::StatusOr<cv::Mat> DrawLinePlot(const LinePlot& plot) {
     if (s.markers) {
       for (const cv::Point& p : shifted) cv::circle(clip, p, 4, colour, cv::FILLED, cv::LINE_AA);
     }
-    const cv::Point legend(area.x + area.width - 230, area.y + 20 + 20 * static_cast<int>(k));
+    const int row = plot.legend_bottom
+                        ? area.height - 20 * static_cast<int>(plot.series.size() - k)
+                        : 20 + 20 * static_cast<int>(k);
+    const cv::Point legend(area.x + area.width - 230, area.y + row);
     cv::line(image, legend, legend + cv::Point(25, 0), colour, 3, cv::LINE_AA);
     cv::putText(image, s.name, legend + cv::Point(32, 5), font, 0.45, black, 1, cv::LINE_AA);
   }

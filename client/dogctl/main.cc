@@ -23,6 +23,8 @@ constexpr Command kCommands[] = {
      &dog::dogctl::RunRenderCommand},
     {"label", "Pre-label a recording for CVAT / Label Studio; 'label import' reads labels back",
      &dog::dogctl::RunLabelCommand},
+    {"eval", "Evaluate models and the baseline against ground truth (ROC, AUC, F1, headings)",
+     &dog::dogctl::RunEvalCommand},
     {"dataset", "Turn recordings with ground truth into NPY shards for training",
      &dog::dogctl::RunDatasetCommand},
 };

@@ -130,6 +130,7 @@ def main(argv=None):
     p.add_argument("--checkpoint", default="", help="omit to evaluate the baseline alone")
     p.add_argument("--out", required=True)
     p.add_argument("--split", default="test")
+    p.add_argument("--val-split", default="val", help="split the threshold is chosen on")
     p.add_argument("--threshold", type=float, default=None,
                    help="CNN decision threshold (default: chosen on the validation split)")
     p.add_argument("--rotations", action="store_true", help="also evaluate 36 rotations")
@@ -143,7 +144,7 @@ def main(argv=None):
         predictor = lambda planes: predict(net, cfg, planes, args.device)  # noqa: E731
     threshold, base_threshold = args.threshold, BASELINE_MAHALANOBIS_THRESHOLD
     if threshold is None and predictor is not None:
-        val = merge(collect(data.open_split(args.data, "validation"), predictor))
+        val = merge(collect(data.open_split(args.data, args.val_split), predictor))
         threshold, _ = metrics.best_threshold(val["cnn"], val["truth"])
     per = collect(data.open_split(args.data, args.split), predictor)
     overall = merge(per)

@@ -1,0 +1,115 @@
+"""Writes the model card (model.md) beside an exported model: how it was trained, on what, and
+what it scored against the Nuss baseline, with the ROC and learning-curve pictures.
+
+    python3 -m dogtrain.card --run RUN_DIR --model models/NAME/VERSION
+"""
+import argparse
+import json
+import os
+import shutil
+
+
+def pct(x):
+    return "—" if x is None else f"{100 * x:.2f} %"
+
+
+def num(x, fmt="{:.4f}"):
+    return "—" if x is None else fmt.format(x)
+
+
+def metrics_table(overall):
+    cnn, base = overall.get("cnn", {}), overall.get("baseline", {})
+    rows = [("accuracy", pct), ("precision", pct), ("recall", pct), ("f1", num), ("auc", num)]
+    lines = ["| metric (occupied cells) | CNN | Nuss baseline |", "|---|---|---|"]
+    for key, fmt in rows:
+        lines.append(f"| {key} | {fmt(cnn.get(key))} | {fmt(base.get(key))} |")
+    return "\n".join(lines)
+
+
+def scenario_table(per):
+    lines = ["| scenario | occupied cells | dynamic cells | CNN acc | CNN F1 | baseline acc | "
+             "baseline F1 |", "|---|---|---|---|---|---|---|"]
+    for name, rep in per.items():
+        c, b = rep.get("cnn", {}), rep.get("baseline", {})
+        lines.append(f"| {name} | {rep['occupied_cells']} | {rep['dynamic_cells']} | "
+                     f"{pct(c.get('accuracy'))} | {num(c.get('f1'))} | {pct(b.get('accuracy'))} | "
+                     f"{num(b.get('f1'))} |")
+    return "\n".join(lines)
+
+
+def heading_table(headings):
+    if not headings:
+        return "No orientation heads."
+    lines = ["| objects | CNN heads: mean / std | mean velocity: mean / std | count |",
+             "|---|---|---|---|"]
+    for key, label in (("all", "all"), ("faster_than_2mps", "faster than 2 m/s")):
+        rep = headings.get(key, {})
+        cnn, vel = rep.get("cnn", {}), rep.get("velocity", {})
+        lines.append(f"| {label} | {num(cnn.get('mean_deg'), '{:.1f}°')} / "
+                     f"{num(cnn.get('std_deg'), '{:.1f}°')} | {num(vel.get('mean_deg'), '{:.1f}°')}"
+                     f" / {num(vel.get('std_deg'), '{:.1f}°')} | {vel.get('count', 0)} |")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--run", required=True)
+    p.add_argument("--model", required=True)
+    args = p.parse_args(argv)
+    with open(os.path.join(args.run, "history.json"), encoding="utf-8") as f:
+        hist = json.load(f)
+    with open(os.path.join(args.run, "eval", "report.json"), encoding="utf-8") as f:
+        report = json.load(f)
+    cfg = hist["config"]
+    for name in ("learning_curve.png", os.path.join("eval", "roc.png")):
+        src = os.path.join(args.run, name)
+        if os.path.exists(src):
+            shutil.copy(src, os.path.join(args.model, os.path.basename(name)))
+    last = hist["history"][-1] if hist["history"] else {}
+    overall = report["overall"]
+    text = f"""# {cfg['arch']} — model card
+
+Trained by `training/pipeline.sh` (dogtrain) from scratch on simulator recordings; exported to
+`model.onnx` with the metadata of docs/model-format.md.
+
+## Recipe
+
+| parameter | value |
+|---|---|
+| architecture | {cfg['arch']}, width {cfg['width']}, fc6 {cfg['fc6_kernel']}×{cfg['fc6_kernel']}×{cfg['fc_size']}, orientation heads: {'sin/cos (linear)' if cfg['heads'] else 'none'} |
+| input | thesis combination {cfg['encoding']}, range [−{cfg['range_t']:g}, {cfg['range_t']:g}], 8-bit: {not cfg['no_discretize']} |
+| loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
+| optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg['iters']} iterations, batch {cfg['batch']} |
+| augmentation | crops {cfg['crop'] or 'none'}, rotation in 10° steps: {cfg['rotate']}, zoom: {cfg['zoom'] or 'off'} |
+| seed / device | {cfg['seed']} / {cfg['device']} |
+| data | `{cfg['data']}` splits {cfg['splits']} |
+
+Last training window: loss {num(last.get('loss'))}, accuracy {pct(last.get('accuracy'))}
+after {num(last.get('seconds'), '{:.0f}')} s.
+
+## Test split ({report['split']}), occupied cells only (BetP(O) ≥ {report['occupancy_threshold']})
+
+Decision threshold {num(report['cnn_threshold'], '{:.2f}')} (chosen on validation by F1); baseline
+at Mahalanobis distance ≥ {report['baseline_mahalanobis_threshold']:g}.
+
+{metrics_table(overall)}
+
+Per scenario family:
+
+{scenario_table(report['per_scenario'])}
+
+Heading error per ground-truth object (absolute difference to the truth):
+
+{heading_table(report.get('headings'))}
+
+![ROC](roc.png)
+
+![learning curve](learning_curve.png)
+"""
+    with open(os.path.join(args.model, "model.md"), "w", encoding="utf-8") as f:
+        f.write(text)
+    print(f"wrote {os.path.join(args.model, 'model.md')}")
+
+
+if __name__ == "__main__":
+    main()

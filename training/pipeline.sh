@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# The whole training pipeline: simulate a dataset, shard it, train, evaluate, export and write
+# the model cards. Runs on a GPU machine (CUDA PyTorch) or on a CPU (set DEVICE=cpu and smaller
+# sizes). Every step prints progress; every artefact lands under $WORK and, for the shipped
+# models, under $MODELS/<name>/<version>/.
+#
+#   BIN=build/bin WORK=/tmp/dogtrain MODELS=models training/pipeline.sh
+#
+# Knobs (environment): FRAMES, TRAIN_SEEDS, VAL_SEEDS, TEST_SEEDS, SIM_THREADS, PARTICLES,
+# NEWBORN, ROWS, COLS, ITERS, BATCH, CROP, ARCHS ("vgg_fcn32s alex_fcn32s"), VGG_WIDTH,
+# ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON.
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+BIN=${BIN:-$here/../build/bin}
+WORK=${WORK:-/tmp/dogtrain}
+MODELS=${MODELS:-$here/../models}
+PYTHON=${PYTHON:-python3}
+FRAMES=${FRAMES:-80}
+TRAIN_SEEDS=${TRAIN_SEEDS:-4}
+VAL_SEEDS=${VAL_SEEDS:-1}
+TEST_SEEDS=${TEST_SEEDS:-1}
+SIM_THREADS=${SIM_THREADS:-$(nproc)}
+ROWS=${ROWS:-600}
+COLS=${COLS:-600}
+PARTICLES=${PARTICLES:-2000000}
+NEWBORN=${NEWBORN:-200000}
+ITERS=${ITERS:-3000}
+BATCH=${BATCH:-8}
+CROP=${CROP:-320}
+ARCHS=${ARCHS:-"vgg_fcn32s alex_fcn32s"}
+VGG_WIDTH=${VGG_WIDTH:-16}
+ALEX_WIDTH=${ALEX_WIDTH:-32}
+FC_SIZE=${FC_SIZE:-256}
+ENCODING=${ENCODING:-2}
+RANGE=${RANGE:-20}
+WEIGHT=${WEIGHT:-40}
+LR=${LR:-3.6e-4}
+DEVICE=${DEVICE:-cuda}
+WORKERS=${WORKERS:-8}
+VERSION=${VERSION:-1}
+export PYTHONPATH="$here${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
+
+step() { printf '\n== %s (%s)\n' "$1" "$(date +%T)"; }
+
+mkdir -p "$WORK"
+if [[ ! -f $WORK/recordings/manifest.json ]]; then
+  step "simulate: ${FRAMES} frames x (${TRAIN_SEEDS}+${VAL_SEEDS}+${TEST_SEEDS}) seeds x 5 families"
+  "$BIN/dogsim" dataset --out "$WORK/recordings" --frames "$FRAMES" --train-seeds "$TRAIN_SEEDS" \
+    --val-seeds "$VAL_SEEDS" --test-seeds "$TEST_SEEDS" --threads "$SIM_THREADS" \
+    --rows "$ROWS" --cols "$COLS" --particles "$PARTICLES" --newborn "$NEWBORN"
+fi
+if [[ ! -f $WORK/shards/manifest.json ]]; then
+  step "shard recordings into NPY"
+  "$BIN/dogctl" dataset --manifest "$WORK/recordings/manifest.json" --out "$WORK/shards"
+fi
+
+for arch in $ARCHS; do
+  width=$VGG_WIDTH
+  [[ $arch == alex_* ]] && width=$ALEX_WIDTH
+  run=$WORK/runs/$arch
+  step "train $arch (width $width, fc $FC_SIZE, encoding $ENCODING, t=$RANGE, weight $WEIGHT)"
+  "$PYTHON" -m dogtrain.train --data "$WORK/shards" --out "$run" --arch "$arch" --heads \
+    --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
+    --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
+    --device "$DEVICE" --workers "$WORKERS"
+  step "evaluate $arch on the test split"
+  "$PYTHON" -m dogtrain.evaluate --data "$WORK/shards" --checkpoint "$run/checkpoint.pt" \
+    --out "$run/eval" --device "$DEVICE"
+  step "export $arch"
+  out=$MODELS/$arch/$VERSION
+  "$PYTHON" -m dogtrain.export --checkpoint "$run/checkpoint.pt" --out "$out" --rows "$ROWS" \
+    --cols "$COLS" --metrics "$run/eval/report.json" \
+    --training-data "dogsim dataset: 5 families, ${TRAIN_SEEDS}/${VAL_SEEDS}/${TEST_SEEDS} seeds per family (train/val/test), ${FRAMES} frames each, ${ROWS}x${COLS}"
+  "$PYTHON" -m dogtrain.card --run "$run" --model "$out"
+done
+step "done"
