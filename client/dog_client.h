@@ -63,6 +63,11 @@ class DogClient {
 
   const ClientOptions& options() const { return options_; }
   v1::DogInference::Stub& stub() const { return *stub_; }
+  // The channel (shared with other stubs, e.g. AdminClient in client/admin_client.h).
+  const std::shared_ptr<grpc::Channel>& channel() const { return channel_; }
+  // The per-call set-up every call of this client gets (deadline, bearer token), for callers
+  // that drive calls on channel() themselves (dogctl bench's asynchronous generic calls).
+  void PrepareContext(grpc::ClientContext* context) const { Prepare(context); }
 
  private:
   DogClient(std::shared_ptr<grpc::Channel> channel, ClientOptions options);

@@ -19,14 +19,23 @@
 namespace dog::server {
 namespace {
 
-// Adds server reflection to one builder only (InitProtoReflectionServerBuilderPlugin would turn
-// it on for every server of the process).
+// Server reflection on or off for one builder. gRPC's reflection library registers its plugin
+// for every builder of the process at static initialisation; this option removes it (off) or
+// makes sure exactly one is there (on).
 class ReflectionOption final : public grpc::ServerBuilderOption {
  public:
+  explicit ReflectionOption(bool enabled) : enabled_(enabled) {}
   void UpdateArguments(grpc::ChannelArguments* /*args*/) override {}
   void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
-    plugins->push_back(std::make_unique<grpc::reflection::ProtoServerReflectionPlugin>());
+    const std::string name = grpc::reflection::ProtoServerReflectionPlugin().name();
+    std::erase_if(*plugins, [&](const std::unique_ptr<grpc::ServerBuilderPlugin>& p) {
+      return p->name() == name;
+    });
+    if (enabled_) plugins->push_back(std::make_unique<grpc::reflection::ProtoServerReflectionPlugin>());
   }
+
+ private:
+  bool enabled_;
 };
 
 void StderrLog(const std::string& line) {
@@ -112,7 +121,7 @@ absl::Status DogServer::StartGrpc() {
   // Process-wide switch of gRPC; must precede BuildAndStart.
   grpc::EnableDefaultHealthCheckService(true);
   grpc::ServerBuilder builder;
-  if (config_.reflection) builder.SetOption(std::make_unique<ReflectionOption>());
+  builder.SetOption(std::make_unique<ReflectionOption>(config_.reflection));
   int bound_port = 0;
   builder.AddListeningPort(config_.listen, *credentials, &bound_port);
   builder.RegisterService(service_.get());

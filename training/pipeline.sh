@@ -8,7 +8,8 @@
 #
 # Knobs (environment): FRAMES, TRAIN_SEEDS, VAL_SEEDS, TEST_SEEDS, SIM_THREADS, PARTICLES,
 # NEWBORN, ROWS, COLS, ITERS, BATCH, CROP, ARCHS ("vgg_fcn32s alex_fcn32s"), VGG_WIDTH,
-# ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON.
+# ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set:
+# bf16 autocast on CUDA).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -62,7 +63,7 @@ for arch in $ARCHS; do
   "$PYTHON" -m dogtrain.train --data "$WORK/shards" --out "$run" --arch "$arch" --heads \
     --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
     --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
-    --device "$DEVICE" --workers "$WORKERS"
+    --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp}
   step "evaluate $arch on the test split"
   "$PYTHON" -m dogtrain.evaluate --data "$WORK/shards" --checkpoint "$run/checkpoint.pt" \
     --out "$run/eval" --device "$DEVICE"

@@ -31,6 +31,11 @@ target_link_libraries(dogctl PRIVATE dogctl_lib)
 add_library(dogctl_tools
   annotation_geometry.cc
   annotation_model.cc
+  bench_command.cc
+  bench_frames.cc
+  bench_load.cc
+  bench_output.cc
+  bench_stats.cc
   auto_filter.cc
   coco_format.cc
   cvat_format.cc
@@ -49,11 +54,12 @@ add_library(dogctl_tools
   labelstudio_format.cc
   line_plot.cc
   output_files.cc
+  replay_bench.cc
   truth_planes.cc)
 target_include_directories(dogctl_tools PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dogctl_tools
   PUBLIC dogctl_lib dog_core_eval dog_core_grid dog_core_io dog_core_objects
          nlohmann_json::nlohmann_json
-  PRIVATE dog_wire dog_render tinyxml2::tinyxml2 opencv_core opencv_imgproc opencv_imgcodecs
+  PRIVATE dog_wire dog_render tinyxml2::tinyxml2 gRPC::grpc++ Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs
           absl::strings absl::str_format)
 target_link_libraries(dogctl PRIVATE dogctl_tools)

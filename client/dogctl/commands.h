@@ -10,6 +10,7 @@ namespace dog::dogctl {
 
 int RunReplayCommand(std::span<const std::string> args);
 int RunRenderCommand(std::span<const std::string> args);
+int RunBenchCommand(std::span<const std::string> args);
 int RunDatasetCommand(std::span<const std::string> args);
 int RunEvalCommand(std::span<const std::string> args);
 int RunLabelCommand(std::span<const std::string> args);

@@ -21,6 +21,8 @@ constexpr Command kCommands[] = {
      &dog::dogctl::RunReplayCommand},
     {"render", "Render one frame of a recording as a PNG (DOG colour coding)",
      &dog::dogctl::RunRenderCommand},
+    {"bench", "Load and latency test: concurrency sweep, Poisson rates, replay deadline misses",
+     &dog::dogctl::RunBenchCommand},
     {"label", "Pre-label a recording for CVAT / Label Studio; 'label import' reads labels back",
      &dog::dogctl::RunLabelCommand},
     {"eval", "Evaluate models and the baseline against ground truth (ROC, AUC, F1, headings)",

@@ -1,6 +1,6 @@
 # Server tests: unit tests of the server's parts, in-process servers on port 0 called through the
 # real client, and tests of the built dogserve binary.
-add_library(dog_server_test_support STATIC server_fixture.cc grpc_probe.cc)
+add_library(dog_server_test_support STATIC server_fixture.cc grpc_probe.cc model_repo.cc)
 target_link_libraries(dog_server_test_support
   PUBLIC dog_server dog_client dog_wire dog_test_util GTest::gtest gRPC::grpc++)
 target_include_directories(dog_server_test_support PUBLIC ${CMAKE_SOURCE_DIR})
@@ -13,3 +13,9 @@ dog_test(server_rpc_test
 dog_test(dogserve_binary_test SOURCES dogserve_binary_test.cc LIBS dog_server_test_support)
 target_compile_definitions(dogserve_binary_test PRIVATE DOGSERVE_PATH="$<TARGET_FILE:dogserve>")
 add_dependencies(dogserve_binary_test dogserve)
+
+# CNN models (engine fixtures on the cpu backend): Segment/Orient, batching and scheduling,
+# lifecycle (admin RPCs, config reload), security (TLS, mTLS, tokens).
+dog_test(server_cnn_test
+  SOURCES cnn_rpc_test.cc batching_test.cc lifecycle_test.cc
+  LIBS dog_server_test_support dog_core_objects dog_core_grid)

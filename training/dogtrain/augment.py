@@ -8,6 +8,7 @@ nearest-neighbour, so masses and labels stay exact values of the source. Cells w
 outside the grid (the corners) are filled as the thesis does: occupancy P(O) = 0.5, i.e.
 m(O) = m(F) = 0 (unknown), velocity, variance and covariance 0, label free/unknown.
 """
+import functools
 import math
 
 import numpy as np
@@ -15,8 +16,10 @@ import numpy as np
 from . import channels as ch
 
 
+@functools.lru_cache(maxsize=64)
 def source_indices(rows, cols, angle):
-    """For every output cell, the row-major source cell index, or -1 outside the grid."""
+    """For every output cell, the row-major source cell index, or -1 outside the grid.
+    Cached per (rows, cols, angle): the 36 thesis angles repeat. Read-only result."""
     cy, cx = (rows - 1) / 2.0, (cols - 1) / 2.0
     r, c = np.meshgrid(np.arange(rows, dtype=np.float64), np.arange(cols, dtype=np.float64),
                        indexing="ij")
@@ -28,36 +31,43 @@ def source_indices(rows, cols, angle):
     src_c = np.rint(px + cx).astype(np.int64)
     src_r = np.rint(cy - py).astype(np.int64)
     inside = (src_r >= 0) & (src_r < rows) & (src_c >= 0) & (src_c < cols)
-    return np.where(inside, src_r * cols + src_c, -1)
+    idx = np.where(inside, src_r * cols + src_c, -1)
+    idx.setflags(write=False)
+    return idx
 
 
-def rotate_frame(planes, labels=None, heading=None, angle=0.0):
+def rotate_frame(planes, labels=None, heading=None, angle=0.0, window=None):
     """Rotates one frame. planes: [7, H, W] float; labels: [H, W] uint8; heading: [H, W] radians.
+    `window` = (row0, col0, rows, cols) returns only that part of the rotated frame (a training
+    crop) without computing the rest.
 
     Returns (planes, labels, heading) rotated; absent inputs come back as None.
     """
     _, rows, cols = planes.shape
     idx = source_indices(rows, cols, angle)
+    if window is not None:
+        r0, c0, h, w = window
+        idx = idx[r0:r0 + h, c0:c0 + w]
+    out_rows, out_cols = idx.shape
     inside = idx >= 0
     flat_idx = np.where(inside, idx, 0).ravel()
 
     def gather(plane, fill):
-        out = plane.reshape(-1)[flat_idx].reshape(rows, cols)
+        out = plane.reshape(plane.shape[:-2] + (-1,))[..., flat_idx]
+        out = out.reshape(plane.shape[:-2] + (out_rows, out_cols))
         return np.where(inside, out, fill).astype(plane.dtype)
 
-    out = np.stack([gather(planes[k], 0.0) for k in range(ch.NUM_CHANNELS)])
+    out = gather(np.asarray(planes), 0.0)
     cos_a, sin_a = math.cos(angle), math.sin(angle)
-    vx, vy = out[ch.VEL_X].astype(np.float64), out[ch.VEL_Y].astype(np.float64)
+    vx, vy = out[ch.VEL_X].copy(), out[ch.VEL_Y].copy()
     out[ch.VEL_X] = cos_a * vx - sin_a * vy
     out[ch.VEL_Y] = sin_a * vx + cos_a * vy
-    a, d, b = (out[ch.VAR_VX].astype(np.float64), out[ch.VAR_VY].astype(np.float64),
-               out[ch.COV_VXY].astype(np.float64))
+    a, d, b = out[ch.VAR_VX].copy(), out[ch.VAR_VY].copy(), out[ch.COV_VXY].copy()
     # R S R^T for S = [[a, b], [b, d]].
-    out[ch.VAR_VX] = cos_a * cos_a * a - 2 * cos_a * sin_a * b + sin_a * sin_a * d
-    out[ch.VAR_VY] = sin_a * sin_a * a + 2 * cos_a * sin_a * b + cos_a * cos_a * d
-    out[ch.COV_VXY] = cos_a * sin_a * (a - d) + (cos_a * cos_a - sin_a * sin_a) * b
-    out[ch.VAR_VX] = np.maximum(out[ch.VAR_VX], 0.0)
-    out[ch.VAR_VY] = np.maximum(out[ch.VAR_VY], 0.0)
+    cc, ss, cs = cos_a * cos_a, sin_a * sin_a, cos_a * sin_a
+    out[ch.VAR_VX] = np.maximum(cc * a - 2 * cs * b + ss * d, 0.0)
+    out[ch.VAR_VY] = np.maximum(ss * a + 2 * cs * b + cc * d, 0.0)
+    out[ch.COV_VXY] = cs * (a - d) + (cc - ss) * b
 
     out_labels = gather(labels, ch.FREE_OR_UNKNOWN) if labels is not None else None
     out_heading = None

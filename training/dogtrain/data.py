@@ -94,19 +94,21 @@ class DogDataset(Dataset):
         rng = self._rng(item)
         if self.zoom:
             planes, labels, heading = zoom_frame(planes, labels, heading, self.zoom)
+        rows, cols = labels.shape
+        window = None
+        if self.crop:
+            h, w = min(self.crop, rows), min(self.crop, cols)
+            window = (rng.randrange(0, rows - h + 1), rng.randrange(0, cols - w + 1), h, w)
         if self.rotate:
             planes, labels, heading = augment.rotate_frame(planes, labels, heading,
-                                                           rng.choice(self.angles))
+                                                           rng.choice(self.angles), window)
+        elif window is not None:
+            r0, c0, h, w = window
+            sl = (slice(r0, r0 + h), slice(c0, c0 + w))
+            planes, labels, heading = planes[(slice(None),) + sl], labels[sl], heading[sl]
         occupied = encoding.pignistic_occupancy(planes[ch.OCC_MASS], planes[ch.FREE_MASS]) >= \
             ch.DEFAULT_OCCUPANCY_THRESHOLD
         x = encoding.encode(planes, self.combination, self.range_t, self.discretize)
-        rows, cols = labels.shape
-        if self.crop:
-            r0 = rng.randrange(0, max(rows - self.crop, 0) + 1)
-            c0 = rng.randrange(0, max(cols - self.crop, 0) + 1)
-            sl = (slice(r0, r0 + self.crop), slice(c0, c0 + self.crop))
-            x, labels, heading, occupied = x[(slice(None),) + sl], labels[sl], heading[sl], \
-                occupied[sl]
         x, labels, heading, occupied = pad_to_stride(x, labels, heading, occupied, 32)
         dynamic = labels == ch.DYNAMIC
         return {"input": torch.from_numpy(np.ascontiguousarray(x)),

@@ -130,7 +130,7 @@ def main(argv=None):
     p.add_argument("--checkpoint", default="", help="omit to evaluate the baseline alone")
     p.add_argument("--out", required=True)
     p.add_argument("--split", default="test")
-    p.add_argument("--val-split", default="val", help="split the threshold is chosen on")
+    p.add_argument("--val-split", default="validation", help="split the threshold is chosen on")
     p.add_argument("--threshold", type=float, default=None,
                    help="CNN decision threshold (default: chosen on the validation split)")
     p.add_argument("--rotations", action="store_true", help="also evaluate 36 rotations")

@@ -24,7 +24,8 @@ def roc_curve(scores, positives):
 
 def auc(fpr, tpr):
     """Area under a ROC curve by the trapezoidal rule."""
-    return float(np.trapz(tpr, fpr))
+    trapezoid = getattr(np, "trapezoid", None) or np.trapz  # numpy >= 2 renamed it
+    return float(trapezoid(tpr, fpr))
 
 
 def confusion(pred_dynamic, true_dynamic):

@@ -47,6 +47,7 @@ def parse_args(argv=None):
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--amp", action="store_true", help="bf16 autocast on CUDA")
     p.add_argument("--log-every", type=int, default=50)
     return p.parse_args(argv)
 
@@ -88,6 +89,7 @@ def train(args):
     gen = torch.Generator().manual_seed(args.seed)
     loader = DataLoader(dataset, batch_size=args.batch, shuffle=True, drop_last=True,
                         num_workers=args.workers, generator=gen, persistent_workers=args.workers > 0)
+    torch.backends.cudnn.benchmark = args.device.startswith("cuda")
     net = make_net(args).to(args.device)
     if args.init:
         print(f"initialised {load_init(net, args.init)} tensors from {args.init}", flush=True)
@@ -106,7 +108,12 @@ def train(args):
                 g["lr"] = learning_rate(args, it)
             x = batch["input"].to(args.device, non_blocking=True)
             target = batch["target"].to(args.device, non_blocking=True)
-            out = net(x)
+            if args.amp and x.is_cuda:
+                with torch.autocast(device_type="cuda", dtype=torch.bfloat16):
+                    out = net(x)
+            else:
+                out = net(x)
+            out = {k: v.float() for k, v in out.items()}
             seg = losses.weighted_segmentation_loss(out["score"], target, args.weight)
             loss = seg
             ori = torch.zeros((), device=x.device)
