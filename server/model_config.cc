@@ -244,4 +244,13 @@ std::vector<std::string> ListModelNames(const std::vector<std::string>& reposito
   return {names.begin(), names.end()};
 }
 
+std::string FileStamp(const std::string& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec) return "";
+  const auto mtime = fs::last_write_time(path, ec);
+  if (ec) return "";
+  return absl::StrCat(size, ":", mtime.time_since_epoch().count());
+}
+
 }  // namespace dog::server

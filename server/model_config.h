@@ -86,6 +86,9 @@ std::optional<std::string> FindModelFolder(const std::vector<std::string>& repos
 // Empty when the folder does not exist.
 std::vector<std::string> ListVersions(const std::string& model_folder);
 
+// "<size>:<mtime ns>" of a file (a reload picks up a changed model.onnx), "" when unreadable.
+std::string FileStamp(const std::string& path);
+
 // Model names (sorted, unique) of all repositories with at least one version holding model.onnx.
 std::vector<std::string> ListModelNames(const std::vector<std::string>& repositories);
 

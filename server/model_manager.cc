@@ -4,7 +4,7 @@
 #include <chrono>
 #include <filesystem>
 #include <set>
-#include <system_error>
+#include <tuple>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -24,21 +24,12 @@ const ModelSpec* FindSpec(const ServerConfig& config, const std::string& name) {
 }
 
 bool SameSettings(const ModelSettings& a, const ModelSettings& b) {
-  return a.backend == b.backend && a.precision == b.precision && a.sessions == b.sessions &&
-         a.max_batch == b.max_batch && a.max_queue_delay_us == b.max_queue_delay_us &&
-         a.queue_size == b.queue_size;
+  return std::tie(a.backend, a.precision, a.sessions, a.max_batch, a.max_queue_delay_us,
+                  a.queue_size) == std::tie(b.backend, b.precision, b.sessions, b.max_batch,
+                                            b.max_queue_delay_us, b.queue_size);
 }
 
 }  // namespace
-
-std::string FileStamp(const std::string& path) {
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (ec) return "";
-  const auto mtime = fs::last_write_time(path, ec);
-  if (ec) return "";
-  return absl::StrCat(size, ":", mtime.time_since_epoch().count());
-}
 
 ModelManager::ModelManager(ModelRegistry* registry, ServerMetrics* metrics, Executor executor,
                            Logger log)
@@ -184,6 +175,10 @@ absl::StatusOr<v1::ModelStatus> ModelManager::LoadAndPublish(const Target& targe
                    ", max_batch ", target.settings.max_batch, ", ", target.settings.sessions,
                    " session(s)) in ", static_cast<int>(ms), " ms"));
   std::lock_guard<std::mutex> lock(mu_);
+  // A "model folder missing" failure of this name is resolved now.
+  if (auto it = records_.find({target.name, ""}); it != records_.end() && target.version != "") {
+    records_.erase(it);
+  }
   Record& record = records_[{target.name, target.version}];
   record.target = target;
   record.file_stamp = stamp;

@@ -112,9 +112,6 @@ class ModelManager {
   std::function<void()> on_change_;
 };
 
-// "<size>:<mtime ns>" of a file, "" when it cannot be read.
-std::string FileStamp(const std::string& path);
-
 }  // namespace dog::server
 
 #endif  // DOG_SERVER_MODEL_MANAGER_H_

@@ -5,7 +5,7 @@ target_link_libraries(dog_server_test_support
   PUBLIC dog_server dog_client dog_wire dog_test_util GTest::gtest gRPC::grpc++)
 target_include_directories(dog_server_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 
-dog_test(server_unit_test SOURCES unit_test.cc config_test.cc LIBS dog_server)
+dog_test(server_unit_test SOURCES unit_test.cc config_test.cc model_config_test.cc LIBS dog_server)
 dog_test(server_rpc_test
   SOURCES baseline_rpc_test.cc service_rpc_test.cc stream_rpc_test.cc bad_input_test.cc
           scheduling_test.cc
@@ -17,5 +17,6 @@ add_dependencies(dogserve_binary_test dogserve)
 # CNN models (engine fixtures on the cpu backend): Segment/Orient, batching and scheduling,
 # lifecycle (admin RPCs, config reload), security (TLS, mTLS, tokens).
 dog_test(server_cnn_test
-  SOURCES cnn_rpc_test.cc batching_test.cc lifecycle_test.cc
+  SOURCES cnn_rpc_test.cc batching_test.cc lifecycle_test.cc stream_cnn_test.cc
   LIBS dog_server_test_support dog_core_objects dog_core_grid)
+dog_test(server_security_test SOURCES security_test.cc LIBS dog_server_test_support)

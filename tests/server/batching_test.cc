@@ -31,19 +31,19 @@ struct SharedBatchServer {
   std::optional<client::DogClient> client;
 };
 
+// One server per test process; each test loads only the models it uses (CTest runs every test in
+// a process of its own, and loading is the slow part on 2 cores). The config lists every model as
+// optional, so the folders are added, then loaded through the model manager with its settings.
 class BatchingTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     shared_ = std::make_unique<SharedBatchServer>();
-    for (const char* name :
-         {"single", "batched", "mixed", "slowfill", "tinyqueue", "twosessions"}) {
-      shared_->repo.Add(name, "1", kOrientFixture);
-    }
-    auto started = DogServer::Start(CnnConfig(
-        shared_->repo, {Spec("single", /*max_batch=*/1), Spec("batched", 4, 1'000'000),
-                        Spec("mixed", 4, 300'000),
-                        Spec("slowfill", 4, 1'000'000), Spec("tinyqueue", 2, 500'000, 1, 1),
-                        Spec("twosessions", 1, 0, /*sessions=*/2)}));
+    std::vector<ModelSpec> specs = {Spec("single", /*max_batch=*/1), Spec("batched", 4, 1'000'000),
+                                    Spec("mixed", 4, 300'000), Spec("slowfill", 4, 1'000'000),
+                                    Spec("tinyqueue", 2, 500'000, 1, 1),
+                                    Spec("twosessions", 1, 0, /*sessions=*/2)};
+    for (ModelSpec& spec : specs) spec.optional = true;
+    auto started = DogServer::Start(CnnConfig(shared_->repo, specs), [](const std::string&) {});
     ASSERT_TRUE(started.ok()) << started.status();
     shared_->server = *std::move(started);
     client::ClientOptions options;
@@ -53,6 +53,15 @@ class BatchingTest : public ::testing::Test {
   static void TearDownTestSuite() { shared_.reset(); }
   void SetUp() override { ASSERT_NE(shared_->server, nullptr); }
 
+  // Loads `names` (the orientation fixture) unless loaded.
+  void Need(const std::vector<std::string>& names) {
+    for (const std::string& name : names) {
+      if (shared_->server->registry().Find(name, "1").ok()) continue;
+      shared_->repo.Add(name, "1", kOrientFixture);
+      const absl::StatusOr<v1::ModelStatus> s = shared_->server->models().Load(name, "1");
+      ASSERT_TRUE(s.ok()) << s.status();
+    }
+  }
   client::DogClient& client() { return *shared_->client; }
   std::string Metrics() { return shared_->server->metrics().SerializeText(); }
   static v1::InferenceRequest Request(const std::string& model, uint64_t seed) {
@@ -76,6 +85,7 @@ class BatchingTest : public ::testing::Test {
 std::unique_ptr<SharedBatchServer> BatchingTest::shared_;
 
 TEST_F(BatchingTest, ConcurrentFramesBatchAndMatchUnbatchedBitForBit) {
+  Need({"single", "batched"});
   constexpr int kFrames = 4;
   // Two Segment and two Orient frames: the tasks share batches (same frame options).
   auto task = [](int i) { return i % 2 == 0 ? v1::TASK_SEGMENT : v1::TASK_ORIENT; };
@@ -115,6 +125,7 @@ TEST_F(BatchingTest, ConcurrentFramesBatchAndMatchUnbatchedBitForBit) {
 }
 
 TEST_F(BatchingTest, FramesWithOtherOptionsRunInTheirOwnBatch) {
+  Need({"mixed"});
   std::vector<absl::StatusOr<v1::InferenceResponse>> r(2, absl::UnknownError(""));
   std::thread a([&] { r[0] = client().Segment(Request("mixed", 1)); });
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -134,6 +145,7 @@ TEST_F(BatchingTest, FramesWithOtherOptionsRunInTheirOwnBatch) {
 }
 
 TEST_F(BatchingTest, DeadlinePassedInTheModelQueueDoesNoDeviceWork) {
+  Need({"slowfill"});
   client::ClientOptions options;
   options.deadline = std::chrono::milliseconds(150);
   absl::StatusOr<client::DogClient> hasty =
@@ -150,6 +162,7 @@ TEST_F(BatchingTest, DeadlinePassedInTheModelQueueDoesNoDeviceWork) {
 }
 
 TEST_F(BatchingTest, CancelledCallDoesNoDeviceWork) {
+  Need({"slowfill"});
   grpc::ClientContext context;
   v1::InferenceResponse response;
   std::thread canceller([&] {
@@ -167,6 +180,7 @@ TEST_F(BatchingTest, CancelledCallDoesNoDeviceWork) {
 }
 
 TEST_F(BatchingTest, FullModelQueueIsUnavailableWithRetryHint) {
+  Need({"tinyqueue"});
   // tinyqueue holds one frame (waiting up to 0.5 s for a second); the next is refused.
   absl::StatusOr<v1::InferenceResponse> first = absl::UnknownError("");
   std::thread a([&] { first = client().Segment(Request("tinyqueue", 3)); });
@@ -187,6 +201,7 @@ TEST_F(BatchingTest, FullModelQueueIsUnavailableWithRetryHint) {
 }
 
 TEST_F(BatchingTest, SeveralSessionsServeOneModelConcurrently) {
+  Need({"single", "twosessions"});
   constexpr int kCalls = 8;
   const absl::StatusOr<v1::InferenceResponse> expect = client().Orient(Request("single", 7));
   ASSERT_TRUE(expect.ok());

@@ -42,9 +42,11 @@ class CnnRpcTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     shared_ = std::make_unique<SharedCnnServer>();
-    shared_->repo.Add("seg", "1", "vgg_fcn32s");
-    shared_->repo.Add("orient", "3", "alex_fcn4s_orient");
-    auto started = DogServer::Start(CnnConfig(shared_->repo, {Spec("seg"), Spec("orient")}));
+    ModelSpec seg = Spec("seg"), orient = Spec("orient");
+    seg.optional = orient.optional = true;
+    ServerConfig config = CnnConfig(shared_->repo, {seg, orient});
+    config.default_model = "seg";
+    auto started = DogServer::Start(config, [](const std::string&) {});
     ASSERT_TRUE(started.ok()) << started.status();
     shared_->server = *std::move(started);
     client::ClientOptions options;
@@ -52,7 +54,19 @@ class CnnRpcTest : public ::testing::Test {
     shared_->client.emplace(*client::DogClient::Connect(shared_->server->address(), options));
   }
   static void TearDownTestSuite() { shared_.reset(); }
+  // Every test loads the models it uses (CTest runs each test in its own process; loading is the
+  // slow part): seg = vgg_fcn32s (no heads), orient = alex_fcn4s_orient (version 3).
   void SetUp() override { ASSERT_NE(shared_->server, nullptr); }
+  void Need(const std::vector<std::string>& names) {
+    for (const std::string& name : names) {
+      const bool is_seg = name == "seg";
+      const std::string version = is_seg ? "1" : "3";
+      if (shared_->server->registry().Find(name, version).ok()) continue;
+      shared_->repo.Add(name, version, is_seg ? "vgg_fcn32s" : "alex_fcn4s_orient");
+      const absl::StatusOr<v1::ModelStatus> s = shared_->server->models().Load(name, version);
+      ASSERT_TRUE(s.ok()) << s.status();
+    }
+  }
   client::DogClient& client() { return *shared_->client; }
   DogServer& server() { return *shared_->server; }
   v1::InferenceRequest Request(uint64_t seed = 1) { return RequestFor(FixtureGrid(seed)); }
@@ -62,6 +76,7 @@ class CnnRpcTest : public ::testing::Test {
 std::unique_ptr<SharedCnnServer> CnnRpcTest::shared_;
 
 TEST_F(CnnRpcTest, SegmentLabelsAreTheRefinedDecisionOfTheProbability) {
+  Need({"seg"});
   v1::InferenceRequest request = Request();
   request.set_probability_dtype(v1::PLANE_DTYPE_FLOAT32);
   const absl::StatusOr<v1::InferenceResponse> r = client().Segment(request);
@@ -99,6 +114,7 @@ TEST_F(CnnRpcTest, SegmentLabelsAreTheRefinedDecisionOfTheProbability) {
 }
 
 TEST_F(CnnRpcTest, ProbabilityPlaneDtypeFollowsTheRequest) {
+  Need({"seg"});
   const std::pair<v1::PlaneDtype, std::size_t> cases[] = {{v1::PLANE_DTYPE_UNSPECIFIED, 1},
                                                           {v1::PLANE_DTYPE_UINT8, 1},
                                                           {v1::PLANE_DTYPE_FLOAT16, 2},
@@ -121,6 +137,7 @@ TEST_F(CnnRpcTest, ProbabilityPlaneDtypeFollowsTheRequest) {
 }
 
 TEST_F(CnnRpcTest, DecisionThresholdOverridesTheModelsAndIsChecked) {
+  Need({"seg"});
   v1::InferenceRequest request = Request();
   request.set_decision_threshold(0.0f);
   const absl::StatusOr<v1::InferenceResponse> all = client().Segment(request);
@@ -134,6 +151,7 @@ TEST_F(CnnRpcTest, DecisionThresholdOverridesTheModelsAndIsChecked) {
 }
 
 TEST_F(CnnRpcTest, OrientHeadingIsTheClusterMeanOfTheOrientationPlane) {
+  Need({"seg", "orient"});
   v1::InferenceRequest request = Request(2);
   request.set_include_orientation_plane(true);
   const absl::StatusOr<v1::InferenceResponse> r = client().Orient(request);
@@ -165,6 +183,7 @@ TEST_F(CnnRpcTest, OrientHeadingIsTheClusterMeanOfTheOrientationPlane) {
 }
 
 TEST_F(CnnRpcTest, TaskAndGridMismatchesAreInvalidArgument) {
+  Need({"seg", "orient"});
   v1::InferenceRequest request = Request();
   request.set_model_name("seg");
   const absl::Status orient = client().Orient(request).status();
@@ -183,6 +202,7 @@ TEST_F(CnnRpcTest, TaskAndGridMismatchesAreInvalidArgument) {
 }
 
 TEST_F(CnnRpcTest, CompareWithBaselineReportsTheAgreement) {
+  Need({"seg"});
   v1::InferenceRequest request = Request(3);
   request.set_compare_with_baseline(true);
   const absl::StatusOr<v1::InferenceResponse> r = client().Segment(request);
@@ -206,6 +226,7 @@ TEST_F(CnnRpcTest, CompareWithBaselineReportsTheAgreement) {
 }
 
 TEST_F(CnnRpcTest, ListModelsAndGetModelInfoDescribeTheCnns) {
+  Need({"seg", "orient"});
   const absl::StatusOr<v1::ListModelsResponse> list = client().ListModels();
   ASSERT_TRUE(list.ok()) << list.status();
   EXPECT_EQ(list->default_model(), "seg");
@@ -233,6 +254,7 @@ TEST_F(CnnRpcTest, ListModelsAndGetModelInfoDescribeTheCnns) {
 }
 
 TEST_F(CnnRpcTest, HealthNamesAndModelMetricsFollowTheLoadedModels) {
+  Need({"seg", "orient"});
   const auto channel = grpc::CreateChannel(server().address(), grpc::InsecureChannelCredentials());
   for (const char* name : {"", "dog.v1.DogInference", "dog.v1.DogAdmin", "seg", "orient",
                            "nuss_baseline"}) {

@@ -19,6 +19,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/server/grpc_probe.h"
+#include "tests/server/model_repo.h"
 #include "tests/server/server_fixture.h"
 #include "tests/util/grid_builder.h"
 
@@ -163,6 +164,46 @@ TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
   EXPECT_THAT(rest, HasSubstr("received SIGTERM, draining"));
   EXPECT_THAT(rest, HasSubstr("stopped"));
   EXPECT_EQ(child.Wait(), 0);
+}
+
+TEST(DogserveBinaryTest, SighupReloadsTheConfigAndMissingOptionalModelsAreLogLines) {
+  ModelRepo repo;
+  repo.Add("a", "1", "vgg_fcn32s");
+  repo.Add("b", "1", "alex_fcn32s");
+  const std::string head = "listen: 127.0.0.1:0\nmetrics-listen: \"\"\nbackend: cpu\nmodels-dir: " +
+                           repo.dir() + "\nmodels:\n  - name: shipped\n    optional: true\n";
+  repo.Write("dogserve.yaml", head + "  - name: a\n");
+  Child child({"--config", repo.Path("dogserve.yaml")});
+  const std::string line = child.ReadLine();
+  ASSERT_THAT(line, HasSubstr("dogserve: serving gRPC on 127.0.0.1:"));
+  const std::size_t at = line.find("on ") + 3;
+  absl::StatusOr<client::DogClient> client =
+      client::DogClient::Connect(line.substr(at, line.find(',') - at));
+  ASSERT_TRUE(client.ok()) << client.status();
+  auto served = [&](const std::string& name) {
+    const absl::StatusOr<v1::ListModelsResponse> list = client->ListModels();
+    if (!list.ok()) return false;
+    for (const v1::ModelInfo& m : list->models()) {
+      if (m.name() == name) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(served("a"));
+  EXPECT_FALSE(served("b"));
+  repo.Write("dogserve.yaml", head + "  - name: b\n");
+  ASSERT_EQ(kill(child.pid(), SIGHUP), 0);
+  bool swapped = false;
+  for (int i = 0; i < 1000 && !swapped; ++i) {
+    swapped = served("b") && !served("a");
+    if (!swapped) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(swapped) << "SIGHUP did not swap model a for model b";
+  ASSERT_EQ(kill(child.pid(), SIGTERM), 0);
+  EXPECT_THAT(child.ReadAllStdout(), HasSubstr("received SIGHUP, reloading the configuration"));
+  EXPECT_EQ(child.Wait(), 0);
+  const std::string err = child.ReadAllStderr();
+  EXPECT_THAT(err, HasSubstr("optional model \"shipped\" skipped"));
+  EXPECT_THAT(err, HasSubstr("unloaded model \"a\" version \"1\""));
 }
 
 }  // namespace

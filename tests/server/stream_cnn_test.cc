@@ -9,6 +9,7 @@
 #include "gtest/gtest.h"
 #include "tests/server/model_repo.h"
 #include "tests/server/server_fixture.h"
+#include "tests/util/grid_builder.h"
 
 namespace dog::server::testing {
 namespace {

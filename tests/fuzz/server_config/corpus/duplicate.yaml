@@ -1,0 +1,3 @@
+models:
+  - name: a
+  - name: a

@@ -1,0 +1,2 @@
+model-defaults:
+  max-batch: 99999999999999999999

@@ -1,0 +1,6 @@
+tls-cert: a.pem
+tls-key: a.key
+tls-client-ca: ca.pem
+inference-token-file: t
+admin-token-file: u
+reflection: false
