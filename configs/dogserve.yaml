@@ -31,9 +31,9 @@ model-defaults:
   max-queue-delay-us: 1000       # longest wait for a batch to fill
   queue-size: 64                 # frames waiting per model; beyond: UNAVAILABLE (retry hint)
 models:
-  - name: vgg_fcn8s              # the shipped VGG model, when present
+  - name: vgg_fcn32s             # the shipped VGG model, when present
     optional: true               # missing: a log line, not an error
-  - name: alex_fcn4s             # the shipped AlexNet model, when present
+  - name: alex_fcn32s            # the shipped AlexNet model, when present
     optional: true
 
 # Security (docs/serving.md): all off by default; paths to files mounted at run time.

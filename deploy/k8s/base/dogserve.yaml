@@ -15,3 +15,31 @@ baseline:
 clustering:
   eps-cells: 2.0                 # DBSCAN neighbourhood radius, cells
   min-pts: 3                     # DBSCAN minPts (the cell itself included)
+
+# Models (docs/serving.md): <models-dir>/<name>/<version>/model.onnx, warmed up before SERVING.
+# With model-scan every model folder found is served (newest version) with model-defaults; a
+# `models:` entry names a model explicitly and overrides the defaults. Until trained models ship,
+# models/ holds none and the server serves the baseline only (one log line says so).
+models-dir: models               # ':'-separated list of repositories, first match wins
+backend: auto                    # auto (cuda when a GPU is visible, else cpu) | cpu | cuda
+default-model: ""                # Segment/Orient without model_name: "" = first CNN loaded
+model-scan: true
+model-defaults:
+  precision: ""                  # "" = the backend's default (cpu fp32, cuda per device)
+  sessions: 1                    # engine sessions per model, each with its own thread
+  max-batch: 4                   # frames per engine call
+  max-queue-delay-us: 1000       # longest wait for a batch to fill
+  queue-size: 64                 # frames waiting per model; beyond: UNAVAILABLE (retry hint)
+models:
+  - name: vgg_fcn32s             # the shipped VGG model, when present
+    optional: true               # missing: a log line, not an error
+  - name: alex_fcn32s            # the shipped AlexNet model, when present
+    optional: true
+
+# Security (docs/serving.md): all off by default; paths to files mounted at run time.
+tls-cert: ""                     # PEM certificate chain (with tls-key: TLS)
+tls-key: ""
+tls-client-ca: ""                # PEM CA bundle: clients must present a certificate (mTLS)
+inference-token-file: ""         # bearer tokens for DogInference, one per line
+admin-token-file: ""             # bearer tokens for DogAdmin (and DogInference)
+reflection: true
