@@ -30,6 +30,7 @@ install(FILES ${CMAKE_SOURCE_DIR}/README.md ${CMAKE_SOURCE_DIR}/docs/metrics.md
               ${CMAKE_SOURCE_DIR}/docs/operations.md
         DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT runtime OPTIONAL)
 install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/systemd/dogserve-gpu.conf
+              ${CMAKE_CURRENT_SOURCE_DIR}/systemd/dogserve-security.conf
         DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples COMPONENT runtime)
 
 # deploy/systemd/dogserve.service is written for prefix /usr; the installed copy names the paths

@@ -7,7 +7,12 @@
              "" asks for the server as a whole, a model name for that model)
 
 Exit 0 when the answer is SERVING, 1 otherwise (NOT_SERVING, unknown service, no answer within
-the timeout). Needs only python3-grpcio: the two messages are encoded by hand (field 1 of each),
+the timeout). Health is never token-checked, so no token is needed. When the server speaks TLS:
+    DOG_HEALTH_TLS_CA           PEM root certificates (enables TLS)
+    DOG_HEALTH_TLS_CERT/_KEY    client certificate and key (servers with tls-client-ca: mTLS)
+    DOG_HEALTH_TLS_SERVER_NAME  name the server certificate is checked against (default: the
+                                host of ADDRESS; set it when probing 127.0.0.1 with a
+                                certificate for the Service's DNS name) Needs only python3-grpcio: the two messages are encoded by hand (field 1 of each),
 so no generated stubs are shipped in the image.
 """
 
@@ -71,12 +76,30 @@ def read_varint(data, pos):
         shift += 7
 
 
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def open_channel(address):
+    ca = os.environ.get("DOG_HEALTH_TLS_CA", "")
+    if not ca:
+        return grpc.insecure_channel(address)
+    cert, key = os.environ.get("DOG_HEALTH_TLS_CERT", ""), os.environ.get("DOG_HEALTH_TLS_KEY", "")
+    creds = grpc.ssl_channel_credentials(
+        root_certificates=read(ca), private_key=read(key) if key else None,
+        certificate_chain=read(cert) if cert else None)
+    name = os.environ.get("DOG_HEALTH_TLS_SERVER_NAME", "")
+    options = [("grpc.ssl_target_name_override", name)] if name else []
+    return grpc.secure_channel(address, creds, options)
+
+
 def main(argv):
     address = argv[1] if len(argv) > 1 else os.environ.get("DOG_HEALTH_ADDRESS", "127.0.0.1:50051")
     service = argv[2] if len(argv) > 2 else os.environ.get("DOG_HEALTH_SERVICE",
                                                            "dog.v1.DogInference")
     timeout_s = float(os.environ.get("DOG_HEALTH_TIMEOUT_S", "3"))
-    with grpc.insecure_channel(address) as channel:
+    with open_channel(address) as channel:
         check = channel.unary_unary("/grpc.health.v1.Health/Check")
         try:
             reply = check(encode_request(service), timeout=timeout_s)

@@ -191,6 +191,48 @@ def check_prelabel(docs, tmp):
     print(f"prelabel: {spec['completions']} shards label {len(recordings)} recordings once: OK")
 
 
+def config_keys():
+    """Flag names the server accepts (server/config.cc's key table)."""
+    with open(du.path("server/config.cc")) as f:
+        return set(re.findall(r'^\s*\{"([a-z][a-z0-9.-]*)",', f.read(), re.M))
+
+
+def check_secure(docs):
+    """overlays/cpu-secure: TLS and token files from Secrets that the repository does not hold,
+    flags the server knows, mounted paths, and probes that still reach the health service."""
+    du.check(not [d for d in docs if d["kind"] == "Secret"],
+             "cpu-secure: a Secret is rendered (secrets must not live in the repository)")
+    dep = one(docs, "Deployment")
+    pod = dep["spec"]["template"]["spec"]
+    check_pod_security(pod, "cpu-secure")
+    (c,) = pod["containers"]
+    secrets = {v["name"]: v["secret"]["secretName"] for v in pod["volumes"] if "secret" in v}
+    du.check(set(secrets.values()) == {"dogserve-tls", "dogserve-tokens"},
+             f"cpu-secure: secret volumes {secrets}")
+    mounts = {m["name"]: m for m in c["volumeMounts"]}
+    roots = [mounts[n]["mountPath"] for n in secrets]
+    du.check(all(mounts[n].get("readOnly") for n in secrets), "cpu-secure: writable secret mount")
+    flags = dict(a[2:].split("=", 1) for a in c["args"][2:])
+    keys = config_keys()
+    du.check({"tls-cert", "tls-key", "inference-token-file", "admin-token-file"} <= set(flags),
+             f"cpu-secure: flags {sorted(flags)}")
+    for flag, value in flags.items():
+        du.check(flag in keys, f"cpu-secure: --{flag} is not a dogserve key ({sorted(keys)})")
+        du.check(any(value.startswith(r + "/") for r in roots),
+                 f"cpu-secure: --{flag}={value} is not under a secret mount {roots}")
+    env = {e["name"]: e["value"] for e in c.get("env", [])}
+    du.check(any(env.get("DOG_HEALTH_TLS_CA", "").startswith(r + "/") for r in roots),
+             f"cpu-secure: probe CA {env.get('DOG_HEALTH_TLS_CA')} not mounted")
+    with open(du.path("docker/Dockerfile.cpu")) as f:
+        installed = re.search(r"COPY docker/healthcheck.py (\S+)", f.read()).group(1)
+    for probe, service in (("startupProbe", "dog.v1.DogInference"),
+                           ("readinessProbe", "dog.v1.DogInference"), ("livenessProbe", "")):
+        cmd = c[probe].get("exec", {}).get("command")
+        du.check(cmd == [installed, f"127.0.0.1:{GRPC_PORT}", service],
+                 f"cpu-secure: {probe} {c[probe]} (TLS needs the exec health check)")
+    print(f"overlays/cpu-secure: {len(docs)} objects, secrets mounted, probes over TLS: OK")
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--kubectl", required=True)
@@ -206,6 +248,12 @@ def main():
         du.check(f.read() == g.read(), "deploy/k8s/base/dogserve.yaml != configs/dogserve.yaml")
     for variant, tag in (("cpu", "cpu"), ("gpu", "cuda")):
         check_server(render(a.kubectl, f"deploy/k8s/overlays/{variant}"), variant, tag)
+    check_secure(render(a.kubectl, "deploy/k8s/overlays/cpu-secure"))
+    # The configuration reference of docs/operations.md lists every key the server accepts.
+    with open(du.path("docs/operations.md")) as f:
+        ops = f.read()
+    missing = sorted(k for k in config_keys() | {"models"} if f"`{k}`" not in ops)
+    du.check(not missing, f"docs/operations.md: configuration keys not documented: {missing}")
     import tempfile
     with tempfile.TemporaryDirectory(prefix="dog_deploy_k8s_") as tmp:
         check_prelabel(render(a.kubectl, "deploy/k8s/prelabel"), tmp)

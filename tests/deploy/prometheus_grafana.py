@@ -64,7 +64,8 @@ def check_dashboard():
                  f"panel {p['title']}: duplicate refId")
     titles = " ".join(p["title"] for p in dash["panels"]).lower()
     for want in ("latency", "throughput", "errors", "queue", "in-flight", "streams",
-                 "objects", "dynamic cell ratio"):
+                 "objects", "dynamic cell ratio", "batch size", "model memory",
+                 "model versions served", "disagreement", "expired"):
         du.check(want in titles, f"dashboard lacks a {want!r} panel")
     print(f"dashboard: {data_panels} data panels: OK")
 

@@ -31,6 +31,29 @@ foreach(mode unary stream)
   set_tests_properties(e2e.replay_baseline_${mode} PROPERTIES LABELS e2e TIMEOUT 300)
 endforeach()
 
+# Clients (issue 7): label -> schemas/polygons/import round trip, eval vs dogtrain.evaluate,
+# bench outputs, dataset encodings vs dogtrain.encoding, the CNN path with a fixture model. The
+# scripts import the generated dog.v1 modules (fixture dog_python_stubs, tests/python) through
+# client/python/dogclient; schemas/ holds the JSON Schemas they validate against.
+set(_dog_bins --dogserve $<TARGET_FILE:dogserve> --dogctl $<TARGET_FILE:dogctl>
+              --make-recording $<TARGET_FILE:dog_make_recording>)
+add_test(NAME e2e.label COMMAND ${DOG_PYTHON3} ${_e2e}/label_e2e.py ${_dog_bins})
+add_test(NAME e2e.eval_vs_dogtrain
+         COMMAND ${DOG_PYTHON3} ${_e2e}/eval_e2e.py ${_dog_bins}
+                 --training ${CMAKE_SOURCE_DIR}/training)
+add_test(NAME e2e.bench COMMAND ${DOG_PYTHON3} ${_e2e}/bench_e2e.py ${_dog_bins})
+add_test(NAME e2e.dataset_encoding
+         COMMAND ${DOG_PYTHON3} ${_e2e}/dataset_encoding_e2e.py --dogctl $<TARGET_FILE:dogctl>
+                 --make-recording $<TARGET_FILE:dog_make_recording>
+                 --training ${CMAKE_SOURCE_DIR}/training)
+add_test(NAME e2e.cnn_label_eval
+         COMMAND ${DOG_PYTHON3} ${_e2e}/cnn_e2e.py ${_dog_bins}
+                 --model-dir ${CMAKE_SOURCE_DIR}/tests/fixtures/models/alex_fcn4s_orient)
+set_tests_properties(e2e.label e2e.eval_vs_dogtrain e2e.bench e2e.dataset_encoding
+                     e2e.cnn_label_eval PROPERTIES
+  LABELS e2e TIMEOUT 60 FIXTURES_REQUIRED dog_python_stubs
+  ENVIRONMENT "DOG_PY_GEN=${DOG_PY_GEN};PYTHONDONTWRITEBYTECODE=1")
+
 find_program(DOG_PROMETHEUS prometheus)
 find_program(DOG_PROMTOOL promtool)
 if(NOT DOG_PROMETHEUS OR NOT DOG_PROMTOOL)

@@ -8,3 +8,8 @@ if(NOT DOG_PYTHON3)
   endif()
   set(DOG_PYTHON3 ${DOG_PYTHON3} CACHE FILEPATH "Python 3 for the e2e and Python tests" FORCE)
 endif()
+
+# Where target dog_python_stubs (tests/python) generates the dog.v1 and grpc.health.v1 modules.
+# Tests that import them require the CTest fixture `dog_python_stubs`, which builds that target
+# first (so the stubs exist also when only some targets were built).
+set(DOG_PY_GEN ${CMAKE_BINARY_DIR}/tests/python/gen)

@@ -15,7 +15,7 @@ if(NOT _dog_py_grpc EQUAL 0)
                   "python3-grpcio python3-protobuf); the Python tests will fail")
 endif()
 
-set(_gen ${CMAKE_CURRENT_BINARY_DIR}/gen)
+set(_gen ${DOG_PY_GEN})
 set(_health ${CMAKE_CURRENT_SOURCE_DIR}/proto/health_check.proto)
 set(_outputs ${_gen}/health_check_pb2.py ${_gen}/health_check_pb2_grpc.py)
 foreach(proto ${DOG_PROTO_FILES})
@@ -35,6 +35,12 @@ add_custom_command(
   COMMENT "Generating Python gRPC stubs for dog.v1 and grpc.health.v1"
   VERBATIM)
 add_custom_target(dog_python_stubs ALL DEPENDS ${_outputs})
+# Fixture: builds the stubs before any test that imports them (a build of selected targets may
+# not have made them).
+add_test(NAME python.stubs
+         COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target dog_python_stubs)
+set_tests_properties(python.stubs PROPERTIES
+  LABELS python TIMEOUT 120 FIXTURES_SETUP dog_python_stubs)
 
 if(NOT TARGET dogserve)
   message(WARNING "tests/python: no dogserve target; the Python tests are not registered")
@@ -43,5 +49,12 @@ endif()
 add_test(NAME python.dogserve_client
          COMMAND ${DOG_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/test_dogserve.py)
 set_tests_properties(python.dogserve_client PROPERTIES
-  LABELS python TIMEOUT 180
+  LABELS python TIMEOUT 180 FIXTURES_REQUIRED dog_python_stubs
   ENVIRONMENT "DOG_PY_GEN=${_gen};DOGSERVE=$<TARGET_FILE:dogserve>")
+
+# client/python/dogclient against a dogserve it starts.
+add_test(NAME python.dogclient
+         COMMAND ${DOG_PYTHON3} ${CMAKE_SOURCE_DIR}/client/python/tests/test_dogclient.py)
+set_tests_properties(python.dogclient PROPERTIES
+  LABELS python TIMEOUT 120 FIXTURES_REQUIRED dog_python_stubs
+  ENVIRONMENT "DOG_PY_GEN=${_gen};DOGSERVE=$<TARGET_FILE:dogserve>;DOG_MAKE_RECORDING=$<TARGET_FILE:dog_make_recording>;PYTHONDONTWRITEBYTECODE=1")

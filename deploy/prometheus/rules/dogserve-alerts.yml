@@ -76,7 +76,10 @@ groups:
           description: "INTERNAL is only returned for states that should not happen; collect the server log."
 
       # --- saturation ---
-      # 48 = 75 % of the default queue-size (64, configs/dogserve.yaml). Change both together.
+      # The server exports queue depths but not their capacities (queue-size is configuration,
+      # not a metric), so these are fixed thresholds: 48 = 75 % of the default queue-size (64)
+      # and of the default model-defaults.queue-size (64), configs/dogserve.yaml. Change both
+      # together.
       - alert: DogserveQueueSaturated
         expr: max by (job, instance) (dog_queue_depth) >= 48
         for: 2m
@@ -85,6 +88,14 @@ groups:
         annotations:
           summary: "dogserve {{ $labels.instance }} work queue is nearly full"
           description: "At least 48 frames have been waiting for a worker for 2 minutes; requests beyond queue-size are refused with UNAVAILABLE. Add replicas or workers."
+      - alert: DogserveModelQueueSaturated
+        expr: max by (job, instance, model) (dog_model_queue_depth) >= 48
+        for: 2m
+        labels:
+          severity: warning
+        annotations:
+          summary: "dogserve {{ $labels.instance }} batching queue of model {{ $labels.model }} is nearly full"
+          description: "At least 48 frames have been waiting for the model's engine for 2 minutes; beyond the model's queue-size requests are refused with UNAVAILABLE. Add sessions, a larger max-batch, replicas or GPUs."
       - alert: DogserveQueueFull
         expr: sum by (job, instance) (rate(dog_rejected_requests_total{reason="queue_full"}[5m])) > 0
         for: 1m
@@ -92,7 +103,19 @@ groups:
           severity: page
         annotations:
           summary: "dogserve {{ $labels.instance }} refuses requests: queue full"
-          description: "Requests are answered UNAVAILABLE because the worker queue is full."
+          description: "Requests are answered UNAVAILABLE because the worker queue or a model's batching queue is full."
+      - alert: DogserveRequestsExpiring
+        expr: |
+          (
+            sum by (job, instance) (rate(dog_expired_requests_total[5m]))
+              / sum by (job, instance) (rate(dog_requests_total{rpc=~"Segment|Orient|Baseline|Stream"}[5m]))
+          ) > 0.01
+        for: 10m
+        labels:
+          severity: warning
+        annotations:
+          summary: "dogserve {{ $labels.instance }} drops more than 1 % of requests as expired"
+          description: "Requests waited in the worker or a model queue past their deadline and were answered DEADLINE_EXCEEDED without compute (see the 'Expired and stale frames' panel: queue=worker or queue=model). The replica is too slow for its clients' deadlines."
 
       # --- server and model readiness ---
       - alert: DogserveDown
@@ -111,11 +134,40 @@ groups:
         annotations:
           summary: "No dogserve target is known to Prometheus"
           description: "Service discovery finds no dogserve replica (Deployment scaled to zero, ServiceMonitor or scrape config broken)."
+      # Readiness from the model metrics: a model this replica tried to load (at start, through
+      # DogAdmin or on SIGHUP: it has dog_model_loads_total series) but serves no version of
+      # (no dog_model_loaded series). Optional models that are absent are never tried and never
+      # alert. A deliberate DogAdmin.UnloadModel also fires it until the model is loaded again.
+      - alert: DogserveModelNotReady
+        expr: |
+          group by (job, instance, model) (dog_model_loads_total)
+            unless on (job, instance, model) (dog_model_loaded == 1)
+        for: 5m
+        labels:
+          severity: page
+        annotations:
+          summary: "dogserve {{ $labels.instance }} does not serve model {{ $labels.model }}"
+          description: "No version of the model is loaded (failed to load, or unloaded); its health name is NOT_SERVING and requests naming it get NOT_FOUND. See DogAdmin.ListLoaded for the reason and the server log."
+      # A load attempt failed in the last 15 minutes (also a failed reload while the old version
+      # keeps serving). The second operand catches the first failure of a model, whose counter
+      # series starts at 1 and has no increase.
+      - alert: DogserveModelLoadFailed
+        expr: |
+          sum by (job, instance, model) (increase(dog_model_loads_total{result="failed"}[15m])) > 0
+            or
+          group by (job, instance, model) (dog_model_loads_total{result="failed"} unless dog_model_loads_total{result="failed"} offset 15m)
+        labels:
+          severity: warning
+        annotations:
+          summary: "dogserve {{ $labels.instance }} failed to load model {{ $labels.model }}"
+          description: "A load or reload of the model failed (bad file, unsupported op, missing device, warm-up error). A reload failure leaves the previous version serving. DogAdmin.ListLoaded shows the reason."
+      # Traffic side: Segment/Orient requests for which no loaded model serves the task (e.g. no
+      # CNN configured at all, which DogserveModelNotReady cannot see).
       - alert: DogserveModelUnavailable
         expr: sum by (job, instance) (rate(dog_rejected_requests_total{reason="model_unavailable"}[5m])) > 0
         for: 5m
         labels:
-          severity: page
+          severity: warning
         annotations:
           summary: "dogserve {{ $labels.instance }} has no model for a requested task"
           description: "Segment/Orient requests are refused with UNAVAILABLE because no loaded model serves the task (model not deployed, or failed to load)."

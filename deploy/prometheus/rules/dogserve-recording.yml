@@ -31,6 +31,25 @@ groups:
       - record: dog:inflight_requests:sum
         expr: sum by (job) (dog_inflight_requests)
 
+      # CNN models: batching, device work, model queues, frames dropped before compute.
+      - record: dog:batch_size:mean5m
+        expr: sum by (job, model) (rate(dog_batch_size_sum[5m])) / sum by (job, model) (rate(dog_batch_size_count[5m]))
+      - record: dog:device_frames:rate5m
+        expr: sum by (job, model) (rate(dog_device_frames_total[5m]))
+      - record: dog:model_queue_depth:max
+        expr: max by (job, model) (dog_model_queue_depth)
+      - record: dog:expired_requests:rate5m
+        expr: sum by (job, model, queue) (rate(dog_expired_requests_total[5m]))
+      - record: dog:stream_stale_frames_dropped:rate5m
+        expr: sum by (job, model) (rate(dog_stream_stale_frames_dropped_total[5m]))
+      # Mean share of occupied cells the CNN and the baseline label differently
+      # (requests with compare_with_baseline only).
+      - record: dog:cnn_baseline_disagreement_ratio:mean5m
+        expr: sum by (job, model) (rate(dog_cnn_baseline_disagreement_ratio_sum[5m])) / sum by (job, model) (rate(dog_cnn_baseline_disagreement_ratio_count[5m]))
+      # Served model versions per replica (dog_model_loaded is 1 per served version).
+      - record: dog:model_loaded:count
+        expr: count by (job, instance, model) (dog_model_loaded == 1)
+
   - name: dogserve.slo
     interval: 30s
     rules:

@@ -1,0 +1,82 @@
+#!/usr/bin/env python3
+"""`dogctl bench` against dogserve: a short closed-loop sweep (concurrency 1,2; 100 ms windows)
+from a recording, unary, writing table, CSV, JSON and PNG.
+
+Checks the CSV header (perf_analyzer's column names, in order, then dogctl's extras), one row per
+step with consistent numbers, the JSON against schemas/bench_report.schema.json and against the
+CSV, the PNG, and that the table lists both steps without errors.
+
+  bench_e2e.py --dogserve BIN --dogctl BIN --make-recording BIN
+"""
+
+import argparse
+import csv
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import dog_e2e  # noqa: E402
+import dog_schemas  # noqa: E402
+
+CSV_HEADER = ["Concurrency", "Inferences/Second", "Client Send", "Network+Server Send/Recv",
+              "Server Queue", "Server Compute Input", "Server Compute Infer",
+              "Server Compute Output", "Client Recv", "p50 latency", "p90 latency",
+              "p95 latency", "p99 latency", "Avg latency", "Max latency", "Server Total",
+              "Requests", "Errors", "Stable"]
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--dogserve", required=True)
+    p.add_argument("--dogctl", required=True)
+    p.add_argument("--make-recording", required=True)
+    a = p.parse_args()
+
+    with dog_e2e.temp_dir("dog_e2e_bench_") as tmp:
+        rec = os.path.join(tmp, "input.dogrec")
+        dog_e2e.run([a.make_recording, "--out", rec, "--frames", "4", "--rows", "64", "--cols",
+                     "64", "--seed", "5"])
+        files = {k: os.path.join(tmp, f"bench.{k}") for k in ("csv", "json", "png")}
+        with dog_e2e.DogServe(a.dogserve) as server:
+            proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task",
+                                "baseline", "--concurrency", "1,2", "--warmup-s", "0.1",
+                                "--window-ms", "100", "--stability-windows", "2",
+                                "--max-windows", "4", "--csv", files["csv"], "--json",
+                                files["json"], "--plot", files["png"]], timeout_s=60)
+        print(proc.stdout, end="")
+        table = [l.split() for l in proc.stdout.splitlines()]
+        steps = [row for row in table if row[:1] == ["conc"]]
+        assert [s[1] for s in steps] == ["1", "2"], proc.stdout
+        assert all(s[-1] == "-" for s in steps), f"errors in the table:\n{proc.stdout}"
+
+        with open(files["csv"], newline="", encoding="utf-8") as f:
+            rows = list(csv.reader(f))
+        assert rows[0] == CSV_HEADER, f"CSV header\n  got      {rows[0]}\n  expected {CSV_HEADER}"
+        assert len(rows) == 3, rows
+        records = [dict(zip(CSV_HEADER, r)) for r in rows[1:]]
+        assert [r["Concurrency"] for r in records] == ["1", "2"], records
+        for r in records:
+            assert float(r["Inferences/Second"]) > 0, r
+            assert int(r["Requests"]) > 0 and int(r["Errors"]) == 0, r
+            p = [float(r[f"p{q} latency"]) for q in (50, 90, 95, 99)] + [float(r["Max latency"])]
+            assert p == sorted(p) and p[0] > 0, f"percentiles not ordered: {p}"
+            assert r["Stable"] in ("0", "1"), r
+
+        report = dog_schemas.validate_file(files["json"], "bench_report.schema.json")
+        assert report["mode"] == "unary" and report["task"] == "baseline", report
+        for step, r in zip(report["steps"], records):
+            assert step["concurrency"] == int(r["Concurrency"]), (step, r)
+            assert step["requests"] == int(r["Requests"]), (step, r)
+            assert abs(step["throughput_per_s"] - float(r["Inferences/Second"])) < 0.01, (step, r)
+            assert abs(step["latency_us"]["p99"] - float(r["p99 latency"])) <= 1.0, (step, r)
+            assert step["server_us"]["total"] > 0, step
+        broken = dict(report, steps=[dict(report["steps"][0], latency_us={"p50": -1})])
+        dog_schemas.assert_rejected(broken, "bench_report.schema.json", "a negative latency")
+
+        width, height, _ = dog_e2e.read_png_rgb(files["png"])
+        assert width >= 200 and height >= 150, (width, height)
+
+
+if __name__ == "__main__":
+    main()

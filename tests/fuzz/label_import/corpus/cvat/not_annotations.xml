@@ -1,0 +1,1 @@
+<?xml version="1.0"?><root><image name="frame_1.png"/></root>

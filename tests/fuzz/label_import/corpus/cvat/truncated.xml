@@ -1,0 +1,34 @@
+<?xml version="1.0" encoding="utf-8"?>
+<annotations>
+    <version>1.1</version>
+    <meta>
+        <task>
+            <name>r.dogrec</name>
+            <size>2</size>
+            <mode>annotation</mode>
+            <overlap>0</overlap>
+            <labels>
+                <label>
+                    <name>dynamic</name>
+                    <type>polygon</type>
+                    <attributes>
+                        <attribute>
+                            <name>heading_deg</name>
+                            <mutable>False</mutable>
+                            <input_type>number</input_type>
+                            <default_value>0</default_value>
+                            <values>-180;180;1</values>
+                        </attribute>
+                        <attribute>
+                            <name>score</name>
+                            <mutable>False</mutable>
+                            <input_type>text</input_type>
+                            <default_value/>
+                            <values/>
+                        </attribute>
+                    </attributes>
+                </label>
+            </labels>
+        </task>
+    </meta>
+    <image id="0" name="f

@@ -1,0 +1,10 @@
+// Fuzz target: bytes -> ParseAnnotations(AnnotationFormat::kLabelStudio).
+#include <cstddef>
+#include <cstdint>
+
+#include "tests/fuzz/label_import/label_import_fuzz.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  dog::fuzz::FuzzParseAnnotations(data, size, dog::dogctl::AnnotationFormat::kLabelStudio);
+  return 0;
+}
