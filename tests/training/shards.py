@@ -34,7 +34,7 @@ def make_frame(rng, rows, cols):
 def write_dataset(root, rows=64, cols=64, frames=6, seed=0):
     rng = np.random.default_rng(seed)
     recordings = []
-    for split in ("train", "val", "test"):
+    for split in ("train", "validation", "test"):
         name = f"{split}-demo"
         folder = os.path.join(root, name)
         os.makedirs(folder, exist_ok=True)

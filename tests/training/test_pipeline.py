@@ -1,5 +1,4 @@
 """Tiny end-to-end run of the training pipeline on the CPU: train -> evaluate -> export -> card."""
-import json
 import os
 import tempfile
 import unittest
@@ -39,7 +38,9 @@ class PipelineTest(unittest.TestCase):
             self.assertEqual(props["dog.orientation_heads"], "linear")
             self.assertAlmostEqual(float(props["dog.decision_threshold"]),
                                    report["cnn_threshold"])
-            self.assertIn("test_f1_dynamic", json.loads(props["dog.metrics"]))
+            metrics = dict(kv.split("=") for kv in props["dog.metrics"].split(";"))
+            self.assertIn("test_f1_dynamic", metrics)
+            float(metrics["test_accuracy"])
             self.assertEqual([o.name for o in proto.graph.output], ["scores", "sin", "cos"])
             card.main(["--run", run, "--model", model_dir])
             with open(os.path.join(model_dir, "model.md"), encoding="utf-8") as f:

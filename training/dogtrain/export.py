@@ -92,12 +92,13 @@ def main(argv=None):
             threshold = report.get("cnn_threshold")
         cnn = report["overall"].get("cnn", {})
         base = report["overall"].get("baseline", {})
-        metrics_summary = json.dumps({
-            "split": report.get("split"),
-            "test_accuracy": cnn.get("accuracy"), "test_precision": cnn.get("precision"),
-            "test_recall": cnn.get("recall"), "test_f1_dynamic": cnn.get("f1"),
-            "test_auc": cnn.get("auc"), "baseline_accuracy": base.get("accuracy"),
-            "baseline_f1_dynamic": base.get("f1")}, sort_keys=True)
+        values = {"test_accuracy": cnn.get("accuracy"), "test_precision": cnn.get("precision"),
+                  "test_recall": cnn.get("recall"), "test_f1_dynamic": cnn.get("f1"),
+                  "test_auc": cnn.get("auc"), "baseline_accuracy": base.get("accuracy"),
+                  "baseline_f1_dynamic": base.get("f1")}
+        # docs/model-format.md: 'name=number' pairs separated by ';'.
+        metrics_summary = ";".join(f"{k}={v:.6g}" for k, v in sorted(values.items())
+                                   if v is not None)
     if threshold is None:
         threshold = 0.5
     props = metadata(cfg["arch"], cfg["encoding"], cfg["range_t"], not cfg["no_discretize"],
