@@ -16,6 +16,13 @@ class LossTest(unittest.TestCase):
         loss = losses.weighted_segmentation_loss(logits, target, dynamic_weight=w)
         self.assertAlmostEqual(float(loss), (w * per_cell + per_cell) / (w + 1), places=5)
 
+    def test_all_cells_ignored_gives_zero_not_nan(self):
+        logits = torch.zeros(1, 2, 2, 2, requires_grad=True)
+        target = torch.full((1, 2, 2), 255)
+        loss = losses.weighted_segmentation_loss(logits, target)
+        self.assertEqual(float(loss), 0.0)
+        loss.backward()
+
     def test_orientation_loss_only_on_dynamic_cells(self):
         heading = torch.tensor([[0.0, 1.0]])
         sin_pred = torch.tensor([[0.0, 5.0]], requires_grad=True)

@@ -9,6 +9,8 @@ def weighted_segmentation_loss(logits, target, dynamic_weight=40.0, ignore_index
     ignore_index. The dynamic class is weighted by `dynamic_weight`, static by 1; the loss is
     normalised by the summed weights so its scale does not depend on image size."""
     weight = torch.tensor([1.0, float(dynamic_weight)], device=logits.device, dtype=logits.dtype)
+    if not bool((target != ignore_index).any()):
+        return logits.sum() * 0.0  # nothing to learn from (e.g. a crop without occupied cells)
     return F.cross_entropy(logits, target.long(), weight=weight, ignore_index=ignore_index)
 
 

@@ -33,6 +33,9 @@ def parse_args(argv=None):
     p.add_argument("--no-discretize", action="store_true", help="skip 8-bit discretisation")
     p.add_argument("--weight", type=float, default=40.0, help="dynamic class weight (§3.1.6)")
     p.add_argument("--orientation-weight", type=float, default=1.0)
+    p.add_argument("--loss-cells", default="occupied", choices=["occupied", "all"],
+                   help="cells the segmentation loss sees: the DOG-occupied ones (the cells that "
+                        "are evaluated and that refinement keeps) or every cell as in the thesis")
     p.add_argument("--lr", type=float, default=3.6e-4)
     p.add_argument("--lr-policy", default="step", choices=["fixed", "step"],
                    help="step: lr for the first half, lr/10 afterwards (§3.1.5)")
@@ -108,13 +111,16 @@ def train(args):
                 g["lr"] = learning_rate(args, it)
             x = batch["input"].to(args.device, non_blocking=True)
             target = batch["target"].to(args.device, non_blocking=True)
+            occ = batch["occupied"].to(args.device, non_blocking=True)
+            loss_target = target if args.loss_cells == "all" else \
+                torch.where(occ, target, torch.full_like(target, 255))
             if args.amp and x.is_cuda:
                 with torch.autocast(device_type="cuda", dtype=torch.bfloat16):
                     out = net(x)
             else:
                 out = net(x)
             out = {k: v.float() for k, v in out.items()}
-            seg = losses.weighted_segmentation_loss(out["score"], target, args.weight)
+            seg = losses.weighted_segmentation_loss(out["score"], loss_target, args.weight)
             loss = seg
             ori = torch.zeros((), device=x.device)
             if args.heads:
@@ -126,7 +132,6 @@ def train(args):
             loss.backward()
             opt.step()
             with torch.no_grad():
-                occ = batch["occupied"].to(args.device)
                 pred = out["score"].argmax(1) == 1
                 truth = target == 1
                 window["tp"] += int((pred & truth & occ).sum())
