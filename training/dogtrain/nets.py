@@ -101,6 +101,16 @@ class FCN(nn.Module):
         if orientation_heads:
             self.sin_head = Branch(fc_size, skips, 1)
             self.cos_head = Branch(fc_size, skips, 1)
+        self._init_backbone()
+
+    def _init_backbone(self):
+        """He initialisation of the ReLU convolutions: trained from scratch without batch norm,
+        PyTorch's default initialisation shrinks the signal layer by layer and the deep
+        networks never leave the class prior."""
+        for module in list(self.stages.modules()) + list(self.fc.modules()):
+            if isinstance(module, nn.Conv2d):
+                nn.init.kaiming_normal_(module.weight, nonlinearity="relu")
+                nn.init.zeros_(module.bias)
 
     @staticmethod
     def _out_channels(stage):
