@@ -51,6 +51,25 @@ std::size_t CudaSession::FrameOutputBytes(int batch) const {
   return static_cast<std::size_t>(batch) * d.rows * d.cols * (2 * sizeof(float) + 1);
 }
 
+namespace {
+
+// The fastest successful algorithm of a cudnnFind*AlgorithmEx result (sorted by time), skipping
+// tensor-core algorithms for exact fp32. False when none qualifies.
+template <typename Perf, typename Algo>
+bool PickAlgorithm(const Perf* perf, int returned, Precision precision, Algo* algo,
+                   std::size_t* memory) {
+  for (int k = 0; k < returned; ++k) {
+    if (perf[k].status != CUDNN_STATUS_SUCCESS) continue;
+    if (precision == Precision::kFp32 && perf[k].mathType == CUDNN_TENSOR_OP_MATH) continue;
+    *algo = static_cast<Algo>(perf[k].algo);
+    *memory = perf[k].memory;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
 absl::Status CudaSession::SetupConvs(int batch, BatchPlan& plan, void* find_ws,
                                      std::size_t find_bytes) {
   const Graph& g = model_.graph();
@@ -95,25 +114,13 @@ absl::Status CudaSession::SetupConvs(int batch, BatchPlan& plan, void* find_ws,
       DOG_CUDNN_RETURN_IF_ERROR(cudnnFindConvolutionForwardAlgorithmEx(
           cudnn_.get(), c.x.get(), x, c.w.get(), w, c.conv.get(), c.y.get(), y,
           CUDNN_CONVOLUTION_FWD_ALGO_COUNT, &returned, perf, find_ws, find_bytes));
-      for (int k = 0; k < returned && !found; ++k) {
-        if (perf[k].status != CUDNN_STATUS_SUCCESS) continue;
-        if (precision == Precision::kFp32 && perf[k].mathType == CUDNN_TENSOR_OP_MATH) continue;
-        c.algo = perf[k].algo;
-        memory = perf[k].memory;
-        found = true;
-      }
+      found = PickAlgorithm(perf, returned, precision, &c.algo, &memory);
     } else {
       cudnnConvolutionBwdDataAlgoPerf_t perf[CUDNN_CONVOLUTION_BWD_DATA_ALGO_COUNT];
       DOG_CUDNN_RETURN_IF_ERROR(cudnnFindConvolutionBackwardDataAlgorithmEx(
           cudnn_.get(), c.w.get(), w, c.x.get(), x, c.conv.get(), c.y.get(), y,
           CUDNN_CONVOLUTION_BWD_DATA_ALGO_COUNT, &returned, perf, find_ws, find_bytes));
-      for (int k = 0; k < returned && !found; ++k) {
-        if (perf[k].status != CUDNN_STATUS_SUCCESS) continue;
-        if (precision == Precision::kFp32 && perf[k].mathType == CUDNN_TENSOR_OP_MATH) continue;
-        c.algo = perf[k].algo;
-        memory = perf[k].memory;
-        found = true;
-      }
+      found = PickAlgorithm(perf, returned, precision, &c.algo, &memory);
     }
     if (!found) {
       return absl::UnimplementedError(
