@@ -119,12 +119,13 @@ TEST_F(StreamRpcTest, LatestWinsSkipsQueuedFramesButAnswersEveryOne) {
   TearDown();
   ServerConfig config = TestConfig();
   config.workers = 1;
-  config.stream_window = 16;
+  config.stream_window = 32;
   StartServer(config);
   // UINT8 transport: small on the wire, large to compute, so frames queue behind the worker.
   const v1::InferenceRequest request =
       RequestFor(dog::testing::MakeDemoGrid(800, 800, 5), PlaneDtype::kUint8);
-  constexpr int kFrames = 12;
+  // Enough frames that some are still queued even when a parallel test slows the writer down.
+  constexpr int kFrames = 24;
   absl::StatusOr<std::unique_ptr<client::StreamSession>> session = client().OpenStream();
   ASSERT_TRUE(session.ok()) << session.status();
   for (int i = 0; i < kFrames; ++i) {
@@ -149,7 +150,7 @@ TEST_F(StreamRpcTest, LatestWinsSkipsQueuedFramesButAnswersEveryOne) {
   }
   EXPECT_EQ(n, kFrames);
   EXPECT_EQ(last_code, 0);   // the newest frame is never superseded
-  EXPECT_GT(superseded, 0);  // one worker, 12 large frames written at once: some were queued
+  EXPECT_GT(superseded, 0);  // one worker, 24 large frames written at once: some were queued
   EXPECT_TRUE((*session)->Finish().ok());
 }
 
