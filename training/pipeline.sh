@@ -9,7 +9,9 @@
 # Knobs (environment): FRAMES, TRAIN_SEEDS, VAL_SEEDS, TEST_SEEDS, SIM_THREADS, PARTICLES,
 # NEWBORN, ROWS, COLS, ITERS, BATCH, CROP, ARCHS ("vgg_fcn32s alex_fcn32s"), VGG_WIDTH,
 # ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set:
-# bf16 autocast on CUDA).
+# bf16 autocast on CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL
+# (set: train, evaluate and export the ARCHS concurrently, one log per arch under $WORK/runs),
+# ROTATION_STEP (rotation invariance on every n-th test frame; 0: skip).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -39,6 +41,8 @@ LR=${LR:-3.6e-4}
 DEVICE=${DEVICE:-cuda}
 WORKERS=${WORKERS:-8}
 VERSION=${VERSION:-1}
+TIME_BUDGET=${TIME_BUDGET:-0}
+ROTATION_STEP=${ROTATION_STEP:-5}
 export PYTHONPATH="$here${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
 
 step() { printf '\n== %s (%s)\n' "$1" "$(date +%T)"; }
@@ -55,23 +59,38 @@ if [[ ! -f $WORK/shards/manifest.json ]]; then
   "$BIN/dogctl" dataset --manifest "$WORK/recordings/manifest.json" --out "$WORK/shards"
 fi
 
-for arch in $ARCHS; do
-  width=$VGG_WIDTH
+model_pipeline() {
+  local arch=$1 width=$VGG_WIDTH run=$WORK/runs/$1 out=$MODELS/$1/$VERSION
   [[ $arch == alex_* ]] && width=$ALEX_WIDTH
-  run=$WORK/runs/$arch
+  local rotations=()
+  [[ $ROTATION_STEP != 0 ]] && rotations=(--rotations --rotation-frame-step "$ROTATION_STEP")
   step "train $arch (width $width, fc $FC_SIZE, encoding $ENCODING, t=$RANGE, weight $WEIGHT)"
   "$PYTHON" -m dogtrain.train --data "$WORK/shards" --out "$run" --arch "$arch" --heads \
     --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
     --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
-    --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp}
+    --time-budget-s "$TIME_BUDGET" --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp}
   step "evaluate $arch on the test split"
   "$PYTHON" -m dogtrain.evaluate --data "$WORK/shards" --checkpoint "$run/checkpoint.pt" \
-    --out "$run/eval" --device "$DEVICE"
+    --out "$run/eval" --device "$DEVICE" "${rotations[@]}"
   step "export $arch"
-  out=$MODELS/$arch/$VERSION
   "$PYTHON" -m dogtrain.export --checkpoint "$run/checkpoint.pt" --out "$out" --rows "$ROWS" \
     --cols "$COLS" --metrics "$run/eval/report.json" \
     --training-data "dogsim dataset: 5 families, ${TRAIN_SEEDS}/${VAL_SEEDS}/${TEST_SEEDS} seeds per family (train/val/test), ${FRAMES} frames each, ${ROWS}x${COLS}"
   "$PYTHON" -m dogtrain.card --run "$run" --model "$out"
+}
+
+pids=()
+for arch in $ARCHS; do
+  if [[ -n ${PARALLEL:-} ]]; then
+    mkdir -p "$WORK/runs"
+    model_pipeline "$arch" >"$WORK/runs/$arch.log" 2>&1 &
+    pids+=($!)
+    echo "started $arch (log: $WORK/runs/$arch.log)"
+  else
+    model_pipeline "$arch"
+  fi
 done
+status=0
+for pid in "${pids[@]}"; do wait "$pid" || status=1; done
+[[ $status == 0 ]] || { echo "a model pipeline failed: see $WORK/runs/*.log" >&2; exit 1; }
 step "done"

@@ -57,7 +57,7 @@ def rotate_frame(planes, labels=None, heading=None, angle=0.0, window=None):
         out = out.reshape(plane.shape[:-2] + (out_rows, out_cols))
         return np.where(inside, out, fill).astype(plane.dtype)
 
-    out = gather(np.asarray(planes), 0.0)
+    out = gather(np.asarray(planes), 0.0).astype(np.float32)
     cos_a, sin_a = math.cos(angle), math.sin(angle)
     vx, vy = out[ch.VEL_X].copy(), out[ch.VEL_Y].copy()
     out[ch.VEL_X] = cos_a * vx - sin_a * vy

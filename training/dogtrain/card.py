@@ -51,6 +51,20 @@ def heading_table(headings):
     return "\n".join(lines)
 
 
+def time_budget(cfg):
+    budget = cfg.get("time_budget_s", 0)
+    return f", time budget {budget:g} s" if budget else ""
+
+
+def rotation_section(rotation):
+    if not rotation:
+        return "Rotation invariance: not evaluated (`dogtrain.evaluate --rotations`)."
+    accs = [r["accuracy"] for r in rotation["per_angle"]]
+    return (f"Rotation invariance (every {rotation.get('frame_step', 1)}th test frame rotated in "
+            f"10° steps, 36 angles): accuracy {pct(min(accs))} – {pct(max(accs))}, a range of "
+            f"{rotation['accuracy_range_pp']:.2f} percentage points.\n\n![rotation](rotation.png)")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--run", required=True)
@@ -61,7 +75,8 @@ def main(argv=None):
     with open(os.path.join(args.run, "eval", "report.json"), encoding="utf-8") as f:
         report = json.load(f)
     cfg = hist["config"]
-    for name in ("learning_curve.png", os.path.join("eval", "roc.png")):
+    for name in ("learning_curve.png", os.path.join("eval", "roc.png"),
+                 os.path.join("eval", "rotation.png")):
         src = os.path.join(args.run, name)
         if os.path.exists(src):
             shutil.copy(src, os.path.join(args.model, os.path.basename(name)))
@@ -79,7 +94,7 @@ Trained by `training/pipeline.sh` (dogtrain) from scratch on simulator recording
 | architecture | {cfg['arch']}, width {cfg['width']}, fc6 {cfg['fc6_kernel']}×{cfg['fc6_kernel']}×{cfg['fc_size']}, orientation heads: {'sin/cos (linear)' if cfg['heads'] else 'none'} |
 | input | thesis combination {cfg['encoding']}, range [−{cfg['range_t']:g}, {cfg['range_t']:g}], 8-bit: {not cfg['no_discretize']} |
 | loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
-| optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg['iters']} iterations, batch {cfg['batch']} |
+| optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg.get('iterations_done', cfg['iters'])} iterations (of {cfg['iters']}{time_budget(cfg)}), batch {cfg['batch']}, batch norm in training (folded into the convolutions at export): {cfg.get('batch_norm', False)} |
 | augmentation | crops {cfg['crop'] or 'none'}, rotation in 10° steps: {cfg['rotate']}, zoom: {cfg['zoom'] or 'off'} |
 | seed / device | {cfg['seed']} / {cfg['device']} |
 | data | `{cfg['data']}` splits {cfg['splits']} |
@@ -101,6 +116,8 @@ Per scenario family:
 Heading error per ground-truth object (absolute difference to the truth):
 
 {heading_table(report.get('headings'))}
+
+{rotation_section(report.get('rotation'))}
 
 ![ROC](roc.png)
 

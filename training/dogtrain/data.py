@@ -88,9 +88,8 @@ class DogDataset(Dataset):
     def __getitem__(self, item):
         s, i = self.index[item]
         shard = self.shards[s]
-        planes = np.asarray(shard.planes[i], dtype=np.float32)
-        labels = np.asarray(shard.labels[i])
-        heading = np.asarray(shard.heading[i], dtype=np.float32)
+        # Memory-mapped views: only the cells a crop or rotation reads are loaded and converted.
+        planes, labels, heading = shard.planes[i], shard.labels[i], shard.heading[i]
         rng = self._rng(item)
         if self.zoom:
             planes, labels, heading = zoom_frame(planes, labels, heading, self.zoom)
@@ -106,6 +105,9 @@ class DogDataset(Dataset):
             r0, c0, h, w = window
             sl = (slice(r0, r0 + h), slice(c0, c0 + w))
             planes, labels, heading = planes[(slice(None),) + sl], labels[sl], heading[sl]
+        planes = np.asarray(planes, dtype=np.float32)
+        labels = np.asarray(labels)
+        heading = np.asarray(heading, dtype=np.float32)
         occupied = encoding.pignistic_occupancy(planes[ch.OCC_MASS], planes[ch.FREE_MASS]) >= \
             ch.DEFAULT_OCCUPANCY_THRESHOLD
         x = encoding.encode(planes, self.combination, self.range_t, self.discretize)

@@ -30,8 +30,7 @@ def baseline_scores(planes):
 def load_net(checkpoint, device):
     state = torch.load(checkpoint, map_location="cpu")
     cfg = state["config"]
-    net = nets.build(cfg["arch"], width=cfg["width"], fc_size=cfg["fc_size"],
-                     fc6_kernel=cfg["fc6_kernel"], orientation_heads=cfg["heads"])
+    net = nets.from_config(cfg)
     net.load_state_dict(state["model"])
     return net.to(device).eval(), cfg
 
@@ -69,12 +68,12 @@ def object_headings(planes, labels, heading, pred_dynamic, sincos):
     return rows
 
 
-def collect(shards, predictor, rotation=0.0):
-    """Scores and truths over occupied cells, per scenario."""
+def collect(shards, predictor, rotation=0.0, frame_step=1):
+    """Scores and truths over occupied cells, per scenario, of every `frame_step`-th frame."""
     out = defaultdict(lambda: {"cnn": [], "base": [], "truth": [], "objects": []})
     for shard in shards:
         scenario = shard.meta.get("scenario", "")
-        for i in range(len(shard)):
+        for i in range(0, len(shard), frame_step):
             planes = np.asarray(shard.planes[i], np.float32)
             labels, heading = np.asarray(shard.labels[i]), np.asarray(shard.heading[i], np.float32)
             if rotation:
@@ -134,6 +133,8 @@ def main(argv=None):
     p.add_argument("--threshold", type=float, default=None,
                    help="CNN decision threshold (default: chosen on the validation split)")
     p.add_argument("--rotations", action="store_true", help="also evaluate 36 rotations")
+    p.add_argument("--rotation-frame-step", type=int, default=5,
+                   help="rotation invariance on every n-th test frame (36 passes over the split)")
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     args = p.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
@@ -168,11 +169,14 @@ def main(argv=None):
         shards = data.open_split(args.data, args.split)
         rot = []
         for angle in augment.rotation_angles():
-            m = merge(collect(shards, predictor, angle))
+            m = merge(collect(shards, predictor, angle, args.rotation_frame_step))
+            print(f"rotation {math.degrees(angle):.0f} deg done", flush=True)
             r = metrics.classification_metrics(m["cnn"] >= threshold, m["truth"])
             rot.append({"angle_deg": round(math.degrees(angle)), **r})
         accs = [r["accuracy"] for r in rot]
-        report["rotation"] = {"per_angle": rot, "accuracy_range_pp": 100 * (max(accs) - min(accs))}
+        plots.rotation_figure(rot, os.path.join(args.out, "rotation.png"))
+        report["rotation"] = {"per_angle": rot, "accuracy_range_pp": 100 * (max(accs) - min(accs)),
+                              "frame_step": args.rotation_frame_step}
     with open(os.path.join(args.out, "report.json"), "w", encoding="utf-8") as f:
         json.dump(report, f, indent=1)
     print(json.dumps({"overall": report["overall"], "cnn_threshold": threshold,

@@ -80,10 +80,9 @@ def main(argv=None):
 
     state = torch.load(args.checkpoint, map_location="cpu")
     cfg = state["config"]
-    net = nets.build(cfg["arch"], width=cfg["width"], fc_size=cfg["fc_size"],
-                     fc6_kernel=cfg["fc6_kernel"], orientation_heads=cfg["heads"])
+    net = nets.from_config(cfg)
     net.load_state_dict(state["model"])
-    wrapper = nets.ExportWrapper(net).eval()
+    wrapper = nets.ExportWrapper(nets.fold_batch_norm(net)).eval()
     metrics_summary, threshold = "", args.threshold
     if args.metrics:
         with open(args.metrics, encoding="utf-8") as f:

@@ -44,9 +44,12 @@ class Upsample(nn.ConvTranspose2d):
             self.weight.copy_(bilinear_kernel(channels, 2 * factor))
 
 
-def conv_relu(cin, cout, k=3, stride=1, padding=None):
-    return [nn.Conv2d(cin, cout, k, stride=stride, padding=k // 2 if padding is None else padding),
-            nn.ReLU(inplace=True)]
+def conv_relu(cin, cout, k=3, stride=1, padding=None, batch_norm=False):
+    """Conv (+ BatchNorm) + ReLU. Batch norm is a training aid only: `fold_batch_norm` merges it
+    into the convolution before export, so the served graph has plain Conv + Relu."""
+    conv = nn.Conv2d(cin, cout, k, stride=stride, padding=k // 2 if padding is None else padding)
+    return [conv, nn.BatchNorm2d(cout), nn.ReLU(inplace=True)] if batch_norm else \
+        [conv, nn.ReLU(inplace=True)]
 
 
 class Branch(nn.Module):
@@ -78,24 +81,24 @@ class FCN(nn.Module):
     """Backbone stages + fc6/fc7 as convolutions + one Branch per output."""
 
     def __init__(self, arch, width=64, fc_size=512, fc6_kernel=3, orientation_heads=False,
-                 dropout=0.5):
+                 dropout=0.5, batch_norm=False):
         super().__init__()
         if arch not in ARCHS:
             raise ValueError(f"arch: expected one of {', '.join(ARCHS)}, got {arch!r}")
         self.arch = arch
         self.orientation_heads = orientation_heads
         if arch in VGG_ARCHS:
-            stages, skip_points = self._vgg(width)
+            stages, skip_points = self._vgg(width, batch_norm)
             skip_count = {"vgg_fcn32s": 0, "vgg_fcn16s": 1, "vgg_fcn8s": 2}[arch]
         else:
-            stages, skip_points = self._alex(width)
+            stages, skip_points = self._alex(width, batch_norm)
             skip_count = {"alex_fcn32s": 0, "alex_fcn16s": 1, "alex_fcn4s": 2}[arch]
         self.stages = nn.ModuleList(stages)
         self.skip_points = skip_points[:skip_count]  # (stage index, channels, stride)
         top = self._out_channels(stages[-1])
         self.fc = nn.Sequential(
-            *conv_relu(top, fc_size, fc6_kernel), nn.Dropout2d(dropout),
-            *conv_relu(fc_size, fc_size, 1), nn.Dropout2d(dropout))
+            *conv_relu(top, fc_size, fc6_kernel, batch_norm=batch_norm), nn.Dropout2d(dropout),
+            *conv_relu(fc_size, fc_size, 1, batch_norm=batch_norm), nn.Dropout2d(dropout))
         skips = [(c, s) for _, c, s in self.skip_points]
         self.seg = Branch(fc_size, skips, NUM_CLASSES)
         if orientation_heads:
@@ -104,9 +107,8 @@ class FCN(nn.Module):
         self._init_backbone()
 
     def _init_backbone(self):
-        """He initialisation of the ReLU convolutions: trained from scratch without batch norm,
-        PyTorch's default initialisation shrinks the signal layer by layer and the deep
-        networks never leave the class prior."""
+        """He initialisation of the ReLU convolutions: trained from scratch, PyTorch's default
+        initialisation shrinks the signal layer by layer."""
         for module in list(self.stages.modules()) + list(self.fc.modules()):
             if isinstance(module, nn.Conv2d):
                 nn.init.kaiming_normal_(module.weight, nonlinearity="relu")
@@ -118,13 +120,13 @@ class FCN(nn.Module):
         return convs[-1].out_channels
 
     @staticmethod
-    def _vgg(w):
+    def _vgg(w, bn):
         cfg = [(2, w), (2, 2 * w), (3, 4 * w), (3, 8 * w), (3, 8 * w)]
         stages, cin = [], 3
         for n, c in cfg:
             layers = []
             for _ in range(n):
-                layers += conv_relu(cin, c)
+                layers += conv_relu(cin, c, batch_norm=bn)
                 cin = c
             layers.append(nn.MaxPool2d(2, 2, ceil_mode=True))
             stages.append(nn.Sequential(*layers))
@@ -132,13 +134,14 @@ class FCN(nn.Module):
         return stages, [(3, 8 * w, 16), (2, 4 * w, 8)]
 
     @staticmethod
-    def _alex(w):
+    def _alex(w, bn):
         c1, c2, c3 = int(1.5 * w), 4 * w, 6 * w  # 96, 256, 384 at w = 64
         pool = lambda: nn.MaxPool2d(3, 2, padding=1, ceil_mode=False)  # noqa: E731
         stages = [
-            nn.Sequential(*conv_relu(3, c1, 11, stride=4, padding=5)),           # stride 4
-            nn.Sequential(pool(), *conv_relu(c1, c2, 5), pool()),               # stride 16
-            nn.Sequential(*conv_relu(c2, c3), *conv_relu(c3, c3), *conv_relu(c3, c2), pool()),
+            nn.Sequential(*conv_relu(3, c1, 11, stride=4, padding=5, batch_norm=bn)),  # stride 4
+            nn.Sequential(pool(), *conv_relu(c1, c2, 5, batch_norm=bn), pool()),     # stride 16
+            nn.Sequential(*conv_relu(c2, c3, batch_norm=bn), *conv_relu(c3, c3, batch_norm=bn),
+                          *conv_relu(c3, c2, batch_norm=bn), pool()),
         ]
         # Skip points after pool2 (stride 16) and conv1 (stride 4), coarsest first.
         return stages, [(1, c2, 16), (0, c1, 4)]
@@ -181,6 +184,30 @@ class ExportWrapper(nn.Module):
 
 def build(arch, **kwargs):
     return FCN(arch, **kwargs)
+
+
+def from_config(cfg):
+    """The network a training run's config (train.py arguments) describes."""
+    return FCN(cfg["arch"], width=cfg["width"], fc_size=cfg["fc_size"],
+               fc6_kernel=cfg["fc6_kernel"], orientation_heads=cfg["heads"],
+               batch_norm=cfg.get("batch_norm", False))
+
+
+def fold_batch_norm(net):
+    """A copy of `net` (in eval mode) with every Conv + BatchNorm pair merged into one Conv and
+    the BatchNorm replaced by Identity: the same function in inference, plain ops for ONNX."""
+    import copy
+    folded = copy.deepcopy(net).eval()
+    for seq in [m for m in folded.modules() if isinstance(m, nn.Sequential)]:
+        children = list(seq.named_children())
+        for (_, conv), (bn_name, bn) in zip(children, children[1:]):
+            if isinstance(conv, nn.Conv2d) and isinstance(bn, nn.BatchNorm2d):
+                scale = bn.weight.detach() / torch.sqrt(bn.running_var + bn.eps)
+                with torch.no_grad():
+                    conv.weight.mul_(scale[:, None, None, None])
+                    conv.bias.copy_((conv.bias - bn.running_mean) * scale + bn.bias)
+                setattr(seq, bn_name, nn.Identity())
+    return folded
 
 
 def count_flops(net, rows, cols):

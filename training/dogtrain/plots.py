@@ -41,3 +41,18 @@ def roc_figure(curves, path, title="ROC on occupied cells"):
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def rotation_figure(per_angle, path, title="accuracy over rotations of the test frames"):
+    """per_angle: list of dicts with angle_deg and accuracy (thesis Figure 5.32)."""
+    fig, ax = plt.subplots(figsize=(7, 3.5), dpi=100)
+    angles = [r["angle_deg"] for r in per_angle]
+    ax.plot(angles, [100 * r["accuracy"] for r in per_angle], marker="o", markersize=3)
+    ax.set_xlabel("rotation of the test frame (degrees)")
+    ax.set_ylabel("accuracy on occupied cells (%)")
+    ax.set_xticks(range(0, 360, 30))
+    ax.grid(alpha=0.3)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -27,6 +27,9 @@ def parse_args(argv=None):
     p.add_argument("--fc-size", type=int, default=256, help="channels of fc6/fc7 (VGG: 4096)")
     p.add_argument("--fc6-kernel", type=int, default=3, help="fc6 kernel size (VGG: 7)")
     p.add_argument("--heads", action="store_true", help="add the sin/cos orientation heads")
+    p.add_argument("--no-batch-norm", dest="batch_norm", action="store_false",
+                   help="train without batch normalisation (the thesis' pre-trained nets had "
+                        "none; from scratch they stay at the class prior, docs/training.md)")
     p.add_argument("--encoding", type=int, default=2, choices=[1, 2, 3, 4, 5],
                    help="thesis input combination (§3.1.1)")
     p.add_argument("--range", type=float, default=20.0, dest="range_t", help="input range t")
@@ -41,6 +44,9 @@ def parse_args(argv=None):
                    help="step: lr for the first half, lr/10 afterwards (§3.1.5)")
     p.add_argument("--optimizer", default="adam", choices=["adam", "sgd"])
     p.add_argument("--iters", type=int, default=2000)
+    p.add_argument("--time-budget-s", type=float, default=0.0,
+                   help="stop after this many seconds of training even before --iters (the "
+                        "step policy's drop then comes at half the budget); 0: no limit")
     p.add_argument("--batch", type=int, default=4)
     p.add_argument("--crop", type=int, default=256, help="training crop (multiple of 32; 0: full)")
     p.add_argument("--rotate", action="store_true", help="rotation augmentation in 10° steps")
@@ -62,8 +68,7 @@ def seed_everything(seed):
 
 
 def make_net(args):
-    return nets.build(args.arch, width=args.width, fc_size=args.fc_size,
-                      fc6_kernel=args.fc6_kernel, orientation_heads=args.heads)
+    return nets.from_config(vars(args))
 
 
 def load_init(net, path):
@@ -76,8 +81,19 @@ def load_init(net, path):
     return len(copied)
 
 
-def learning_rate(args, it):
-    if args.lr_policy == "fixed" or it < args.iters // 2:
+def progress(args, it, elapsed_s):
+    """Fraction of the training done: iterations, or wall-clock time under --time-budget-s,
+    whichever is further."""
+    done = it / args.iters
+    if args.time_budget_s > 0:
+        done = max(done, elapsed_s / args.time_budget_s)
+    return done
+
+
+def learning_rate(args, fraction):
+    """The learning rate once `fraction` of the training is done (fixed, or step: lr for the
+    first half, lr / 10 afterwards, §3.1.5)."""
+    if args.lr_policy == "fixed" or fraction < 0.5:
         return args.lr
     return args.lr / 10.0
 
@@ -103,12 +119,16 @@ def train(args):
     history, it, start = [], 0, time.time()
     window = {"loss": 0.0, "seg": 0.0, "ori": 0.0, "tp": 0, "fp": 0, "fn": 0, "tn": 0, "n": 0}
     net.train()
-    while it < args.iters:
+    done = False
+    while not done:
         for batch in loader:
-            if it >= args.iters:
+            fraction = progress(args, it, time.time() - start)
+            if fraction >= 1.0:
+                done = True
                 break
+            lr = learning_rate(args, fraction)
             for g in opt.param_groups:
-                g["lr"] = learning_rate(args, it)
+                g["lr"] = lr
             x = batch["input"].to(args.device, non_blocking=True)
             target = batch["target"].to(args.device, non_blocking=True)
             occ = batch["occupied"].to(args.device, non_blocking=True)
@@ -144,14 +164,19 @@ def train(args):
             window["n"] += 1
             it += 1
             if it % args.log_every == 0 or it == args.iters:
-                history.append(summarise(window, it, time.time() - start))
+                elapsed = time.time() - start
+                history.append(summarise(window, it, elapsed))
                 h = history[-1]
-                eta = (time.time() - start) / it * (args.iters - it)
+                fraction = progress(args, it, elapsed)
+                eta = elapsed / max(fraction, 1e-9) * (1.0 - fraction)
                 print(f"iter {it}/{args.iters} loss {h['loss']:.4f} acc {h['accuracy']:.4f} "
                       f"prec {h['precision']:.4f} rec {h['recall']:.4f} "
-                      f"lr {learning_rate(args, it - 1):.2e} eta {eta:.0f}s", flush=True)
+                      f"lr {lr:.2e} eta {max(eta, 0.0):.0f}s", flush=True)
                 window = {k: 0 if isinstance(v, int) else 0.0 for k, v in window.items()}
+    if window["n"]:  # the iterations since the last log line (a time budget ended the run)
+        history.append(summarise(window, it, time.time() - start))
     config = {k: v for k, v in vars(args).items()}
+    config["iterations_done"] = it
     torch.save({"model": net.state_dict(), "config": config}, os.path.join(args.out, "checkpoint.pt"))
     with open(os.path.join(args.out, "history.json"), "w", encoding="utf-8") as f:
         json.dump({"config": config, "history": history}, f, indent=1)
