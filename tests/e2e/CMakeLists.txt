@@ -49,6 +49,14 @@ add_test(NAME e2e.dataset_encoding
 add_test(NAME e2e.cnn_label_eval
          COMMAND ${DOG_PYTHON3} ${_e2e}/cnn_e2e.py ${_dog_bins}
                  --model-dir ${CMAKE_SOURCE_DIR}/tests/fixtures/models/alex_fcn4s_orient)
+# Issue 5: a tiny model trained in PyTorch, exported, served by the engine: dogctl eval and
+# dogtrain.evaluate agree within 0.1 percentage points.
+add_test(NAME e2e.train_export_engine
+         COMMAND ${DOG_PYTHON3} ${_e2e}/train_engine_e2e.py ${_dog_bins}
+                 --training ${CMAKE_SOURCE_DIR}/training)
+set_tests_properties(e2e.train_export_engine PROPERTIES
+  LABELS "e2e;training" TIMEOUT 400 FIXTURES_REQUIRED dog_python_stubs
+  ENVIRONMENT "DOG_PY_GEN=${DOG_PY_GEN};PYTHONDONTWRITEBYTECODE=1")
 set_tests_properties(e2e.label e2e.eval_vs_dogtrain e2e.bench e2e.dataset_encoding
                      e2e.cnn_label_eval PROPERTIES
   LABELS e2e TIMEOUT 60 FIXTURES_REQUIRED dog_python_stubs

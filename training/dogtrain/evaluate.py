@@ -109,6 +109,16 @@ def heading_report(objects, min_speed=0.0):
     return rep
 
 
+def roc_points(fpr, tpr, count=200):
+    """At most `count` (fpr, tpr) points of a ROC curve, always keeping its ends: enough to
+    redraw it in a report without storing a point per cell."""
+    if len(fpr) <= count:
+        keep = np.arange(len(fpr))
+    else:
+        keep = np.unique(np.r_[np.linspace(0, len(fpr) - 1, count).astype(int), len(fpr) - 1])
+    return [[round(float(fpr[i]), 6), round(float(tpr[i]), 6)] for i in keep]
+
+
 def scores_report(entry, cnn_threshold, base_threshold):
     rep = {"occupied_cells": int(entry["truth"].size),
            "dynamic_cells": int(entry["truth"].sum())}
@@ -165,6 +175,8 @@ def main(argv=None):
     fpr, tpr, _ = metrics.roc_curve(overall["base"], overall["truth"])
     curves.append(("Nuss baseline", fpr, tpr, metrics.auc(fpr, tpr)))
     plots.roc_figure(curves, os.path.join(args.out, "roc.png"))
+    report["roc"] = {("cnn" if label != "Nuss baseline" else "baseline"): roc_points(fpr, tpr)
+                     for label, fpr, tpr, _ in curves}
     if args.rotations and predictor is not None:
         shards = data.open_split(args.data, args.split)
         rot = []
