@@ -4,7 +4,11 @@ from a recording, unary, writing table, CSV, JSON and PNG.
 
 Checks the CSV header (perf_analyzer's column names, in order, then dogctl's extras), one row per
 step with consistent numbers, the JSON against schemas/bench_report.schema.json and against the
-CSV, the PNG, and that the table lists both steps without errors.
+CSV, the PNG, and that the table lists both steps without errors. Then the other modes:
+  * open loop (`--request-rate 50,100`, Poisson) over one `--stream`: one step per rate, the
+    measured throughput within 40 % of the offered rate, no errors, mode "stream";
+  * `--replay-timing`: 6 frames 200 ms apart take at least 1 s, none misses a generous deadline,
+    every frame misses an impossible one (and they are listed), the JSON counts agree.
 
   bench_e2e.py --dogserve BIN --dogctl BIN --make-recording BIN
 """
@@ -76,6 +80,53 @@ def main():
 
         width, height, _ = dog_e2e.read_png_rgb(files["png"])
         assert width >= 200 and height >= 150, (width, height)
+
+        open_loop_over_a_stream(a, tmp, rec)
+        replay_at_original_timing(a, tmp)
+
+
+def open_loop_over_a_stream(a, tmp, rec):
+    out = os.path.join(tmp, "open.json")
+    with dog_e2e.DogServe(a.dogserve) as server:
+        proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task",
+                            "baseline", "--stream", "--request-rate", "50,100", "--warmup-s",
+                            "0.2", "--window-ms", "500", "--stability-windows", "2",
+                            "--max-windows", "4", "--json", out], timeout_s=60)
+    print(proc.stdout, end="")
+    report = dog_schemas.validate_file(out, "bench_report.schema.json")
+    assert report["mode"] == "stream", report["mode"]
+    assert [s["request_rate"] for s in report["steps"]] == [50, 100], report["steps"]
+    for step in report["steps"]:
+        rate, got = step["request_rate"], step["throughput_per_s"]
+        assert abs(got - rate) <= 0.4 * rate, f"offered {rate}/s, measured {got:.1f}/s"
+        assert step["errors"] == 0 and step["ok"] == step["requests"] > 0, step
+        assert "concurrency" not in step, step
+
+
+def replay_at_original_timing(a, tmp):
+    rec = os.path.join(tmp, "timed.dogrec")
+    dog_e2e.run([a.make_recording, "--out", rec, "--frames", "6", "--rows", "64", "--cols", "64",
+                 "--seed", "6", "--period-ms", "200"])
+    with dog_e2e.DogServe(a.dogserve) as server:
+        runs = {}
+        for name, deadline in (("generous", "5000"), ("impossible", "0.1")):
+            out = os.path.join(tmp, f"replay_{name}.json")
+            proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task",
+                                "baseline", "--replay-timing", "--miss-deadline-ms", deadline,
+                                "--json", out], timeout_s=60)
+            print(proc.stdout, end="")
+            with open(out, encoding="utf-8") as f:
+                runs[name] = (proc.stdout, json.load(f))
+    text, generous = runs["generous"]
+    replay = generous.get("replay", generous)
+    assert replay["frames"] == 6, replay
+    assert replay["duration_s"] >= 1.0, f"6 frames 200 ms apart replayed in {replay['duration_s']} s"
+    assert replay["missed"] == 0 and replay["missed_frames"] == [], replay
+    assert "0 missed the 5000.0 ms deadline" in text, text
+    text, impossible = runs["impossible"]
+    replay = impossible.get("replay", impossible)
+    assert replay["missed"] == 6 and replay["missed_frames"] == list(range(6)), replay
+    assert "missed frames: 0, 1, 2, 3, 4, 5" in text, text
 
 
 if __name__ == "__main__":

@@ -20,3 +20,9 @@ dog_test(server_cnn_test
   SOURCES cnn_rpc_test.cc batching_test.cc lifecycle_test.cc stream_cnn_test.cc
   LIBS dog_server_test_support dog_core_objects dog_core_grid)
 dog_test(server_security_test SOURCES security_test.cc LIBS dog_server_test_support)
+
+# The cuda backend behind the RPCs (label gpu: skips without a visible CUDA device).
+if(TARGET dog_core_engine_cuda)
+  dog_test(server_gpu_test SOURCES gpu_serving_test.cc
+    LIBS dog_server_test_support dog_core_engine_cuda dog_core_grid LABELS gpu)
+endif()
