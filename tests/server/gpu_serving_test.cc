@@ -16,6 +16,7 @@
 #include "tests/server/model_repo.h"
 #include "tests/server/server_fixture.h"
 #include "core/grid/plane_codec.h"
+#include "wire/grid_codec.h"
 #include "wire/response_codec.h"
 
 namespace dog::server::testing {
@@ -39,7 +40,7 @@ struct SharedGpuServer {
 class GpuServingTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    if (!engine::CudaDeviceVisible()) return;
+    if (!engine::cuda::CudaDeviceVisible()) return;
     shared_ = std::make_unique<SharedGpuServer>();
     ModelSpec on_cpu = Spec("on_cpu", /*max_batch=*/1);
     ModelSpec single = Spec("gpu_single", /*max_batch=*/1);
@@ -60,7 +61,7 @@ class GpuServingTest : public ::testing::Test {
   }
   static void TearDownTestSuite() { shared_.reset(); }
   void SetUp() override {
-    if (!engine::CudaDeviceVisible()) GTEST_SKIP() << "no CUDA device visible";
+    if (!engine::cuda::CudaDeviceVisible()) GTEST_SKIP() << "no CUDA device visible";
     ASSERT_NE(shared_->server, nullptr);
   }
   client::DogClient& client() { return *shared_->client; }
