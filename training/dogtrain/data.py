@@ -60,6 +60,19 @@ def open_split(root, split):
     return shards
 
 
+def open_splits(roots, splits):
+    """The shards of `splits` over several dataset directories (each may lack some splits, but
+    every split must exist somewhere)."""
+    shards = []
+    for split in splits:
+        found = [Shard(os.path.join(root, r["name"])) for root in roots
+                 for r in load_manifest(root)["recordings"] if r["split"] == split]
+        if not found:
+            raise ValueError(f"{', '.join(roots)}: no recording in split {split!r}")
+        shards += found
+    return shards
+
+
 class DogDataset(Dataset):
     """Frames of one split, encoded for the network, with optional augmentation.
 

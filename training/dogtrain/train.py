@@ -20,7 +20,9 @@ from . import data, losses, nets, plots
 
 def parse_args(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("--data", required=True, help="dataset directory (manifest.json)")
+    p.add_argument("--data", required=True,
+                   help="dataset directory (manifest.json); several separated by commas train "
+                        "on the union, e.g. simulator shards plus `dogctl label --auto` shards")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--arch", default="vgg_fcn32s", choices=nets.ARCHS)
     p.add_argument("--width", type=int, default=16, help="channels of the first stage (VGG: 64)")
@@ -101,7 +103,7 @@ def learning_rate(args, fraction):
 def train(args):
     seed_everything(args.seed)
     os.makedirs(args.out, exist_ok=True)
-    shards = [s for split in args.splits.split(",") for s in data.open_split(args.data, split)]
+    shards = data.open_splits(args.data.split(","), args.splits.split(","))
     dataset = data.DogDataset(shards, args.encoding, args.range_t, not args.no_discretize,
                               crop=args.crop or None, rotate=args.rotate, zoom=args.zoom or None,
                               seed=args.seed)
