@@ -51,6 +51,14 @@ def heading_table(headings):
     return "\n".join(lines)
 
 
+def training_data(model_dir):
+    """The exported model's `dog.training_data` description (not the machine's data path)."""
+    import onnx
+    proto = onnx.load(os.path.join(model_dir, "model.onnx"), load_external_data=False)
+    props = {p.key: p.value for p in proto.metadata_props}
+    return props.get("dog.training_data") or "not described"
+
+
 def time_budget(cfg):
     budget = cfg.get("time_budget_s", 0)
     return f", time budget {budget:g} s" if budget else ""
@@ -69,6 +77,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--run", required=True)
     p.add_argument("--model", required=True)
+    p.add_argument("--trained-on", default="", help="the machine, e.g. 'NVIDIA H100, 16 cores'")
     args = p.parse_args(argv)
     with open(os.path.join(args.run, "history.json"), encoding="utf-8") as f:
         hist = json.load(f)
@@ -96,8 +105,8 @@ Trained by `training/pipeline.sh` (dogtrain) from scratch on simulator recording
 | loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
 | optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg.get('iterations_done', cfg['iters'])} iterations (of {cfg['iters']}{time_budget(cfg)}), batch {cfg['batch']}, batch norm in training (folded into the convolutions at export): {cfg.get('batch_norm', False)} |
 | augmentation | crops {cfg['crop'] or 'none'}, rotation in 10° steps: {cfg['rotate']}, zoom: {cfg['zoom'] or 'off'} |
-| seed / device | {cfg['seed']} / {cfg['device']} |
-| data | `{cfg['data']}` splits {cfg['splits']} |
+| seed / device | {cfg['seed']} / {cfg['device']}{(' — ' + args.trained_on) if args.trained_on else ''} |
+| data | {training_data(args.model)} (training splits: {cfg['splits']}) |
 
 Last training window: loss {num(last.get('loss'))}, accuracy {pct(last.get('accuracy'))}
 after {num(last.get('seconds'), '{:.0f}')} s.
