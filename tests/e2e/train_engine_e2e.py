@@ -26,7 +26,7 @@ sys.path.insert(0, os.environ.get("DOG_PY_GEN", ""))
 import dog_e2e  # noqa: E402
 import dog_schemas  # noqa: E402
 
-ROWS, COLS = 64, 96
+ROWS, COLS = 60, 90  # not multiples of the stride: both sides pad with the unknown encoding
 METRICS = ("accuracy", "precision", "recall", "f1")
 TOLERANCE = 0.001  # 0.1 percentage points
 THRESHOLD = "0.5"

@@ -38,7 +38,9 @@ class DataTest(unittest.TestCase):
         planes = np.asarray(shard.planes[1], np.float32)
         want = encoding.encode(planes, 2, 20.0, True)
         np.testing.assert_array_equal(item["input"][:, :40, :72].numpy(), want)
-        np.testing.assert_array_equal(item["input"][:, 40:, :].numpy(), 0.0)
+        unknown = 128.0 / 255.0  # BetP 0.5 and zero normalised velocity, 8-bit
+        np.testing.assert_allclose(item["input"][:, 40:, :].numpy(), unknown, rtol=0, atol=1e-7)
+        np.testing.assert_allclose(item["input"][:, :, 72:].numpy(), unknown, rtol=0, atol=1e-7)
         labels = np.asarray(shard.labels[1])
         np.testing.assert_array_equal(item["target"][:40, :72].numpy(), labels == ch.DYNAMIC)
         self.assertFalse(item["occupied"][40:, :].any())

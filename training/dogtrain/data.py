@@ -91,6 +91,7 @@ class DogDataset(Dataset):
         self.crop, self.rotate, self.zoom = crop, rotate, zoom
         self.seed = seed
         self.angles = augment.rotation_angles()
+        self.padding = encoding.padding_value(combination, range_t, discretize)
 
     def __len__(self):
         return len(self.index)
@@ -124,7 +125,8 @@ class DogDataset(Dataset):
         occupied = encoding.pignistic_occupancy(planes[ch.OCC_MASS], planes[ch.FREE_MASS]) >= \
             ch.DEFAULT_OCCUPANCY_THRESHOLD
         x = encoding.encode(planes, self.combination, self.range_t, self.discretize)
-        x, labels, heading, occupied = pad_to_stride(x, labels, heading, occupied, 32)
+        x = encoding.pad_encoded(x, 32, self.padding)
+        labels, heading, occupied = pad_to_stride(labels, heading, occupied, 32)
         dynamic = labels == ch.DYNAMIC
         return {"input": torch.from_numpy(np.ascontiguousarray(x)),
                 "target": torch.from_numpy(dynamic.astype(np.int64)),
@@ -134,18 +136,17 @@ class DogDataset(Dataset):
                 "scenario": shard.meta.get("scenario", "")}
 
 
-def pad_to_stride(x, labels, heading, occupied, stride):
-    """Pads bottom/right to a multiple of `stride`: input with the encoding of an unknown cell
-    is not needed for training, zeros suffice; padded cells are static and unoccupied."""
+def pad_to_stride(labels, heading, occupied, stride):
+    """Pads the targets bottom/right to a multiple of `stride`: padded cells are not dynamic and
+    not occupied (the input is padded with the unknown-cell encoding, as the engine does)."""
     rows, cols = labels.shape
     pr, pc = (-rows) % stride, (-cols) % stride
     if pr == 0 and pc == 0:
-        return x, labels, heading, occupied
-    x = np.pad(x, ((0, 0), (0, pr), (0, pc)))
+        return labels, heading, occupied
     labels = np.pad(labels, ((0, pr), (0, pc)))
     heading = np.pad(heading, ((0, pr), (0, pc)))
     occupied = np.pad(occupied, ((0, pr), (0, pc)))
-    return x, labels, heading, occupied
+    return labels, heading, occupied
 
 
 def zoom_frame(planes, labels, heading, crop):

@@ -69,3 +69,23 @@ def encode(planes, combination, range_t, discretize=True):
     if discretize:
         out = np.round(out * 255.0) / 255.0
     return out.astype(np.float32)
+
+
+def padding_value(combination, range_t, discretize=True):
+    """[3] encoding of a cell without information (m(O) = m(F) = 0, no velocity, no variance):
+    what the engine writes outside the grid when it pads to the stride (core/engine
+    PaddingValue), so the border looks like unknown space."""
+    return encode(np.zeros((ch.NUM_CHANNELS, 1, 1), np.float32), combination, range_t,
+                  discretize)[:, 0, 0]
+
+
+def pad_encoded(x, stride, value):
+    """Pads encoded planes [3, H, W] bottom/right to multiples of `stride` with `value` [3]."""
+    rows, cols = x.shape[1:]
+    pr, pc = (-rows) % stride, (-cols) % stride
+    if pr == 0 and pc == 0:
+        return x
+    out = np.empty((x.shape[0], rows + pr, cols + pc), np.float32)
+    out[:] = np.asarray(value, np.float32)[:, None, None]
+    out[:, :rows, :cols] = x
+    return out

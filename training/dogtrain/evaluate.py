@@ -40,8 +40,8 @@ def predict(net, cfg, planes, device):
     """Dynamic probability [H, W] and (sin, cos) or None for one frame of raw planes."""
     x = encoding.encode(planes, cfg["encoding"], cfg["range_t"], not cfg["no_discretize"])
     rows, cols = x.shape[1:]
-    pr, pc = (-rows) % 32, (-cols) % 32
-    x = np.pad(x, ((0, 0), (0, pr), (0, pc)))
+    x = encoding.pad_encoded(x, 32, encoding.padding_value(cfg["encoding"], cfg["range_t"],
+                                                           not cfg["no_discretize"]))
     out = net(torch.from_numpy(x)[None].to(device))
     prob = torch.softmax(out["score"], 1)[0, 1, :rows, :cols].float().cpu().numpy()
     if "sin" in out:
