@@ -78,6 +78,7 @@ def main(argv=None):
     p.add_argument("--run", required=True)
     p.add_argument("--model", required=True)
     p.add_argument("--trained-on", default="", help="the machine, e.g. 'NVIDIA H100, 16 cores'")
+    p.add_argument("--note", default="", help="a paragraph on the model's status and limits")
     args = p.parse_args(argv)
     with open(os.path.join(args.run, "history.json"), encoding="utf-8") as f:
         hist = json.load(f)
@@ -93,9 +94,9 @@ def main(argv=None):
     overall = report["overall"]
     text = f"""# {cfg['arch']} — model card
 
-Trained by `training/pipeline.sh` (dogtrain) from scratch on simulator recordings; exported to
-`model.onnx` with the metadata of docs/model-format.md.
-
+Trained with `dogtrain` (the steps of `training/pipeline.sh`) from scratch on simulator
+recordings; exported to `model.onnx` with the metadata of docs/model-format.md.
+{(chr(10) + '**Status.** ' + args.note + chr(10)) if args.note else ''}
 ## Recipe
 
 | parameter | value |
