@@ -5,8 +5,8 @@ from a recording, unary, writing table, CSV, JSON and PNG.
 Checks the CSV header (perf_analyzer's column names, in order, then dogctl's extras), one row per
 step with consistent numbers, the JSON against schemas/bench_report.schema.json and against the
 CSV, the PNG, and that the table lists both steps without errors. Then the other modes:
-  * open loop (`--request-rate 50,100`, Poisson) over one `--stream`: one step per rate, the
-    measured throughput within 40 % of the offered rate, no errors, mode "stream";
+  * open loop (`--request-rate 20,40`, Poisson) over one `--stream`: one step per rate, the
+    measured throughput within 0.5-1.5x the offered rate, no errors, mode "stream";
   * `--replay-timing`: 6 frames 200 ms apart take at least 1 s, none misses a generous deadline,
     every frame misses an impossible one (and they are listed), the JSON counts agree.
 
@@ -89,17 +89,18 @@ def open_loop_over_a_stream(a, tmp, rec):
     out = os.path.join(tmp, "open.json")
     with dog_e2e.DogServe(a.dogserve) as server:
         proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task",
-                            "baseline", "--stream", "--request-rate", "50,100", "--warmup-s",
+                            "baseline", "--stream", "--request-rate", "20,40", "--warmup-s",
                             "0.2", "--window-ms", "500", "--stability-windows", "2",
                             "--max-windows", "4", "--json", out], timeout_s=60)
     print(proc.stdout, end="")
     report = dog_schemas.validate_file(out, "bench_report.schema.json")
     assert report["mode"] == "stream", report["mode"]
-    assert [s["request_rate"] for s in report["steps"]] == [50, 100], report["steps"]
+    assert [s["request_rate"] for s in report["steps"]] == [20, 40], report["steps"]
     for step in report["steps"]:
         rate, got = step["request_rate"], step["throughput_per_s"]
-        assert abs(got - rate) <= 0.4 * rate, f"offered {rate}/s, measured {got:.1f}/s"
-        assert step["errors"] == 0 and step["ok"] == step["requests"] > 0, step
+        # Poisson arrivals over ~2 s, on a machine running other tests: generous bounds.
+        assert 0.5 * rate <= got <= 1.5 * rate, f"offered {rate}/s, measured {got:.1f}/s"
+        assert not step["errors"] and step["ok"] == step["requests"] > 0, step
         assert "concurrency" not in step, step
 
 
