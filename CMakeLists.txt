@@ -29,6 +29,12 @@ if(DOG_SANITIZE)
   add_compile_options(-fsanitize=${DOG_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${DOG_SANITIZE})
 endif()
+# Fuzzing: every object file carries libFuzzer's coverage instrumentation, so a fuzz target sees
+# the edges of the library code it drives, not only those of its own file; the fuzz executables
+# link the libFuzzer driver (dog_fuzzer() in cmake/DogHelpers.cmake).
+if(DOG_BUILD_FUZZERS)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 add_subdirectory(proto)
 add_subdirectory(core)

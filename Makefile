@@ -5,7 +5,7 @@ JOBS ?= $(shell nproc)
 PRESET ?= default
 ARGS ?=
 
-.PHONY: all deps configure build run test clean format
+.PHONY: all deps configure build run test test-asan test-asan-all test-tsan fuzz clean format
 
 all: build
 
@@ -26,6 +26,34 @@ run: build
 # Unit, integration, end-to-end and Python tests (GPU tests skip without a device).
 test: build
 	ctest --test-dir build --output-on-failure -j $(JOBS) $(ARGS)
+
+# Sanitizer builds (docs/reliability.md, "Sanitizers"), each in its own build/<preset> folder.
+# test-asan: the core, wire and server tests and the fuzz corpus replays under AddressSanitizer +
+# UndefinedBehaviorSanitizer, building only what they need (CI runs it after `make test`).
+# test-asan-all / test-tsan: the whole suite under ASan + UBSan / ThreadSanitizer.
+SANITIZER_AREAS ?= core wire server fuzz
+empty :=
+space := $(empty) $(empty)
+
+test-asan: deps
+	@test -f build/asan/build.ninja || cmake --preset asan
+	cmake --build build/asan -j $(JOBS) --target $(addprefix tests_,$(SANITIZER_AREAS))
+	ctest --preset asan -j $(JOBS) -L '^($(subst $(space),|,$(strip $(SANITIZER_AREAS))))$$' $(ARGS)
+
+test-asan-all: deps
+	@test -f build/asan/build.ninja || cmake --preset asan
+	cmake --build build/asan -j $(JOBS)
+	ctest --preset asan -j $(JOBS) $(ARGS)
+
+test-tsan: deps
+	@test -f build/tsan/build.ninja || cmake --preset tsan
+	cmake --build build/tsan -j $(JOBS)
+	ctest --preset tsan -j $(JOBS) $(ARGS)
+
+# libFuzzer campaigns: every target for FUZZ_TIME seconds (scripts/fuzz.sh --help).
+FUZZ_TIME ?= 300
+fuzz: deps
+	scripts/fuzz.sh --time $(FUZZ_TIME) --parallel $(JOBS) $(ARGS)
 
 clean:
 	rm -rf build

@@ -13,6 +13,7 @@ add_library(dog_server
   dog_server.cc
   inference_handler.cc
   inference_service.cc
+  memory_trimmer.cc
   metrics.cc
   model_config.cc
   model_manager.cc

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 
 namespace dog::server {
 namespace {
@@ -28,15 +29,26 @@ Batcher::~Batcher() { Shutdown(); }
 
 absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
   absl::Status refused;
+  const SteadyTime now = std::chrono::steady_clock::now();
   {
     std::lock_guard<std::mutex> lock(mu_);
+    double oldest_us = 0.0;
+    if (!queue_.empty()) oldest_us = MicrosBetween(queue_.front()->enqueued, now);
     if (stopping_) {
       refused = absl::UnavailableError("the model is being unloaded or the server is stopping");
     } else if (queue_.size() >= static_cast<std::size_t>(options_.queue_size)) {
-      refused = absl::UnavailableError(absl::StrCat("server busy: the model queue is full (",
-                                                    options_.queue_size, " frames waiting); retry after a short backoff"));
+      refused = absl::UnavailableError(
+          absl::StrCat("server busy: the model queue is full (", options_.queue_size,
+                       " frames waiting); retry after a short backoff"));
+    } else if (options_.max_queue_wait_us > 0 &&
+               oldest_us > options_.max_queue_wait_us + options_.max_queue_delay_us) {
+      // A standing backlog: this frame would wait longer than the oldest one already has.
+      refused = absl::UnavailableError(
+          absl::StrFormat("server busy: the oldest frame in the model queue has waited %.1f ms "
+                          "(max-queue-wait-ms %d); retry after a short backoff",
+                          oldest_us / 1000.0, options_.max_queue_wait_us / 1000));
     } else {
-      job->enqueued = std::chrono::steady_clock::now();
+      job->enqueued = now;
       queue_.push_back(std::move(job));
       if (observer_ != nullptr) observer_->OnQueueDepth(queue_.size());
     }
@@ -82,8 +94,8 @@ std::vector<std::unique_ptr<BatchJob>> Batcher::TakeBatchLocked(SteadyTime now, 
     return batch;
   }
   const engine::FrameOptions key = first.options;
-  for (auto it = queue_.begin(); it != queue_.end() &&
-                                 batch.size() < static_cast<std::size_t>(options_.max_batch);) {
+  for (auto it = queue_.begin();
+       it != queue_.end() && batch.size() < static_cast<std::size_t>(options_.max_batch);) {
     if (SameOptions((*it)->options, key)) {
       batch.push_back(std::move(*it));
       it = queue_.erase(it);
@@ -125,12 +137,23 @@ void Batcher::RunBatch(engine::Session* session, std::vector<std::unique_ptr<Bat
   for (auto& job : batch) {
     BatchTiming timing;
     timing.queue_us = MicrosBetween(job->enqueued, start);
-    if (job->deadline <= wall_now) {
+    const bool waited_too_long =
+        options_.max_queue_wait_us > 0 &&
+        timing.queue_us > options_.max_queue_wait_us + options_.max_queue_delay_us;
+    if (waited_too_long && job->deadline > wall_now) {
+      if (observer_ != nullptr) observer_->OnDropped(/*deadline_exceeded=*/false);
+      std::move(job->done)(
+          absl::UnavailableError(absl::StrFormat(
+              "server busy: the frame waited %.1f ms in the model queue (max-queue-wait-ms %d); "
+              "no device work was done; retry after a short backoff",
+              timing.queue_us / 1000.0, options_.max_queue_wait_us / 1000)),
+          engine::FrameResult{}, timing);
+    } else if (job->deadline <= wall_now) {
       if (observer_ != nullptr) observer_->OnDropped(/*deadline_exceeded=*/true);
       std::move(job->done)(
-          absl::DeadlineExceededError(absl::StrCat(
-              "the deadline passed while the frame waited ", timing.queue_us / 1000.0,
-              " ms in the model queue; no device work was done")),
+          absl::DeadlineExceededError(
+              absl::StrCat("the deadline passed while the frame waited ", timing.queue_us / 1000.0,
+                           " ms in the model queue; no device work was done")),
           engine::FrameResult{}, timing);
     } else if (job->is_superseded && job->is_superseded()) {
       if (observer_ != nullptr) observer_->OnDropped(/*deadline_exceeded=*/false);

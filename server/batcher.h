@@ -6,9 +6,9 @@
 //
 // Before any device work every frame of a batch is checked: a passed deadline is answered
 // DEADLINE_EXCEEDED, a cancelled call CANCELLED and a superseded stream frame ABORTED; none of
-// them reaches the engine (expiries are counted by the observer). Thread-safety: Submit() and Shutdown() may be called from any thread; callbacks run
-// on the session threads and must be cheap (hand heavy work to another executor) and must not
-// destroy the Batcher.
+// them reaches the engine (expiries are counted by the observer). Thread-safety: Submit() and
+// Shutdown() may be called from any thread; callbacks run on the session threads and must be cheap
+// (hand heavy work to another executor) and must not destroy the Batcher.
 #ifndef DOG_SERVER_BATCHER_H_
 #define DOG_SERVER_BATCHER_H_
 
@@ -54,9 +54,9 @@ struct BatchJob {
 class BatchObserver {
  public:
   virtual ~BatchObserver() = default;
-  virtual void OnQueueDepth(std::size_t depth) = 0;          // also under the lock: keep cheap
-  virtual void OnBatch(int frames, double infer_us) = 0;     // one engine call
-  virtual void OnDropped(bool deadline_exceeded) = 0;        // before device work
+  virtual void OnQueueDepth(std::size_t depth) = 0;       // also under the lock: keep cheap
+  virtual void OnBatch(int frames, double infer_us) = 0;  // one engine call
+  virtual void OnDropped(bool deadline_exceeded) = 0;     // before device work
 };
 
 class Batcher {
@@ -65,6 +65,10 @@ class Batcher {
     int max_batch = 4;
     int max_queue_delay_us = 1000;
     int queue_size = 64;
+    // max-queue-wait-ms: longest wait of a frame beyond max_queue_delay_us; 0: no bound. A new
+    // frame is refused while the oldest queued frame has waited longer, and a frame that waited
+    // longer when its batch starts is answered UNAVAILABLE without device work.
+    int max_queue_wait_us = 0;
   };
 
   // One thread per session; `observer` may be null and must outlive the Batcher.
@@ -75,8 +79,9 @@ class Batcher {
   Batcher(const Batcher&) = delete;
   Batcher& operator=(const Batcher&) = delete;
 
-  // Queues `job`. When the queue holds queue_size frames or the batcher is shutting down, calls
-  // job->done inline with UNAVAILABLE ("server busy: the model queue is full ..." or "... being
+  // Queues `job`. When the queue holds queue_size frames, its oldest frame waited longer than
+  // the wait bound, or the batcher is shutting down, calls job->done inline with UNAVAILABLE
+  // ("server busy: the model queue is full ...", "... has waited ..." or "... being
   // unloaded ...") and returns that status.
   absl::Status Submit(std::unique_ptr<BatchJob> job);
 

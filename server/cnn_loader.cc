@@ -12,8 +12,8 @@ namespace dog::server {
 namespace {
 
 absl::Status Annotate(const CnnLoadRequest& r, const absl::Status& s) {
-  return absl::Status(s.code(), absl::StrCat("model \"", r.name, "\" version \"", r.version,
-                                             "\" (", r.path, "): ", s.message()));
+  return absl::Status(s.code(), absl::StrCat("model \"", r.name, "\" version \"", r.version, "\" (",
+                                             r.path, "): ", s.message()));
 }
 
 int BytesPerValue(engine::Precision p) {
@@ -149,7 +149,7 @@ absl::StatusOr<std::unique_ptr<CnnServable>> LoadCnnServable(const CnnLoadReques
   parts.model = *std::move(model);
   parts.sessions = std::move(sessions);
   parts.batching = Batcher::Options{settings.max_batch, settings.max_queue_delay_us,
-                                    settings.queue_size};
+                                    settings.queue_size, request.max_queue_wait_ms * 1000};
   parts.baseline_defaults = request.baseline_defaults;
   parts.clustering_defaults = request.clustering_defaults;
   parts.memory_bytes =

@@ -36,11 +36,12 @@ class BackendSet {
 struct CnnLoadRequest {
   std::string name;
   std::string version;
-  std::string path;         // .../<name>/<version>/model.onnx
-  ModelSettings settings;   // effective (EffectiveSettings)
+  std::string path;                     // .../<name>/<version>/model.onnx
+  ModelSettings settings;               // effective (EffectiveSettings)
   std::string server_backend = "auto";  // used when settings.backend is ""
   BaselineParams baseline_defaults;
   ClusterParams clustering_defaults;
+  int max_queue_wait_ms = 0;  // the server's max-queue-wait-ms (model queue wait bound)
   Executor executor;
   std::shared_ptr<BatchObserver> observer;
 };

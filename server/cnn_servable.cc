@@ -41,8 +41,8 @@ absl::StatusOr<std::unique_ptr<CnnServable>> CnnServable::Create(CnnServablePart
   if (!parts.executor) return absl::InvalidArgumentError("CnnServable: no executor");
   if (parts.batching.max_batch > parts.model->info().max_batch) {
     return absl::InvalidArgumentError(
-        absl::StrCat("CnnServable: max_batch ", parts.batching.max_batch,
-                     " exceeds the sessions' ", parts.model->info().max_batch));
+        absl::StrCat("CnnServable: max_batch ", parts.batching.max_batch, " exceeds the sessions' ",
+                     parts.model->info().max_batch));
   }
   return absl::WrapUnique(new CnnServable(std::move(parts)));
 }
@@ -55,8 +55,8 @@ CnnServable::CnnServable(CnnServableParts parts)
       memory_bytes_(parts.memory_bytes),
       executor_(std::move(parts.executor)),
       observer_(std::move(parts.observer)),
-      batcher_(std::make_unique<Batcher>(parts.batching, std::move(parts.sessions),
-                                         observer_.get())) {}
+      batcher_(
+          std::make_unique<Batcher>(parts.batching, std::move(parts.sessions), observer_.get())) {}
 
 CnnServable::~CnnServable() { batcher_->Shutdown(); }
 
@@ -85,10 +85,9 @@ absl::Status CnnServable::CheckRequest(v1::Task task, const v1::InferenceRequest
   }
   if (request.has_grid() &&
       (request.grid().rows() != info_.rows() || request.grid().cols() != info_.cols())) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("grid.rows x grid.cols: model \"", info_.name(), "\" serves ", info_.rows(),
-                     " x ", info_.cols(), " grids, got ", request.grid().rows(), " x ",
-                     request.grid().cols()));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "grid.rows x grid.cols: model \"", info_.name(), "\" serves ", info_.rows(), " x ",
+        info_.cols(), " grids, got ", request.grid().rows(), " x ", request.grid().cols()));
   }
   return absl::OkStatus();
 }
@@ -116,11 +115,12 @@ absl::StatusOr<FrameResult> CnnServable::Run(v1::Task task, const v1::InferenceR
   work.grid = std::make_shared<const Grid>(grid);
   std::promise<std::pair<absl::StatusOr<FrameResult>, ServableTiming>> promise;
   auto future = promise.get_future();
-  Enqueue(std::move(work),
-          [&promise](absl::StatusOr<FrameResult> result, ServableTiming t) mutable {
-            promise.set_value({std::move(result), t});
-          },
-          /*post_inline=*/true);
+  Enqueue(
+      std::move(work),
+      [&promise](absl::StatusOr<FrameResult> result, ServableTiming t) mutable {
+        promise.set_value({std::move(result), t});
+      },
+      /*post_inline=*/true);
   auto [result, t] = future.get();
   *timing = t;
   return std::move(result);
@@ -140,7 +140,9 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
   job->is_superseded = work.is_superseded;
   const double preprocess_us = clock.LapUs();
   // The batcher calls this on a session thread; `this` outlives it (the caller of Submit holds
-  // the servable until `done` has run, and the destructor drains the batcher).
+  // the servable until `done` has run, and the destructor drains the batcher). `done` itself
+  // always runs on the executor (Submit), so the servable is never destroyed on its own session
+  // thread.
   job->done = [this, work = std::move(work), done = std::move(done), preprocess_us, post_inline](
                   absl::Status status, engine::FrameResult frame, BatchTiming batch) mutable {
     ServableTiming timing;
@@ -149,7 +151,17 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
     timing.infer_us = batch.infer_us;
     timing.batch_size = batch.batch_size;
     if (!status.ok()) {
-      std::move(done)(status, timing);
+      if (post_inline) {
+        std::move(done)(status, timing);
+        return;
+      }
+      // Answered on the worker pool, never on the session thread: `done` may hold the last
+      // reference to this servable (its model was unloaded or reloaded while the frame waited),
+      // and the destructor joins the session threads — from one of them that threw
+      // std::system_error (EDEADLK) and terminated dogserve (found by scripts/soak.py).
+      executor_([done = std::move(done), status = std::move(status), timing]() mutable {
+        std::move(done)(std::move(status), timing);
+      });
       return;
     }
     auto post = [this, work = std::move(work), done = std::move(done), frame = std::move(frame),
@@ -175,8 +187,8 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   const Grid& grid = *work.grid;
   if (frame.labels.size() != grid.cell_count() ||
       frame.dynamic_probability.size() != grid.cell_count()) {
-    return absl::InternalError(absl::StrCat("engine returned ", frame.labels.size(),
-                                            " labels for ", grid.cell_count(), " cells"));
+    return absl::InternalError(absl::StrCat("engine returned ", frame.labels.size(), " labels for ",
+                                            grid.cell_count(), " cells"));
   }
   const BaselineParams baseline =
       *wire::BaselineParamsFromProto(request.baseline(), baseline_defaults_);
@@ -188,8 +200,8 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
     result.labels[i] = static_cast<uint8_t>(frame.labels[i]);
   }
   result.occupancy_threshold = baseline.occupancy_threshold;
-  result.decision_threshold = request.has_decision_threshold() ? request.decision_threshold()
-                                                               : info_.decision_threshold();
+  result.decision_threshold =
+      request.has_decision_threshold() ? request.decision_threshold() : info_.decision_threshold();
   absl::StatusOr<std::vector<uint32_t>> ids =
       ClusterDynamicCells(grid.geometry(), result.labels, clustering);
   if (!ids.ok()) return ids.status();

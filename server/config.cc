@@ -95,6 +95,9 @@ const std::vector<Key>& Keys() {
        IntKey("workers", [](ServerConfig* c) -> int& { return c->workers; })},
       {"queue-size", "frames waiting for a worker before UNAVAILABLE (1..100000)",
        IntKey("queue-size", [](ServerConfig* c) -> int& { return c->queue_size; })},
+      {"max-queue-wait-ms",
+       "longest queue wait before UNAVAILABLE, worker and model queues (0..60000 ms; 0: off)",
+       IntKey("max-queue-wait-ms", [](ServerConfig* c) -> int& { return c->max_queue_wait_ms; })},
       {"max-receive-mib", "largest request message in MiB (1..2047)",
        IntKey("max-receive-mib", [](ServerConfig* c) -> int& { return c->max_receive_mib; })},
       {"drain-timeout-s", "on SIGTERM/SIGINT, longest wait for in-flight work (0..3600 s)",
@@ -243,6 +246,7 @@ absl::Status CheckConfig(const ServerConfig& c) {
   if (c.listen.empty()) return absl::InvalidArgumentError("listen: expected host:port, got \"\"");
   absl::Status s = CheckRange("workers", c.workers, 1, 256);
   if (s.ok()) s = CheckRange("queue-size", c.queue_size, 1, 100000);
+  if (s.ok()) s = CheckRange("max-queue-wait-ms", c.max_queue_wait_ms, 0, 60000);
   if (s.ok()) s = CheckRange("max-receive-mib", c.max_receive_mib, 1, 2047);
   if (s.ok()) s = CheckRange("drain-timeout-s", c.drain_timeout_s, 0, 3600);
   if (s.ok()) s = CheckRange("stream-window", c.stream_window, 1, 1024);

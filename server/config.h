@@ -6,6 +6,7 @@
 //   metrics-listen: 0.0.0.0:9464    --metrics-listen ("" disables the endpoint)
 //   workers: 2                      --workers
 //   queue-size: 64                  --queue-size
+//   max-queue-wait-ms: 0            --max-queue-wait-ms (0: queues bounded in count only)
 //   max-receive-mib: 64             --max-receive-mib
 //   drain-timeout-s: 10             --drain-timeout-s
 //   stream-window: 8                --stream-window
@@ -50,8 +51,11 @@ struct ServerConfig {
   std::string listen = "0.0.0.0:50051";
   // Prometheus endpoint host:port (served at /metrics); empty: no endpoint.
   std::string metrics_listen = "0.0.0.0:9464";
-  int workers = 2;              // worker threads, 1..256
-  int queue_size = 64;          // frames waiting for a worker, 1..100000
+  int workers = 2;      // worker threads, 1..256
+  int queue_size = 64;  // frames waiting for a worker, 1..100000
+  // Longest wait in the worker queue and in each model queue (beyond max-queue-delay-us) before
+  // a frame is answered UNAVAILABLE, 0..60000 ms; 0: the queues are bounded in count only.
+  int max_queue_wait_ms = 0;
   int max_receive_mib = 64;     // largest accepted request message, 1..2047 MiB
   double drain_timeout_s = 10;  // SIGTERM: longest wait for in-flight work, 0..3600 s
   int stream_window = 8;        // frames of one stream in flight at once, 1..1024

@@ -31,7 +31,8 @@ class ReflectionOption final : public grpc::ServerBuilderOption {
     std::erase_if(*plugins, [&](const std::unique_ptr<grpc::ServerBuilderPlugin>& p) {
       return p->name() == name;
     });
-    if (enabled_) plugins->push_back(std::make_unique<grpc::reflection::ProtoServerReflectionPlugin>());
+    if (enabled_)
+      plugins->push_back(std::make_unique<grpc::reflection::ProtoServerReflectionPlugin>());
   }
 
  private:
@@ -63,9 +64,15 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
   if (!registry.ok()) return registry.status();
   server->registry_ = std::move(*registry);
   prometheus::Gauge* depth = &server->metrics_->queue_depth();
-  server->pool_ =
-      std::make_unique<WorkerPool>(config.workers, static_cast<std::size_t>(config.queue_size),
-                                   [depth](std::size_t d) { depth->Set(static_cast<double>(d)); });
+  server->pool_ = std::make_unique<WorkerPool>(
+      config.workers, static_cast<std::size_t>(config.queue_size),
+      [depth](std::size_t d) { depth->Set(static_cast<double>(d)); },
+      std::chrono::milliseconds(config.max_queue_wait_ms));
+  // Freed request buffers go back to the OS once no request is in flight (RSS returns to its
+  // baseline after an overload; docs/reliability.md, "Overload").
+  prometheus::Gauge* inflight = &server->metrics_->inflight();
+  server->trimmer_ = std::make_unique<MemoryTrimmer>(std::chrono::seconds(5),
+                                                     [inflight] { return inflight->Value() == 0; });
   server->lifecycle_ = std::make_unique<WorkerPool>(1, 16);
   server->auth_ = std::make_unique<Authorizer>();
   if (absl::Status s = server->auth_->Update(config); !s.ok()) {
@@ -74,8 +81,7 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
   WorkerPool* pool = server->pool_.get();
   server->manager_ = std::make_unique<ModelManager>(
       server->registry_.get(), server->metrics_.get(),
-      [pool](absl::AnyInvocable<void() &&> task) { pool->Submit(std::move(task)); },
-      server->log_);
+      [pool](absl::AnyInvocable<void() &&> task) { pool->Submit(std::move(task)); }, server->log_);
   // Every configured model is loaded and warmed up before the port opens.
   server->manager_->ApplyConfig(config);
   server->handler_ = std::make_unique<InferenceHandler>(*server->registry_, *server->metrics_);
@@ -106,6 +112,7 @@ absl::Status DogServer::StartGrpc() {
   deps.metrics = metrics_.get();
   deps.auth = auth_.get();
   deps.stream_window = config_.stream_window;
+  deps.max_queue_wait = std::chrono::milliseconds(config_.max_queue_wait_ms);
   service_ = std::make_unique<InferenceService>(deps);
   AdminDeps admin;
   admin.manager = manager_.get();

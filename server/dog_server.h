@@ -21,6 +21,7 @@
 #include "server/config.h"
 #include "server/inference_handler.h"
 #include "server/inference_service.h"
+#include "server/memory_trimmer.h"
 #include "server/metrics.h"
 #include "server/model_manager.h"
 #include "server/model_registry.h"
@@ -85,6 +86,7 @@ class DogServer {
   std::unique_ptr<AdminService> admin_;
   std::unique_ptr<grpc::Server> server_;
   std::unique_ptr<prometheus::Exposer> exposer_;
+  std::unique_ptr<MemoryTrimmer> trimmer_;  // after pool_: stops before the pool goes
   int port_ = 0;
   int metrics_port_ = 0;
   std::string address_;

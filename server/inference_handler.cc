@@ -73,25 +73,33 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
     Answer(std::move(outcome), rpc, response, std::move(done));
   };
   if (task != v1::TASK_SEGMENT && task != v1::TASK_ORIENT && task != v1::TASK_BASELINE) {
-    return fail(absl::InvalidArgumentError(absl::StrCat(
-                    "task: expected TASK_SEGMENT, TASK_ORIENT or TASK_BASELINE, got ",
-                    static_cast<int>(task))),
+    return fail(absl::InvalidArgumentError(
+                    absl::StrCat("task: expected TASK_SEGMENT, TASK_ORIENT or TASK_BASELINE, got ",
+                                 static_cast<int>(task))),
                 RejectReason::kInvalidParameters);
   }
   StageClock clock(started);
   absl::StatusOr<std::shared_ptr<const Servable>> servable =
       registry_.Resolve(task, request.model_name(), request.model_version());
   if (!servable.ok()) {
-    const RejectReason reason = absl::IsUnavailable(servable.status())
-                                    ? RejectReason::kModelUnavailable
-                                : absl::IsNotFound(servable.status())
-                                    ? RejectReason::kUnknownModel
-                                    : RejectReason::kInvalidParameters;
+    const RejectReason reason =
+        absl::IsUnavailable(servable.status()) ? RejectReason::kModelUnavailable
+        : absl::IsNotFound(servable.status())  ? RejectReason::kUnknownModel
+                                               : RejectReason::kInvalidParameters;
     return fail(servable.status(), reason);
   }
   outcome.model = (*servable)->info().name();
   if (absl::Status s = (*servable)->CheckRequest(task, request); !s.ok()) {
     return fail(s, RejectReason::kInvalidParameters);
+  }
+  // An unknown response dtype is refused like an unknown plane dtype (it used to fall back to
+  // UINT8 silently, so a client asking for a dtype this server does not know never learnt so).
+  if (!v1::PlaneDtype_IsValid(request.probability_dtype())) {
+    return fail(absl::InvalidArgumentError(absl::StrCat(
+                    "probability_dtype: expected UNSPECIFIED (0), FLOAT32 (1), FLOAT16 (2) or "
+                    "UINT8 (3), got ",
+                    static_cast<int>(request.probability_dtype()))),
+                RejectReason::kInvalidParameters);
   }
   if (!request.has_grid()) {
     return fail(absl::InvalidArgumentError("grid: required field is missing"),
@@ -111,13 +119,13 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
   std::shared_ptr<const Servable> held = *servable;
   const Servable& target = *held;
   // `held` keeps the servable alive until the frame is answered, even when it is unloaded.
-  target.Submit(std::move(work),
-                [this, task, rpc, &request, received, started, decode_us, held = std::move(held),
-                 response, done = std::move(done)](absl::StatusOr<FrameResult> result,
-                                                   ServableTiming stages) mutable {
-                  Finish(task, rpc, request, received, started, decode_us, std::move(held),
-                         std::move(result), stages, response, std::move(done));
-                });
+  target.Submit(
+      std::move(work),
+      [this, task, rpc, &request, received, started, decode_us, held = std::move(held), response,
+       done = std::move(done)](absl::StatusOr<FrameResult> result, ServableTiming stages) mutable {
+        Finish(task, rpc, request, received, started, decode_us, std::move(held), std::move(result),
+               stages, response, std::move(done));
+      });
 }
 
 void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,

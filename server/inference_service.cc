@@ -10,6 +10,26 @@
 
 namespace dog::server {
 
+absl::Status WorkerQueueRefusal(const WorkerPool& pool, const WorkerPool::Refusal& refusal) {
+  if (refusal.backlogged) {
+    return absl::UnavailableError(
+        absl::StrFormat("server busy: the oldest request in the worker queue has waited %.1f ms "
+                        "(max-queue-wait-ms %d); retry after %s ms with backoff",
+                        refusal.oldest_wait_ms, static_cast<int>(pool.max_wait().count() / 1000),
+                        kRetryPushbackMs));
+  }
+  return absl::UnavailableError(absl::StrCat("server busy: the worker queue is full (",
+                                             pool.capacity(), " frames waiting); retry after ",
+                                             kRetryPushbackMs, " ms with backoff"));
+}
+
+absl::Status WorkerWaitRefusal(const WorkerPool& pool, double waited_us) {
+  return absl::UnavailableError(absl::StrFormat(
+      "server busy: the request waited %.1f ms for a worker (max-queue-wait-ms %d); no work was "
+      "done; retry after %s ms with backoff",
+      waited_us / 1000.0, static_cast<int>(pool.max_wait().count() / 1000), kRetryPushbackMs));
+}
+
 grpc::ServerUnaryReactor* InferenceService::Segment(grpc::CallbackServerContext* context,
                                                     const v1::InferenceRequest* request,
                                                     v1::InferenceResponse* response) {
@@ -30,8 +50,8 @@ grpc::ServerUnaryReactor* InferenceService::Baseline(grpc::CallbackServerContext
 
 absl::Status InferenceService::Authorize(grpc::CallbackServerContext* context,
                                          absl::string_view rpc) {
-  absl::Status s = deps_.auth == nullptr ? absl::OkStatus()
-                                         : deps_.auth->Check(*context, AuthScope::kInference);
+  absl::Status s =
+      deps_.auth == nullptr ? absl::OkStatus() : deps_.auth->Check(*context, AuthScope::kInference);
   if (!s.ok()) deps_.handler->CountUnhandled(rpc, s, RejectReason::kUnauthenticated);
   return s;
 }
@@ -48,8 +68,9 @@ grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_vi
   }
   deps_.metrics->inflight().Increment();
   // The context, request, response and reactor stay valid until Finish() is called.
-  const bool queued =
-      deps_.pool->TrySubmit([this, task, rpc, context, request, response, reactor, received] {
+  WorkerPool::Refusal refusal;
+  const bool queued = deps_.pool->TrySubmit(
+      [this, task, rpc, context, request, response, reactor, received] {
         const SteadyTime started = std::chrono::steady_clock::now();
         absl::Status status;
         // A passed deadline also cancels the call, so it is tested first (the better reason).
@@ -64,6 +85,13 @@ grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_vi
           status = absl::CancelledError("the call was cancelled before compute started");
           deps_.handler->CountUnhandled(rpc, status, RejectReason::kCancelled,
                                         deps_.handler->ModelLabel(task, *request));
+        } else if (const double waited = MicrosBetween(received, started);
+                   deps_.max_queue_wait.count() > 0 && waited > deps_.max_queue_wait.count()) {
+          // Admission keeps the backlog short; this bounds the wait of every admitted call.
+          status = WorkerWaitRefusal(*deps_.pool, waited);
+          deps_.handler->CountUnhandled(rpc, status, RejectReason::kQueueFull,
+                                        deps_.handler->ModelLabel(task, *request));
+          context->AddTrailingMetadata(kRetryPushbackKey, kRetryPushbackMs);
         }
         if (!status.ok()) {
           deps_.metrics->inflight().Decrement();
@@ -81,11 +109,10 @@ grpc::ServerUnaryReactor* InferenceService::Unary(v1::Task task, absl::string_vi
                                deps_.metrics->inflight().Decrement();
                                reactor->Finish(ToGrpcStatus(outcome.status));
                              });
-      });
+      },
+      &refusal);
   if (!queued) {
-    const absl::Status status = absl::UnavailableError(
-        absl::StrCat("server busy: the worker queue is full (", deps_.pool->capacity(),
-                     " frames waiting); retry after ", kRetryPushbackMs, " ms with backoff"));
+    const absl::Status status = WorkerQueueRefusal(*deps_.pool, refusal);
     deps_.handler->CountUnhandled(rpc, status, RejectReason::kQueueFull);
     deps_.metrics->inflight().Decrement();
     context->AddTrailingMetadata(kRetryPushbackKey, kRetryPushbackMs);

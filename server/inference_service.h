@@ -1,11 +1,16 @@
 // dog.v1.DogInference on gRPC's callback API. Unary inference calls are queued on the worker
 // pool (never computed on gRPC's callback threads); a full queue is answered UNAVAILABLE at
 // once, a deadline that passed while queued DEADLINE_EXCEEDED and a cancelled call CANCELLED,
-// both without doing the work. ListModels/GetModelInfo are cheap and answered inline. Every call
-// is authorised first (auth.h, inference scope).
+// both without doing the work. With max-queue-wait-ms a call is also refused UNAVAILABLE when
+// the worker queue has a standing backlog (its oldest call waited longer) or when the call itself
+// waited longer for a worker: admitted calls then wait at most that long. ListModels/GetModelInfo
+// are cheap and answered inline. Every call is authorised first (auth.h, inference scope).
 #ifndef DOG_SERVER_INFERENCE_SERVICE_H_
 #define DOG_SERVER_INFERENCE_SERVICE_H_
 
+#include <chrono>
+
+#include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.grpc.pb.h"
 #include "server/auth.h"
@@ -25,7 +30,14 @@ struct ServiceDeps {
   ServerMetrics* metrics = nullptr;
   const Authorizer* auth = nullptr;  // inference scope checked first on every call
   int stream_window = 8;
+  // max-queue-wait-ms: longest wait for a worker before a call is answered UNAVAILABLE; 0: none.
+  std::chrono::microseconds max_queue_wait{0};
 };
+
+// The UNAVAILABLE answer for a call the worker pool refused (`refusal` from TrySubmit).
+absl::Status WorkerQueueRefusal(const WorkerPool& pool, const WorkerPool::Refusal& refusal);
+// The UNAVAILABLE answer for a call that waited `waited_us` (> max wait) for a worker.
+absl::Status WorkerWaitRefusal(const WorkerPool& pool, double waited_us);
 
 class InferenceService final : public v1::DogInference::CallbackService {
  public:

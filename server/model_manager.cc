@@ -33,7 +33,10 @@ bool SameSettings(const ModelSettings& a, const ModelSettings& b) {
 
 ModelManager::ModelManager(ModelRegistry* registry, ServerMetrics* metrics, Executor executor,
                            Logger log)
-    : registry_(registry), metrics_(metrics), executor_(std::move(executor)), log_(std::move(log)) {}
+    : registry_(registry),
+      metrics_(metrics),
+      executor_(std::move(executor)),
+      log_(std::move(log)) {}
 
 void ModelManager::SetOnChange(std::function<void()> on_change) {
   std::lock_guard<std::mutex> lock(mu_);
@@ -61,8 +64,8 @@ void ModelManager::Fail(const Target& target, const std::string& message) {
   Record& record = records_[{target.name, target.version}];
   // A failed reload keeps a served version served (and READY): only record the failure.
   if (record.status.state() == v1::MODEL_STATE_READY) {
-    record.status.set_message(absl::StrCat("reload failed (still serving the loaded copy): ",
-                                           message));
+    record.status.set_message(
+        absl::StrCat("reload failed (still serving the loaded copy): ", message));
     return;
   }
   record.target = target;
@@ -144,6 +147,7 @@ absl::StatusOr<v1::ModelStatus> ModelManager::LoadAndPublish(const Target& targe
   request.server_backend = config.backend;
   request.baseline_defaults = config.baseline;
   request.clustering_defaults = config.clustering;
+  request.max_queue_wait_ms = config.max_queue_wait_ms;
   request.executor = executor_;
   request.observer = metrics_->ForModel(target.name);
   const std::string stamp = FileStamp(target.path);
@@ -186,8 +190,8 @@ absl::StatusOr<v1::ModelStatus> ModelManager::LoadAndPublish(const Target& targe
   status.set_name(target.name);
   status.set_version(target.version);
   status.set_state(v1::MODEL_STATE_READY);
-  status.set_message(absl::StrCat(*old == nullptr ? "loaded" : "reloaded", " in ",
-                                  static_cast<int>(ms), " ms"));
+  status.set_message(
+      absl::StrCat(*old == nullptr ? "loaded" : "reloaded", " in ", static_cast<int>(ms), " ms"));
   status.set_backend(info.backend());
   status.set_precision(info.precision());
   status.set_memory_bytes(servable->memory_bytes());
@@ -243,9 +247,8 @@ absl::StatusOr<ModelManager::Target> ModelManager::AdminTarget(const std::string
     return absl::InvalidArgumentError("name: the built-in nuss_baseline cannot be managed");
   }
   if (!IsSafeModelName(name) || (!version.empty() && !IsSafeModelName(version))) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("name/version: expected folder names, got \"", name, "\" / \"", version,
-                     "\""));
+    return absl::InvalidArgumentError(absl::StrCat("name/version: expected folder names, got \"",
+                                                   name, "\" / \"", version, "\""));
   }
   ServerConfig config;
   {
@@ -257,8 +260,10 @@ absl::StatusOr<ModelManager::Target> ModelManager::AdminTarget(const std::string
   const std::vector<std::string> versions =
       folder ? ListVersions(*folder) : std::vector<std::string>{};
   if (versions.empty()) {
-    return absl::NotFoundError(absl::StrCat("model \"", name, "\" has no <version>/model.onnx in "
-                                            "models-dir \"", config.models_dir, "\""));
+    return absl::NotFoundError(absl::StrCat("model \"", name,
+                                            "\" has no <version>/model.onnx in "
+                                            "models-dir \"",
+                                            config.models_dir, "\""));
   }
   const std::string v = version.empty() ? versions.back() : version;
   if (std::find(versions.begin(), versions.end(), v) == versions.end()) {

@@ -23,14 +23,14 @@ StreamReactor::StreamReactor(grpc::CallbackServerContext* context, const Service
 
 void StreamReactor::OnReadDone(bool ok) {
   Actions actions;
-  Slot* to_compute = nullptr;
+  std::shared_ptr<Slot> to_compute;
   {
     std::lock_guard<std::mutex> lock(mu_);
     read_outstanding_ = false;
     if (!ok || cancelled_) {
       reads_done_ = true;
     } else {
-      auto slot = std::make_unique<Slot>();
+      auto slot = std::make_shared<Slot>();
       slot->request = std::move(incoming_);
       incoming_.Clear();
       slot->received = std::chrono::steady_clock::now();
@@ -56,7 +56,7 @@ void StreamReactor::OnReadDone(bool ok) {
           }
         }
       }
-      to_compute = slot.get();
+      to_compute = slot;
       pending_.push_back(std::move(slot));
       ++running_;
     }
@@ -65,13 +65,11 @@ void StreamReactor::OnReadDone(bool ok) {
   // No Finish can be among `actions` while to_compute holds a reference (running_ > 0), so they
   // are started first; a Finish is always the last use of this object.
   Perform(actions);
+  WorkerPool::Refusal refusal;
   if (to_compute != nullptr &&
-      !deps_.pool->TrySubmit([this, to_compute] { Compute(to_compute); })) {
+      !deps_.pool->TrySubmit([this, to_compute] { Compute(to_compute.get()); }, &refusal)) {
     deps_.handler->CountUnhandled("Stream", absl::UnavailableError(""), RejectReason::kQueueFull);
-    Complete(to_compute,
-             absl::UnavailableError(absl::StrCat(
-                 "server busy: the worker queue is full (", deps_.pool->capacity(),
-                 " frames waiting); resend this frame after ", kRetryPushbackMs, " ms")));
+    Complete(to_compute.get(), WorkerQueueRefusal(*deps_.pool, refusal));
   }
 }
 
@@ -91,6 +89,14 @@ void StreamReactor::Compute(Slot* slot) {
   const SteadyTime started = std::chrono::steady_clock::now();
   if (context_->IsCancelled()) {
     Complete(slot, absl::CancelledError("the stream was cancelled"));
+    return;
+  }
+  if (const double waited = MicrosBetween(slot->received, started);
+      deps_.max_queue_wait.count() > 0 && waited > deps_.max_queue_wait.count()) {
+    deps_.handler->CountUnhandled(
+        "Stream", absl::UnavailableError(""), RejectReason::kQueueFull,
+        deps_.handler->ModelLabel(slot->request.task(), slot->request.request()));
+    Complete(slot, WorkerWaitRefusal(*deps_.pool, waited));
     return;
   }
   CallInfo call;

@@ -70,8 +70,12 @@ class StreamReactor final : public grpc::ServerBidiReactor<v1::StreamRequest, v1
   v1::StreamRequest incoming_;  // buffer of the outstanding read
 
   std::mutex mu_;
-  std::deque<std::unique_ptr<Slot>> pending_;  // request order; front is written next
-  int running_ = 0;                            // pool tasks that still reference this
+  // Request order; front is written next. Shared with the slot's queued Compute task: a
+  // superseded slot is answered and may be written and popped while that task still waits in
+  // the worker queue (with a unique_ptr the task then read freed memory — a crash found by
+  // scripts/soak.py with latest_wins streams).
+  std::deque<std::shared_ptr<Slot>> pending_;
+  int running_ = 0;  // pool tasks that still reference this
   bool read_outstanding_ = false;
   bool reads_done_ = false;
   bool write_outstanding_ = false;

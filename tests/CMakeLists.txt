@@ -1,6 +1,7 @@
 # Tests mirror the source tree; each folder owns its CMakeLists.txt.
 foreach(dir util core/grid core/baseline core/objects core/io core/eval core/engine wire sim
-            server client e2e python training deploy)
+            server client e2e python training deploy
+            reliability)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -9,7 +9,7 @@ target_link_libraries(dogctl_support PUBLIC absl::status PRIVATE absl::strings a
 add_library(dog_render dog_render.cc)
 target_include_directories(dog_render PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dog_render PUBLIC dog_core_grid opencv_core absl::status absl::statusor
-                      PRIVATE opencv_imgproc opencv_imgcodecs absl::strings)
+                      PRIVATE dog_core_io opencv_imgproc opencv_imgcodecs absl::strings)
 
 add_library(dogctl_lib
   client_flags.cc

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string_view>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
+#include "core/io/atomic_file.h"
 #include "opencv2/imgcodecs.hpp"
 #include "opencv2/imgproc.hpp"
 
@@ -167,14 +170,25 @@ absl::StatusOr<cv::Mat> RenderDog(const Grid& grid, const RenderOptions& options
 }
 
 absl::Status WritePng(const cv::Mat& image, const std::string& path) {
+  // Encoded in memory and written through AtomicFile (temp file, fsync, rename): cv::imwrite
+  // wrote the final path directly, so a full disk or a killed dogctl left a truncated PNG that
+  // looked like a finished render (found by tests/reliability/faults_e2e.py).
+  std::vector<uint8_t> png;
   try {
-    if (!cv::imwrite(path, image)) {
-      return absl::UnavailableError(absl::StrCat("cannot write PNG '", path, "'"));
+    if (!cv::imencode(".png", image, png)) {
+      return absl::InternalError(absl::StrCat("cannot encode PNG for '", path, "'"));
     }
   } catch (const cv::Exception& e) {
-    return absl::InternalError(absl::StrCat("cannot write PNG '", path, "': ", e.what()));
+    return absl::InternalError(absl::StrCat("cannot encode PNG for '", path, "': ", e.what()));
   }
-  return absl::OkStatus();
+  absl::StatusOr<io::AtomicFile> file = io::AtomicFile::Create(path);
+  if (!file.ok()) return file.status();
+  if (absl::Status s =
+          file->Write(std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+      !s.ok()) {
+    return s;
+  }
+  return file->Commit();
 }
 
 }  // namespace dog::render

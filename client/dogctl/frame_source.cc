@@ -19,7 +19,9 @@ absl::StatusOr<FrameSource> FrameSource::Open(const std::string& path) {
     }
     source.header_ = std::move(header);
   } else {
-    source.lookahead_ = *std::move(*first);
+    // The first record when it is not a header, or nothing: a file holding only the magic has
+    // no frames. (Found by dogrec_frames_fuzzer: this dereferenced the empty optional.)
+    source.lookahead_ = std::move(*first);
   }
   return source;
 }
@@ -50,7 +52,10 @@ absl::StatusOr<std::optional<RawFrame>> FrameSource::Next() {
   lookahead_.reset();
   while (true) {
     auto record = reader_.Next();
-    if (!record.ok()) return record.status();
+    // Damage after this frame's grid: the frame read so far is intact and is returned; the
+    // reader stays at its error, so the next call reports it. (Returning the error here made
+    // the last intact frame before damage unreadable, e.g. for `dogctl render --frame`.)
+    if (!record.ok()) break;
     if (!record->has_value()) {
       at_end_ = true;
       break;

@@ -31,7 +31,9 @@ class FrameSource {
   static absl::StatusOr<FrameSource> Open(const std::string& path);
 
   // The next frame, nullopt at the end, DATA_LOSS (from the reader, naming the record) for a
-  // corrupt file or a second header record.
+  // corrupt file or a second header record. A frame whose grid is intact is returned even when
+  // a record after it is damaged (its attachments are those read before the damage); the next
+  // call returns the DATA_LOSS.
   absl::StatusOr<std::optional<RawFrame>> Next();
 
   const std::optional<v1::RecordingHeader>& header() const { return header_; }

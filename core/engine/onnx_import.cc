@@ -228,6 +228,11 @@ absl::Status Importer::ReadSlice(const onnx::NodeProto& n, Node& node) {
   if (n.input_size() < 3 || n.input_size() > 5) return NodeError(n, "expects 3 to 5 inputs");
   const ConstTensor* params[4] = {nullptr, nullptr, nullptr, nullptr};
   for (int k = 1; k < n.input_size(); ++k) {
+    // An empty name omits an optional input; starts and ends are required (fuzz_onnx_import
+    // found that an empty name here left them null and dereferenced them below).
+    if (n.input(k).empty() && k <= 2) {
+      return NodeError(n, "inputs 'starts' and 'ends' are required");
+    }
     if (n.input(k).empty()) continue;
     params[k - 1] = Constant(n.input(k));
     if (params[k - 1] == nullptr || params[k - 1]->is_float || params[k - 1]->dims.size() != 1) {
@@ -428,6 +433,10 @@ absl::StatusOr<ImportedModel> ImportOnnx(std::string_view bytes) {
   if (bytes.size() > kMaxModelBytes) {
     return absl::InvalidArgumentError(
         absl::StrCat("model file is ", bytes.size(), " bytes; the limit is ", kMaxModelBytes));
+  }
+  if (bytes.empty()) {
+    // An empty file parses as an empty ModelProto, which then failed on its opset ("-1").
+    return absl::InvalidArgumentError("model file is empty (0 bytes)");
   }
   onnx::ModelProto model;
   if (!model.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {

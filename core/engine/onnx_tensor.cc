@@ -1,6 +1,7 @@
 #include "core/engine/onnx_tensor.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
@@ -58,6 +59,17 @@ absl::StatusOr<ConstTensor> DecodeTensor(const onnx::TensorProto& t, const std::
     }
     return absl::OkStatus();
   };
+  // Weights must be finite: a damaged file (one flipped exponent bit) or a broken export can
+  // hold inf/nan, and the network would then answer nan for whole regions of every frame.
+  auto check_finite = [&]() -> absl::Status {
+    for (std::size_t k = 0; k < out.f.size(); ++k) {
+      if (!std::isfinite(out.f[k])) {
+        return err(absl::StrCat("value ", k, " is not finite (", out.f[k],
+                                "); the file is damaged or was exported wrongly"));
+      }
+    }
+    return absl::OkStatus();
+  };
   switch (t.data_type()) {
     case onnx::TensorProto::FLOAT: {
       out.is_float = true;
@@ -70,6 +82,7 @@ absl::StatusOr<ConstTensor> DecodeTensor(const onnx::TensorProto& t, const std::
         if (auto s = check_count(t.float_data_size()); !s.ok()) return s;
         out.f.assign(t.float_data().begin(), t.float_data().end());
       }
+      if (auto s = check_finite(); !s.ok()) return s;
       return out;
     }
     case onnx::TensorProto::FLOAT16: {
@@ -89,6 +102,7 @@ absl::StatusOr<ConstTensor> DecodeTensor(const onnx::TensorProto& t, const std::
           out.f[k] = HalfToFloat(static_cast<uint16_t>(t.int32_data(static_cast<int>(k))));
         }
       }
+      if (auto s = check_finite(); !s.ok()) return s;
       return out;
     }
     case onnx::TensorProto::INT64:

@@ -11,6 +11,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "core/io/atomic_file.h"
 #include "sim/dogsim/recording.h"
 #include "sim/scene/scenarios.h"
 
@@ -165,11 +166,12 @@ absl::Status WriteDataset(const DatasetOptions& o,
       "  \"recordings\": [\n%s\n  ]\n}\n",
       kDatasetFormatVersion, kProducer, fam_list, o.frames, DtypeName(o.dtype), params, recs);
   const std::string manifest_path = (std::filesystem::path(o.out_dir) / "manifest.json").string();
-  std::ofstream out(manifest_path, std::ios::binary | std::ios::trunc);
-  out << manifest;
-  out.close();
-  if (!out) return absl::InternalError(absl::StrCat("writing ", manifest_path, " failed"));
-  return absl::OkStatus();
+  // The manifest is written last and atomically (temp file + rename): its presence means the
+  // dataset is complete, so an interrupted run must never leave a partial one.
+  absl::StatusOr<io::AtomicFile> out = io::AtomicFile::Create(manifest_path);
+  if (!out.ok()) return out.status();
+  if (absl::Status s = out->Write(manifest); !s.ok()) return s;
+  return out->Commit();
 }
 
 }  // namespace dog::sim

@@ -5,10 +5,12 @@
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string_view>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
+#include "core/io/atomic_file.h"
 
 namespace dog::sim {
 namespace {
@@ -122,14 +124,24 @@ cv::Mat RenderPanel(const Grid& grid, std::span<const uint8_t> baseline,
 
 absl::Status WritePng(const std::string& path, const cv::Mat& image) {
   const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 9};
-  bool ok = false;
+  std::vector<uint8_t> png;
   try {
-    ok = cv::imwrite(path, image, params);
+    if (!cv::imencode(".png", image, png, params)) {
+      return absl::InternalError(absl::StrCat("encoding ", path, " failed"));
+    }
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat("writing ", path, ": ", e.what()));
   }
-  if (!ok) return absl::InternalError(absl::StrCat("writing ", path, " failed"));
-  return absl::OkStatus();
+  // Through AtomicFile (temp file + rename), so an interrupted run never leaves a truncated PNG
+  // under the final name.
+  absl::StatusOr<io::AtomicFile> file = io::AtomicFile::Create(path);
+  if (!file.ok()) return file.status();
+  if (absl::Status s =
+          file->Write(std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+      !s.ok()) {
+    return s;
+  }
+  return file->Commit();
 }
 
 }  // namespace dog::sim

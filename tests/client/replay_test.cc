@@ -2,9 +2,11 @@
 // loops against the in-process echo server (frame 13 fails there with INVALID_ARGUMENT).
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <string>
 
+#include "absl/strings/str_cat.h"
 #include "client/dog_client.h"
 #include "client/dogctl/frame_source.h"
 #include "client/dogctl/progress.h"
@@ -87,6 +89,56 @@ TEST(FrameSourceTest, ReadsFramesWithAttachments) {
   EXPECT_THAT(std::string(beyond.status().message()), HasSubstr("has 5 frames"));
   EXPECT_EQ(FrameSource::Open(path + ".missing").status().code(), absl::StatusCode::kNotFound);
   std::filesystem::remove(path);
+}
+
+// Damage in the record after frame 3's grid: frames 0..3 are still returned (frame 3 without
+// what the damaged record held), then the damage is reported, and it stays reported.
+TEST(FrameSourceTest, FramesBeforeDamageAreReturnedThenTheDamage) {
+  const std::string path = WriteInput("frame_source_damaged", 6);
+  std::string bytes;
+  {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    ASSERT_NE(f, nullptr);
+    char buffer[4096];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof(buffer), f)) > 0;)
+      bytes.append(buffer, n);
+    std::fclose(f);
+  }
+  // Records: 0 header; 1 grid 0, 2 truth 0, 3 grid 1, 4 grid 2, 5 truth 2, 6 grid 3, 7 grid 4:
+  // record 7 is the one after frame 3's grid.
+  std::size_t pos = 8;
+  for (int record = 0; record < 7; ++record) {
+    uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + pos, 4);
+    pos += 9 + length;
+  }
+  bytes[pos + 9] = static_cast<char>(bytes[pos + 9] ^ 0x01);  // first payload byte of record 7
+  const std::string damaged = TempPath("frame_source_flipped");
+  {
+    std::FILE* f = std::fopen(damaged.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    std::fwrite(bytes.data(), 1, bytes.size(), f);
+    std::fclose(f);
+  }
+  auto source = FrameSource::Open(damaged);
+  ASSERT_TRUE(source.ok());
+  for (uint64_t k = 0; k < 4; ++k) {
+    auto frame = source->Next();
+    ASSERT_TRUE(frame.ok()) << "frame " << k << ": " << frame.status();
+    ASSERT_TRUE(frame->has_value());
+    EXPECT_EQ((*frame)->frame_index, k);
+  }
+  for (int again = 0; again < 2; ++again) {
+    auto next = source->Next();
+    EXPECT_EQ(next.status().code(), absl::StatusCode::kDataLoss);
+    EXPECT_THAT(std::string(next.status().message()),
+                HasSubstr(absl::StrCat("record 7 (frame 4) at byte ", pos, ": checksum mismatch")));
+  }
+  EXPECT_TRUE(ReadFrame(damaged, 3).ok());
+  EXPECT_EQ(ReadFrame(damaged, 4).status().code(), absl::StatusCode::kDataLoss);
+  EXPECT_EQ(ScanRecording(damaged).status().code(), absl::StatusCode::kDataLoss);
+  std::filesystem::remove(path);
+  std::filesystem::remove(damaged);
 }
 
 TEST(ReplayReportTest, SummaryListsErrorsAndPercentiles) {

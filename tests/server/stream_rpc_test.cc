@@ -154,6 +154,37 @@ TEST_F(StreamRpcTest, LatestWinsSkipsQueuedFramesButAnswersEveryOne) {
   EXPECT_TRUE((*session)->Finish().ok());
 }
 
+// Bursts of latest_wins frames on one worker: the superseded frames are answered (and their
+// slots written and released) while their compute tasks still wait in the worker queue. Those
+// tasks must not touch released slots (a use-after-free that crashed dogserve in the soak run,
+// docs/reliability.md "Soak"; AddressSanitizer reports it here without the fix).
+TEST_F(StreamRpcTest, LatestWinsBurstsKeepAnsweringEveryFrame) {
+  TearDown();
+  ServerConfig config = TestConfig();
+  config.workers = 1;
+  config.stream_window = 16;
+  StartServer(config);
+  const v1::InferenceRequest request =
+      RequestFor(dog::testing::MakeDemoGrid(300, 300, 6), PlaneDtype::kUint8);
+  for (int round = 0; round < 20; ++round) {
+    absl::StatusOr<std::unique_ptr<client::StreamSession>> session = client().OpenStream();
+    ASSERT_TRUE(session.ok());
+    for (int i = 0; i < 16; ++i) {
+      v1::StreamRequest frame = Frame(i, v1::TASK_BASELINE, request);
+      frame.set_latest_wins(true);
+      ASSERT_TRUE((*session)->Write(frame));
+    }
+    (*session)->WritesDone();
+    int n = 0;
+    while (auto r = (*session)->Read()) {
+      EXPECT_EQ(r->sequence(), static_cast<uint64_t>(n));
+      ++n;
+    }
+    EXPECT_EQ(n, 16);
+    EXPECT_TRUE((*session)->Finish().ok());
+  }
+}
+
 TEST_F(StreamRpcTest, StreamGaugeFollowsOpenStreams) {
   absl::StatusOr<std::unique_ptr<client::StreamSession>> session = client().OpenStream();
   ASSERT_TRUE(session.ok());

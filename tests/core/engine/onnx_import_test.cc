@@ -110,6 +110,25 @@ TEST(OnnxImportTest, SliceWithConstantsAndNegativeEnds) {
   EXPECT_THAT(m.status().message(), HasSubstr("'scores' is 2 x 4 x 12"));
 }
 
+// Found by fuzz_onnx_import: an empty input name for 'starts' or 'ends' (legal ONNX for omitted
+// optional inputs only) made the importer dereference a null tensor.
+TEST(OnnxImportTest, SliceWithoutStartsOrEndsIsRejected) {
+  for (const bool omit_starts : {true, false}) {
+    OnnxBuilder b(3, 4, 6);
+    b.Init("w", {2, 3, 1, 1}, std::vector<float>(6, 1.0f));
+    b.Node("Conv", "score", {"input", "w"}, {"s"});
+    b.InitInt64("starts", {0});
+    b.InitInt64("ends", {4});
+    b.Node("Slice", "crop", {"s", omit_starts ? "" : "starts", omit_starts ? "ends" : ""},
+           {"scores"});
+    b.Output("scores");
+    auto m = ImportOnnx(b.Bytes());
+    ASSERT_FALSE(m.ok());
+    EXPECT_EQ(m.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(m.status().message(), HasSubstr("'starts' and 'ends' are required"));
+  }
+}
+
 TEST(OnnxImportTest, MergesChainedSlices) {
   OnnxBuilder b(3, 4, 6);
   b.Init("w", {2, 3, 1, 1}, std::vector<float>(6, 1.0f));

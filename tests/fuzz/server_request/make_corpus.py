@@ -2,7 +2,8 @@
 """Writes the committed seed corpus of server_request_fuzzer (hand-encoded protobuf, no deps).
 
 Run from this folder: python3 make_corpus.py. Seeds: valid small Baseline requests in every
-dtype, a scene with a moving object, a Stream frame per task, and classic malformed inputs.
+dtype, a scene with a moving object, a Stream frame per task, requests of the fixture CNN's
+grid size (60 x 90), and classic malformed inputs.
 """
 import math
 import os
@@ -102,6 +103,13 @@ seeds = {
     "stream_baseline": stream(1, 3, request(grid(6, 8, scene(6, 8))), latest=True),
     "stream_segment": stream(2, 1, request(grid(6, 8, scene(6, 8)))),
     "stream_unspecified": stream(3, 0, request(grid(2, 2, scene(2, 2)))),
+    # The fixture CNN (alex_fcn4s_orient, 60 x 90): Segment with every response option, and an
+    # Orient stream frame naming the model with a decision threshold.
+    "segment_u8_60x90": request(
+        grid(60, 90, scene(60, 90), dtype=3),
+        f_varint(4, 2) + f_varint(6, 1) + f_varint(10, 1)),
+    "stream_orient_u8_60x90": stream(4, 2, request(
+        grid(60, 90, scene(60, 90), dtype=3), f_bytes(1, b"fixture") + f_float(8, 0.3))),
     "garbage": bytes(range(256)),
     "empty": b"",
 }

@@ -1,0 +1,41 @@
+// Returns freed heap memory to the operating system while the server is idle. glibc keeps the
+// memory of freed request buffers in its arenas, so after a burst (a full queue of large frames)
+// the resident set stayed at its peak for good; malloc_trim(0) releases the free pages. A thread
+// wakes every `period` and trims when `idle()` says no work is queued; on other C libraries it
+// does nothing. Thread-safe; the destructor stops the thread.
+#ifndef DOG_SERVER_MEMORY_TRIMMER_H_
+#define DOG_SERVER_MEMORY_TRIMMER_H_
+
+#include <chrono>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
+
+namespace dog::server {
+
+class MemoryTrimmer {
+ public:
+  MemoryTrimmer(std::chrono::milliseconds period, std::function<bool()> idle);
+  ~MemoryTrimmer();
+
+  MemoryTrimmer(const MemoryTrimmer&) = delete;
+  MemoryTrimmer& operator=(const MemoryTrimmer&) = delete;
+
+  int trims() const;  // how many times memory was trimmed (tests)
+
+ private:
+  void Loop();
+
+  const std::chrono::milliseconds period_;
+  const std::function<bool()> idle_;
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  bool stopping_ = false;
+  int trims_ = 0;
+  std::thread thread_;
+};
+
+}  // namespace dog::server
+
+#endif  // DOG_SERVER_MEMORY_TRIMMER_H_
