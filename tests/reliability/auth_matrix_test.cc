@@ -61,14 +61,14 @@ std::vector<Credential> Credentials() {
 }
 
 const std::vector<std::string>& InferenceRpcs() {
-  static const auto* rpcs = new std::vector<std::string>{"Segment", "Orient",     "Baseline",
-                                                         "Stream",  "ListModels", "GetModelInfo"};
-  return *rpcs;
+  static const std::vector<std::string> rpcs = {"Segment", "Orient",     "Baseline",
+                                                "Stream",  "ListModels", "GetModelInfo"};
+  return rpcs;
 }
 const std::vector<std::string>& AdminRpcs() {
-  static const auto* rpcs = new std::vector<std::string>{"LoadModel", "UnloadModel", "ReloadModel",
-                                                         "ListLoaded", "ReloadConfig"};
-  return *rpcs;
+  static const std::vector<std::string> rpcs = {"LoadModel", "UnloadModel", "ReloadModel",
+                                                "ListLoaded", "ReloadConfig"};
+  return rpcs;
 }
 
 class AuthMatrixTest : public ServerTest {
