@@ -16,8 +16,8 @@
 #    labels scored against the simulator's truth of the same drives (which training never sees).
 #
 # Knobs (environment): FRAMES, SEEDS, BASE_SEED, ROWS, COLS, SIM_THREADS, ITERS, LR, BATCH,
-# CROP, DEVICE, WORKERS, PYTHON, PORT, MIN_P, MIN_CELLS, MIN_NV, PARALLEL (set: both trainings at
-# once).
+# CROP, SEED (of both trainings), DEVICE, WORKERS, PYTHON, PORT, MIN_P, MIN_CELLS, MIN_NV,
+# PARALLEL (set: both trainings at once).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -36,6 +36,7 @@ ITERS=${ITERS:-600}
 LR=${LR:-1e-4}
 BATCH=${BATCH:-4}
 CROP=${CROP:-256}
+SEED=${SEED:-1}
 DEVICE=${DEVICE:-cpu}
 WORKERS=${WORKERS:-1}
 PORT=${PORT:-50091}
@@ -110,7 +111,7 @@ run() {  # run NAME DATA_DIRS
   step "train '$1' from the checkpoint: $ITERS iterations on $2"
   "$PYTHON" -m dogtrain.train --data "$2" --out "$out" "${arch_flags[@]}" --init "$CHECKPOINT" \
     --lr "$LR" --lr-policy fixed --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
-    --seed 1 --device "$DEVICE" --workers "$WORKERS"
+    --seed "$SEED" --device "$DEVICE" --workers "$WORKERS"
   step "evaluate '$1' on the test split"
   "$PYTHON" -m dogtrain.evaluate --data "$DATA" --checkpoint "$out/checkpoint.pt" \
     --out "$out/eval" --device "$DEVICE"
@@ -133,5 +134,5 @@ else
 fi
 
 step "compare"
-"$PYTHON" -m dogtrain.semi_report --work "$WORK" --iters "$ITERS" --min-p "$MIN_P" \
+"$PYTHON" -m dogtrain.semi_report --work "$WORK" --iters "$ITERS" --seed "$SEED" --min-p "$MIN_P" \
   --min-cells "$MIN_CELLS" --min-nv "$MIN_NV"

@@ -253,17 +253,17 @@ int RunBenchCommand(std::span<const std::string> args) {
                           {"max_windows", max_windows}};
     report["steps"] = steps_json;
     if (!csv.empty()) {
-      if (absl::Status s = WriteFileAtomic(csv, BenchCsv(steps)); !s.ok()) return Fail(s);
+      if (absl::Status s = io::WriteFileAtomic(csv, BenchCsv(steps)); !s.ok()) return Fail(s);
     }
     if (!plot.empty()) {
       auto png = BenchPlotPng(steps, absl::StrCat("dogctl bench: ", task, stream ? " (stream)" : "",
                                                   " on ", client_flags.server));
       if (!png.ok()) return Fail(png.status());
-      if (absl::Status s = WriteFileAtomic(plot, *png); !s.ok()) return Fail(s);
+      if (absl::Status s = io::WriteFileAtomic(plot, *png); !s.ok()) return Fail(s);
     }
   }
   if (!json_out.empty()) {
-    if (absl::Status s = WriteFileAtomic(json_out, report.dump(1) + "\n"); !s.ok()) return Fail(s);
+    if (absl::Status s = io::WriteFileAtomic(json_out, report.dump(1) + "\n"); !s.ok()) return Fail(s);
   }
   return 0;
 }

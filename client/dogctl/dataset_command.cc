@@ -143,7 +143,7 @@ int RunDatasetCommand(std::span<const std::string> args) {
     shards.push_back(*std::move(shard));
   }
   progress.Finish(done);
-  if (absl::Status s = WriteFileAtomic(
+  if (absl::Status s = io::WriteFileAtomic(
           JoinPath(out, "manifest.json"),
           DatasetManifestJson(shards, *encoding_list, static_cast<float>(occupancy), manifest));
       !s.ok()) {

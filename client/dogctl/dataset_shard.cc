@@ -189,7 +189,7 @@ absl::StatusOr<ShardInfo> WriteShard(const ShardSpec& spec, const std::function<
     if (on_frame) on_frame();
   }
   if (absl::Status s = streams->Close(); !s.ok()) return s;
-  if (absl::Status s = WriteFileAtomic(JoinPath(spec.folder, "meta.json"),
+  if (absl::Status s = io::WriteFileAtomic(JoinPath(spec.folder, "meta.json"),
                                        MetaJson(spec, info).dump(2) + "\n");
       !s.ok()) {
     return s;

@@ -181,14 +181,8 @@ absl::Status WritePng(const cv::Mat& image, const std::string& path) {
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat("cannot encode PNG for '", path, "': ", e.what()));
   }
-  absl::StatusOr<io::AtomicFile> file = io::AtomicFile::Create(path);
-  if (!file.ok()) return file.status();
-  if (absl::Status s =
-          file->Write(std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
-      !s.ok()) {
-    return s;
-  }
-  return file->Commit();
+  return io::WriteFileAtomic(
+      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 }  // namespace dog::render

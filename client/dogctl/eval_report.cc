@@ -160,7 +160,7 @@ std::string EvalTable(const eval::Evaluation& evaluation, const EvalRunSettings&
 absl::Status WriteEvalReport(const eval::Evaluation& evaluation, const EvalRunSettings& settings,
                              const std::string& dir) {
   if (absl::Status s = EnsureDirectory(dir); !s.ok()) return s;
-  if (absl::Status s = WriteFileAtomic(JoinPath(dir, "report.json"),
+  if (absl::Status s = io::WriteFileAtomic(JoinPath(dir, "report.json"),
                                        EvalReportJson(evaluation, settings).dump(1) + "\n");
       !s.ok()) {
     return s;
@@ -183,14 +183,14 @@ absl::Status WriteEvalReport(const eval::Evaluation& evaluation, const EvalRunSe
       if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_') c = '_';
     }
     const std::string file = g.empty() ? "roc.png" : absl::StrCat("roc_", safe, ".png");
-    if (absl::Status s = WriteFileAtomic(JoinPath(dir, file), *png); !s.ok()) return s;
+    if (absl::Status s = io::WriteFileAtomic(JoinPath(dir, file), *png); !s.ok()) return s;
     absl::StrAppend(&html, "<h2>", g.empty() ? "All scenarios" : "Scenario " + HtmlEscape(g),
                     "</h2>\n", HtmlTable(evaluation, settings, g),
                     "<p><img alt=\"ROC\" src=\"data:image/png;base64,", absl::Base64Escape(*png),
                     "\"></p>\n");
   }
   absl::StrAppend(&html, "</body></html>\n");
-  return WriteFileAtomic(JoinPath(dir, "report.html"), html);
+  return io::WriteFileAtomic(JoinPath(dir, "report.html"), html);
 }
 
 }  // namespace dog::dogctl

@@ -45,7 +45,7 @@ absl::Status WriteOutputs(const AnnotationSet& set, const std::set<std::string>&
   if (formats.contains("coco")) {
     const std::string dir = JoinPath(out, "annotations");
     if (absl::Status s = EnsureDirectory(dir); !s.ok()) return s;
-    if (absl::Status s = WriteFileAtomic(JoinPath(dir, "instances_default.json"), ToCocoJson(set));
+    if (absl::Status s = io::WriteFileAtomic(JoinPath(dir, "instances_default.json"), ToCocoJson(set));
         !s.ok()) {
       return s;
     }
@@ -53,7 +53,7 @@ absl::Status WriteOutputs(const AnnotationSet& set, const std::set<std::string>&
   if (formats.contains("cvat")) {
     const std::string dir = JoinPath(out, "cvat");
     if (absl::Status s = EnsureDirectory(dir); !s.ok()) return s;
-    if (absl::Status s = WriteFileAtomic(JoinPath(dir, "annotations.xml"), ToCvatXml(set));
+    if (absl::Status s = io::WriteFileAtomic(JoinPath(dir, "annotations.xml"), ToCvatXml(set));
         !s.ok()) {
       return s;
     }
@@ -62,11 +62,11 @@ absl::Status WriteOutputs(const AnnotationSet& set, const std::set<std::string>&
     const std::string dir = JoinPath(out, "labelstudio");
     if (absl::Status s = EnsureDirectory(dir); !s.ok()) return s;
     if (absl::Status s =
-            WriteFileAtomic(JoinPath(dir, "tasks.json"), ToLabelStudioTasks(set, image_root));
+            io::WriteFileAtomic(JoinPath(dir, "tasks.json"), ToLabelStudioTasks(set, image_root));
         !s.ok()) {
       return s;
     }
-    if (absl::Status s = WriteFileAtomic(JoinPath(dir, "config.xml"), LabelStudioConfigXml());
+    if (absl::Status s = io::WriteFileAtomic(JoinPath(dir, "config.xml"), LabelStudioConfigXml());
         !s.ok()) {
       return s;
     }

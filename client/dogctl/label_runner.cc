@@ -41,7 +41,7 @@ absl::Status WriteFramePng(const Grid& grid, const std::string& path) {
   if (!cv::imencode(".png", *image, png)) {
     return absl::InternalError(absl::StrCat("cannot encode PNG for ", path));
   }
-  return WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()),
+  return io::WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()),
                                                 png.size()));
 }
 

@@ -10,13 +10,6 @@
 
 namespace dog::dogctl {
 
-absl::Status WriteFileAtomic(const std::string& path, std::string_view bytes) {
-  auto file = io::AtomicFile::Create(path);
-  if (!file.ok()) return file.status();
-  if (absl::Status s = file->Write(bytes); !s.ok()) return s;
-  return file->Commit();
-}
-
 absl::Status EnsureDirectory(const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

@@ -18,9 +18,6 @@
 
 namespace dog::dogctl {
 
-// Writes `bytes` as `path`; nothing appears at `path` on failure.
-absl::Status WriteFileAtomic(const std::string& path, std::string_view bytes);
-
 // Creates `dir` and its parents when missing; errors name the directory.
 absl::Status EnsureDirectory(const std::string& dir);
 

@@ -123,4 +123,11 @@ absl::Status AtomicFile::Commit() {
 const std::string& AtomicFile::path() const { return state_->path; }
 const std::string& AtomicFile::partial_path() const { return state_->partial_path; }
 
+absl::Status WriteFileAtomic(const std::string& path, std::string_view bytes) {
+  absl::StatusOr<AtomicFile> file = AtomicFile::Create(path);
+  if (!file.ok()) return file.status();
+  if (absl::Status s = file->Write(bytes); !s.ok()) return s;
+  return file->Commit();
+}
+
 }  // namespace dog::io

@@ -40,6 +40,10 @@ class AtomicFile {
   std::unique_ptr<State> state_;
 };
 
+// Writes `bytes` to `path` through an AtomicFile: the file at `path` is either the old one or
+// all of `bytes`. Errors as for AtomicFile.
+absl::Status WriteFileAtomic(const std::string& path, std::string_view bytes);
+
 }  // namespace dog::io
 
 #endif  // DOG_CORE_IO_ATOMIC_FILE_H_

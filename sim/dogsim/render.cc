@@ -134,14 +134,8 @@ absl::Status WritePng(const std::string& path, const cv::Mat& image) {
   }
   // Through AtomicFile (temp file + rename), so an interrupted run never leaves a truncated PNG
   // under the final name.
-  absl::StatusOr<io::AtomicFile> file = io::AtomicFile::Create(path);
-  if (!file.ok()) return file.status();
-  if (absl::Status s =
-          file->Write(std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
-      !s.ok()) {
-    return s;
-  }
-  return file->Commit();
+  return io::WriteFileAtomic(
+      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 }  // namespace dog::sim

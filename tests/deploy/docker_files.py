@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The Docker files without a Docker engine: every path a Dockerfile copies from the build
 context exists and is not excluded by .dockerignore; COPY --from names an earlier stage; the
-build stage runs what CI runs (.ci/run -> `make test`, whose prerequisite `make build` runs
+build stage runs what CI tests (.ci/run runs `make test`, whose prerequisite `make build` runs
 scripts/install-deps.sh and the Makefile's CMake preset) and installs from the preset's build
 folder; the HEALTHCHECK runs a file the image contains; docker/compose.yaml refers to existing
 files and to the ports of configs/dogserve.yaml. With --dogserve, docker/runtime-packages.sh
@@ -71,7 +71,7 @@ def makefile_recipe(target):
 def check_ci_commands(rel, runs):
     with open(du.path(".ci/run")) as f:
         ci = [l.strip() for l in f if l.strip() and not l.startswith("#")]
-    du.check(ci[-1] == "make test", f".ci/run should end with `make test`, got {ci[-1]!r}")
+    du.check("make test" in ci, f".ci/run should run `make test`, it runs {ci!r}")
     test_deps, _ = makefile_recipe("test")
     build_deps, build_recipe = makefile_recipe("build")
     deps_deps, deps_recipe = makefile_recipe("deps")

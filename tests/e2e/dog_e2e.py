@@ -8,6 +8,7 @@ import contextlib
 import os
 import signal
 import socket
+import sys
 import struct
 import subprocess
 import tempfile
@@ -184,3 +185,13 @@ def env_path(name):
     if not value:
         raise KeyError(f"environment variable {name} is not set (run through CTest)")
     return value
+
+
+def run_main(main):
+    """Runs a test's main(): a failed check (AssertionError) or a bounded wait that ran out
+    (TimeoutError) prints FAIL with its message and exits 1."""
+    try:
+        main()
+    except (AssertionError, TimeoutError) as e:
+        print(f"FAIL: {e}", file=sys.stderr)
+        sys.exit(1)

@@ -84,8 +84,4 @@ def main():
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except (AssertionError, TimeoutError) as e:
-        print(f"FAIL: {e}", file=sys.stderr)
-        sys.exit(1)
+    dog_e2e.run_main(main)

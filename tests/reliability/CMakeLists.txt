@@ -18,7 +18,7 @@ dog_test(reliability_test
   LABELS reliability)
 # Its own binary: it replaces the global operator new to record the largest allocation.
 dog_test(reliability_alloc_test SOURCES declared_size_alloc_test.cc
-  LIBS dog_server_test_support dog_test_util LABELS reliability)
+  LIBS dog_server_test_support dog_test_util dog_test_largest_allocation LABELS reliability)
 
 include(${CMAKE_SOURCE_DIR}/tests/e2e/DogPython.cmake)
 if(TARGET dogserve AND TARGET dogctl AND TARGET dog_make_recording)

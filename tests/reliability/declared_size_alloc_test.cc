@@ -1,10 +1,7 @@
 // A grid header that declares far more cells than the message carries must be refused before
 // anything of the declared size is allocated (error-policy.md: "sizes are checked before
-// anything is allocated"). The global operator new of this test binary records the largest
-// request; the codec is called directly and through a real in-process server.
-#include <atomic>
-#include <cstdlib>
-#include <new>
+// anything is allocated"). tests/util/largest_allocation.h records the largest request of this
+// test binary; the codec is called directly and through a real in-process server.
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -12,24 +9,8 @@
 #include "gtest/gtest.h"
 #include "tests/server/server_fixture.h"
 #include "tests/util/grid_builder.h"
+#include "tests/util/largest_allocation.h"
 #include "wire/grid_codec.h"
-
-namespace {
-std::atomic<std::size_t> largest_request{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  std::size_t seen = largest_request.load(std::memory_order_relaxed);
-  while (size > seen && !largest_request.compare_exchange_weak(seen, size)) {
-  }
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return ::operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace dog::server::testing {
 namespace {
@@ -52,9 +33,9 @@ TEST(DeclaredSizeAllocTest, CodecRefusesInflatedHeadersWithoutLargeAllocations) 
        {v1::PLANE_DTYPE_FLOAT32, v1::PLANE_DTYPE_FLOAT16, v1::PLANE_DTYPE_UINT8}) {
     SCOPED_TRACE(dtype);
     const v1::InferenceRequest request = Inflated(dtype);
-    largest_request = 0;
+    dog::testing::ResetLargestAllocation();
     const absl::StatusOr<Grid> grid = wire::GridFromProto(request.grid());
-    const std::size_t largest = largest_request.load();
+    const std::size_t largest = dog::testing::LargestAllocation();
     EXPECT_EQ(grid.status().code(), absl::StatusCode::kInvalidArgument);
     EXPECT_THAT(std::string(grid.status().message()), HasSubstr("grid.occ_mass.data: expected"));
     EXPECT_LT(largest, 4096u) << "an allocation followed the declared size";
@@ -72,9 +53,9 @@ TEST(DeclaredSizeAllocTest, ServerRefusesInflatedHeadersWithoutLargeAllocations)
        {v1::PLANE_DTYPE_FLOAT32, v1::PLANE_DTYPE_FLOAT16, v1::PLANE_DTYPE_UINT8}) {
     SCOPED_TRACE(dtype);
     const v1::InferenceRequest request = Inflated(dtype);
-    largest_request = 0;
+    dog::testing::ResetLargestAllocation();
     const absl::StatusOr<v1::InferenceResponse> r = client->Baseline(request);
-    const std::size_t largest = largest_request.load();
+    const std::size_t largest = dog::testing::LargestAllocation();
     EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument) << r.status();
     EXPECT_LT(largest, kBound) << "the server allocated " << largest << " bytes for a refused "
                                << "request";
@@ -85,11 +66,11 @@ TEST(DeclaredSizeAllocTest, ServerRefusesInflatedHeadersWithoutLargeAllocations)
     v1::StreamRequest frame;
     frame.set_task(v1::TASK_BASELINE);
     *frame.mutable_request() = request;
-    largest_request = 0;
+    dog::testing::ResetLargestAllocation();
     ASSERT_TRUE((*session)->Write(frame));
     (*session)->WritesDone();
     const std::optional<v1::StreamResponse> answer = (*session)->Read();
-    EXPECT_LT(largest_request.load(), kBound);
+    EXPECT_LT(dog::testing::LargestAllocation(), kBound);
     ASSERT_TRUE(answer.has_value());
     EXPECT_EQ(answer->status().code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
     EXPECT_FALSE((*session)->Read().has_value());

@@ -143,7 +143,10 @@ TEST_F(CnnRpcTest, DecisionThresholdOverridesTheModelsAndIsChecked) {
   const absl::StatusOr<v1::InferenceResponse> all = client().Segment(request);
   ASSERT_TRUE(all.ok()) << all.status();
   EXPECT_FLOAT_EQ(all->decision_threshold(), 0.0f);
-  for (uint8_t l : *wire::LabelsFromResponse(*all)) ASSERT_NE(l, 1);  // occupied -> dynamic
+  // The StatusOr is kept: a range-for over `*LabelsFromResponse(...)` reads a destroyed temporary.
+  const absl::StatusOr<std::vector<uint8_t>> labels = wire::LabelsFromResponse(*all);
+  ASSERT_TRUE(labels.ok()) << labels.status();
+  for (uint8_t l : *labels) ASSERT_NE(l, 1);  // occupied -> dynamic
   request.set_decision_threshold(1.5f);
   const absl::Status bad = client().Segment(request).status();
   EXPECT_EQ(bad.code(), absl::StatusCode::kInvalidArgument);

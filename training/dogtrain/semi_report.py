@@ -65,25 +65,26 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--work", required=True)
     p.add_argument("--iters", type=int, required=True)
+    p.add_argument("--seed", type=int, default=1, help="seed of both trainings")
     p.add_argument("--min-p", type=float, default=0.0)
     p.add_argument("--min-cells", type=int, default=0)
     p.add_argument("--min-nv", type=float, default=0.0)
     a = p.parse_args(argv)
     runs = os.path.join(a.work, "runs")
     rows = [row("start (the labelling model)", load_report(os.path.join(runs, "start", "report.json"))),
-            row("without: + N iterations on the labelled data",
+            row("without: + N iterations on the labelled data (seed S)",
                 load_report(os.path.join(runs, "without", "eval", "report.json"))),
-            row("with: + N iterations on labelled + automatic labels",
+            row("with: + N iterations on labelled + automatic labels (seed S)",
                 load_report(os.path.join(runs, "with", "eval", "report.json")))]
     for r in rows:
-        r["run"] = r["run"].replace("N", str(a.iters))
+        r["run"] = r["run"].replace(" N ", f" {a.iters} ").replace("seed S", f"seed {a.seed}")
     quality = auto_label_quality(os.path.join(a.work, "auto_shards"),
                                  os.path.join(a.work, "unlabelled_truth"))
     delta_auc = rows[2]["auc"] - rows[1]["auc"]
     delta_f1 = rows[2]["f1"] - rows[1]["f1"]
     verdict = ("helped" if delta_auc > 0.005 and delta_f1 > 0 else
                "hurt" if delta_auc < -0.005 and delta_f1 < 0 else "made no clear difference")
-    result = {"iterations": a.iters, "suppression": {"min_p": a.min_p, "min_cells": a.min_cells,
+    result = {"iterations": a.iters, "seed": a.seed, "suppression": {"min_p": a.min_p, "min_cells": a.min_cells,
                                                       "min_normalized_velocity": a.min_nv},
               "auto_labels": quality, "runs": rows, "delta_auc": delta_auc, "delta_f1": delta_f1,
               "verdict": verdict}

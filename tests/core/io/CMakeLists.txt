@@ -1,5 +1,8 @@
 dog_test(record_log_test SOURCES record_log_test.cc LIBS dog_core_io ZLIB::ZLIB LABELS unit)
 # Own executable: it replaces the global operator new to observe allocation sizes.
-dog_test(record_log_alloc_test SOURCES record_log_alloc_test.cc LIBS dog_core_io LABELS unit)
-dog_test(atomic_file_test SOURCES atomic_file_test.cc LIBS dog_core_io LABELS unit)
-dog_test(npy_writer_test SOURCES npy_writer_test.cc LIBS dog_core_io LABELS unit)
+dog_test(record_log_alloc_test SOURCES record_log_alloc_test.cc LIBS dog_core_io dog_test_largest_allocation
+  LABELS unit)
+dog_test(atomic_file_test SOURCES atomic_file_test.cc LIBS dog_core_io dog_test_largest_allocation
+  LABELS unit)
+dog_test(npy_writer_test SOURCES npy_writer_test.cc LIBS dog_core_io dog_test_largest_allocation
+  LABELS unit)

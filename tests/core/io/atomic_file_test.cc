@@ -63,5 +63,18 @@ TEST(AtomicFileTest, ErrorsNameThePath) {
   EXPECT_EQ(AtomicFile::Create("").status().code(), absl::StatusCode::kInvalidArgument);
 }
 
+TEST(AtomicFileTest, WriteFileAtomicReplacesWholeOrNotAtAll) {
+  const std::string path = ScratchPath("whole.bin");
+  ASSERT_TRUE(WriteFileAtomic(path, "first version").ok());
+  ASSERT_TRUE(WriteFileAtomic(path, "second").ok());
+  EXPECT_EQ(ReadAll(path), "second");
+  EXPECT_FALSE(Exists(path + ".partial"));
+  const std::string missing = ScratchPath("nodir") + "/missing/d.bin";
+  const absl::Status s = WriteFileAtomic(missing, "data");
+  EXPECT_EQ(s.code(), absl::StatusCode::kNotFound);
+  EXPECT_NE(std::string(s.message()).find(missing), std::string::npos) << s;
+  EXPECT_FALSE(Exists(missing));
+}
+
 }  // namespace
 }  // namespace dog::io

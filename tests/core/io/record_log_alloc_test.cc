@@ -1,34 +1,15 @@
 // Checks that a record's length field never drives an allocation by itself: a length above
 // kMaxRecordBytes is rejected before any payload allocation, and a length within the limit but
-// beyond the end of the data allocates at most one read chunk. The global operator new of this
-// test binary records the largest request.
-#include <atomic>
+// beyond the end of the data allocates at most one read chunk.
+// tests/util/largest_allocation.h records the largest request of this test binary.
 #include <cstdint>
-#include <cstdlib>
-#include <new>
 #include <string>
 
 #include "core/io/record_log.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/core/io/test_files.h"
-
-namespace {
-std::atomic<std::size_t> largest_request{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  std::size_t seen = largest_request.load(std::memory_order_relaxed);
-  while (size > seen && !largest_request.compare_exchange_weak(seen, size)) {
-  }
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return ::operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#include "tests/util/largest_allocation.h"
 
 namespace dog::io {
 namespace {
@@ -49,10 +30,10 @@ std::string RecordingWithLength(uint32_t length) {
 TEST(RecordLogAllocTest, OversizedLengthIsRejectedWithoutAllocating) {
   for (uint32_t length : {kMaxRecordBytes + 1, 0xffffffffu}) {
     const std::string bytes = RecordingWithLength(length);
-    largest_request = 0;
+    dog::testing::ResetLargestAllocation();
     RecordParser parser(bytes);
     absl::StatusOr<std::optional<Record>> r = parser.Next();
-    const std::size_t largest = largest_request.load();
+    const std::size_t largest = dog::testing::LargestAllocation();
     EXPECT_EQ(r.status().code(), absl::StatusCode::kDataLoss);
     EXPECT_THAT(r.status().message(), HasSubstr("exceeds the limit"));
     EXPECT_LT(largest, 4096u) << "an allocation followed the length field";
@@ -61,20 +42,20 @@ TEST(RecordLogAllocTest, OversizedLengthIsRejectedWithoutAllocating) {
 
 TEST(RecordLogAllocTest, LengthBeyondTheDataAllocatesAtMostOneChunk) {
   const std::string bytes = RecordingWithLength(kMaxRecordBytes);
-  largest_request = 0;
+  dog::testing::ResetLargestAllocation();
   RecordParser parser(bytes);
   absl::StatusOr<std::optional<Record>> r = parser.Next();
   EXPECT_EQ(r.status().code(), absl::StatusCode::kDataLoss);
   EXPECT_THAT(r.status().message(), HasSubstr("truncated payload (100 of 268435456 bytes)"));
-  EXPECT_LE(largest_request.load(), kChunkLimit + 64);
+  EXPECT_LE(dog::testing::LargestAllocation(), kChunkLimit + 64);
 
   const std::string path = io::testing::ScratchPath("huge_length.dogrec");
   io::testing::WriteAll(path, bytes);
   absl::StatusOr<RecordReader> reader = RecordReader::Open(path);
   ASSERT_TRUE(reader.ok()) << reader.status();
-  largest_request = 0;
+  dog::testing::ResetLargestAllocation();
   EXPECT_EQ(reader->Next().status().code(), absl::StatusCode::kDataLoss);
-  EXPECT_LE(largest_request.load(), kChunkLimit + 64);
+  EXPECT_LE(dog::testing::LargestAllocation(), kChunkLimit + 64);
 }
 
 }  // namespace
