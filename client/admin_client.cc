@@ -29,8 +29,8 @@ absl::StatusOr<v1::ModelStatus> AdminClient::LoadModel(const std::string& name,
   return response;
 }
 
-absl::StatusOr<v1::UnloadModelResponse> AdminClient::UnloadModel(
-    const std::string& name, const std::string& version) const {
+absl::StatusOr<v1::UnloadModelResponse> AdminClient::UnloadModel(const std::string& name,
+                                                                 const std::string& version) const {
   grpc::ClientContext context;
   Prepare(&context);
   v1::UnloadModelRequest request;
@@ -43,8 +43,8 @@ absl::StatusOr<v1::UnloadModelResponse> AdminClient::UnloadModel(
   return response;
 }
 
-absl::StatusOr<v1::ReloadModelResponse> AdminClient::ReloadModel(
-    const std::string& name, const std::string& version) const {
+absl::StatusOr<v1::ReloadModelResponse> AdminClient::ReloadModel(const std::string& name,
+                                                                 const std::string& version) const {
   grpc::ClientContext context;
   Prepare(&context);
   v1::ReloadModelRequest request;

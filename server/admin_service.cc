@@ -18,8 +18,8 @@ grpc::ServerUnaryReactor* AdminService::Run(grpc::CallbackServerContext* context
     finish(s);
     return reactor;
   }
-  const bool queued = deps_.lifecycle->TrySubmit(
-      [op = std::move(op), finish]() mutable { finish(op()); });
+  const bool queued =
+      deps_.lifecycle->TrySubmit([op = std::move(op), finish]() mutable { finish(op()); });
   if (!queued) {
     finish(absl::UnavailableError("too many lifecycle operations waiting; retry later"));
   }

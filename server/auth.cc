@@ -105,13 +105,12 @@ absl::Status Authorizer::Check(absl::string_view value, AuthScope scope) const {
   return absl::UnauthenticatedError("authorization: unknown token");
 }
 
-absl::Status Authorizer::Check(const grpc::CallbackServerContext& context,
-                               AuthScope scope) const {
+absl::Status Authorizer::Check(const grpc::CallbackServerContext& context, AuthScope scope) const {
   const auto& metadata = context.client_metadata();
   auto it = metadata.find("authorization");
-  const absl::string_view value =
-      it == metadata.end() ? absl::string_view() : absl::string_view(it->second.data(),
-                                                                      it->second.size());
+  const absl::string_view value = it == metadata.end()
+                                      ? absl::string_view()
+                                      : absl::string_view(it->second.data(), it->second.size());
   return Check(value, scope);
 }
 

@@ -47,9 +47,9 @@ BaselineAgreement CompareLabels(std::span<const uint8_t> cnn_labels,
     fp += cnn_dynamic && !base_dynamic;
     fn += !cnn_dynamic && base_dynamic;
   }
-  out.dynamic_f1 = tp + fp + fn == 0 ? 1.0
-                                     : 2.0 * static_cast<double>(tp) /
-                                           static_cast<double>(2 * tp + fp + fn);
+  out.dynamic_f1 = tp + fp + fn == 0
+                       ? 1.0
+                       : 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
   out.disagreement_ratio =
       occupied == 0 ? 0.0 : static_cast<double>(differ) / static_cast<double>(occupied);
   const std::vector<uint8_t> base_mask = ObjectMask(n, baseline_objects);

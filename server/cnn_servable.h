@@ -42,8 +42,8 @@ struct CnnServableParts {
   BaselineParams baseline_defaults;  // occupancy threshold default; compare_with_baseline
   ClusterParams clustering_defaults;
   int64_t memory_bytes = 0;
-  Executor executor;                             // required
-  std::shared_ptr<BatchObserver> observer;       // may be null
+  Executor executor;                        // required
+  std::shared_ptr<BatchObserver> observer;  // may be null
 };
 
 class CnnServable final : public Servable {

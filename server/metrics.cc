@@ -239,10 +239,10 @@ void ServerMetrics::ObserveFrame(absl::string_view model, std::size_t objects,
 }
 
 std::shared_ptr<BatchObserver> ServerMetrics::ForModel(const std::string& model) {
-  return std::make_shared<ModelObserver>(
-      &batch_size_->Add({{"model", model}}, batch_buckets_),
-      &model_queue_depth_->Add({{"model", model}}), &device_frames_->Add({{"model", model}}),
-      &expired_->Add({{"model", model}, {"queue", "model"}}));
+  return std::make_shared<ModelObserver>(&batch_size_->Add({{"model", model}}, batch_buckets_),
+                                         &model_queue_depth_->Add({{"model", model}}),
+                                         &device_frames_->Add({{"model", model}}),
+                                         &expired_->Add({{"model", model}, {"queue", "model"}}));
 }
 
 void ServerMetrics::CountExpired(absl::string_view model, absl::string_view queue) {

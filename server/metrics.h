@@ -69,8 +69,8 @@ class ServerMetrics {
   void ObserveComparison(absl::string_view model, double disagreement_ratio);
   // Model (version) lifecycle: a successful load sets dog_model_memory_bytes and
   // dog_model_loaded; an unload removes both; every attempt counts in dog_model_loads_total.
-  void ModelLoaded(const std::string& model, const std::string& version,
-                   const std::string& backend, const std::string& precision, int64_t bytes);
+  void ModelLoaded(const std::string& model, const std::string& version, const std::string& backend,
+                   const std::string& precision, int64_t bytes);
   void ModelUnloaded(const std::string& model, const std::string& version);
   void CountModelLoad(const std::string& model, bool ok);
 

@@ -60,7 +60,7 @@ absl::Status CheckPrecisionName(absl::string_view key, absl::string_view value) 
 }  // namespace
 
 const std::vector<std::string>& ModelSettingKeys() {
-  static const std::vector<std::string> keys = {"backend",    "precision",          "sessions",
+  static const std::vector<std::string> keys = {"backend",   "precision",          "sessions",
                                                 "max-batch", "max-queue-delay-us", "queue-size"};
   return keys;
 }
@@ -82,8 +82,8 @@ absl::Status CheckModelSettings(const ModelSettings& s, absl::string_view prefix
   if (status.ok()) status = CheckRange(absl::StrCat(prefix, "sessions"), s.sessions, 1, 64);
   if (status.ok()) status = CheckRange(absl::StrCat(prefix, "max-batch"), s.max_batch, 1, 256);
   if (status.ok()) {
-    status = CheckRange(absl::StrCat(prefix, "max-queue-delay-us"), s.max_queue_delay_us, 0,
-                        1000000);
+    status =
+        CheckRange(absl::StrCat(prefix, "max-queue-delay-us"), s.max_queue_delay_us, 0, 1000000);
   }
   if (status.ok()) {
     status = CheckRange(absl::StrCat(prefix, "queue-size"), s.queue_size, 1, 100000);
@@ -172,9 +172,9 @@ absl::StatusOr<ModelSpec> ParseModelSpec(
       ModelSettings scratch;
       absl::Status s = SetModelSetting(key, value, full, &scratch);
       if (absl::IsNotFound(s)) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            "unknown config key \"", full, "\"; known keys: name, versions, optional, ",
-            absl::StrJoin(ModelSettingKeys(), ", ")));
+        return absl::InvalidArgumentError(absl::StrCat("unknown config key \"", full,
+                                                       "\"; known keys: name, versions, optional, ",
+                                                       absl::StrJoin(ModelSettingKeys(), ", ")));
       }
       if (!s.ok()) return s;
       if (key == "backend") spec.backend = scratch.backend;

@@ -21,12 +21,12 @@ namespace dog::server {
 
 // Scheduling and placement of one model (all sessions of all its loaded versions).
 struct ModelSettings {
-  std::string backend;         // "auto", "cpu", "cuda"; "" = the server's `backend`
-  std::string precision;       // "fp32", "tf32", "bf16", "fp16"; "" = the backend's default
-  int sessions = 1;            // concurrent engine sessions (one thread each), 1..64
-  int max_batch = 4;           // frames per engine call, 1..256
+  std::string backend;            // "auto", "cpu", "cuda"; "" = the server's `backend`
+  std::string precision;          // "fp32", "tf32", "bf16", "fp16"; "" = the backend's default
+  int sessions = 1;               // concurrent engine sessions (one thread each), 1..64
+  int max_batch = 4;              // frames per engine call, 1..256
   int max_queue_delay_us = 1000;  // longest wait for a batch to fill, 0..1000000 us
-  int queue_size = 64;         // frames waiting for a session; beyond: UNAVAILABLE, 1..100000
+  int queue_size = 64;            // frames waiting for a session; beyond: UNAVAILABLE, 1..100000
 };
 
 // One entry of the `models:` list. Unset overrides take `model-defaults`.

@@ -147,8 +147,8 @@ absl::StatusOr<std::shared_ptr<const Servable>> ModelRegistry::FindIn(const Stat
   }
   if (best != nullptr) return best;
   if (versions.empty()) {
-    return absl::NotFoundError(absl::StrCat("model \"", name, "\" is not loaded; loaded models: ",
-                                            QuotedNames(NamesIn(state))));
+    return absl::NotFoundError(absl::StrCat(
+        "model \"", name, "\" is not loaded; loaded models: ", QuotedNames(NamesIn(state))));
   }
   return absl::NotFoundError(
       absl::StrCat("model \"", name, "\" version \"", version,

@@ -41,7 +41,7 @@ class ModelRegistry {
 
   // Removes (name, version); returns it. NOT_FOUND when it is not registered.
   absl::StatusOr<std::shared_ptr<const Servable>> Unregister(absl::string_view name,
-                                                            absl::string_view version);
+                                                             absl::string_view version);
 
   // The model used for Segment/Orient requests that name none, when it is loaded ("" = first).
   void SetDefaultModel(std::string name);

@@ -15,7 +15,6 @@
 #include <vector>
 
 #include "absl/functional/any_invocable.h"
-
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/grid/grid.h"

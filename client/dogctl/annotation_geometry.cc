@@ -44,9 +44,9 @@ bool StrictlyInside(std::span<const PixelPoint> polygon, const PixelPoint& p) {
     // On the segment a-b?
     const double cross = (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
     const double len = std::hypot(b.x - a.x, b.y - a.y);
-    if (std::abs(cross) <= kEdge * std::max(len, 1.0) &&
-        p.x >= std::min(a.x, b.x) - kEdge && p.x <= std::max(a.x, b.x) + kEdge &&
-        p.y >= std::min(a.y, b.y) - kEdge && p.y <= std::max(a.y, b.y) + kEdge) {
+    if (std::abs(cross) <= kEdge * std::max(len, 1.0) && p.x >= std::min(a.x, b.x) - kEdge &&
+        p.x <= std::max(a.x, b.x) + kEdge && p.y >= std::min(a.y, b.y) - kEdge &&
+        p.y <= std::max(a.y, b.y) + kEdge) {
       return false;
     }
     if ((a.y > p.y) != (b.y > p.y)) {

@@ -8,7 +8,8 @@ namespace dog::dogctl {
 
 std::string FrameImageName(uint64_t frame_index) {
   char name[40];
-  std::snprintf(name, sizeof(name), "frame_%06llu.png", static_cast<unsigned long long>(frame_index));
+  std::snprintf(name, sizeof(name), "frame_%06llu.png",
+                static_cast<unsigned long long>(frame_index));
   return name;
 }
 

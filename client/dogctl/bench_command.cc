@@ -36,9 +36,9 @@ absl::StatusOr<std::vector<double>> ParseLevels(const std::string& text, const c
   auto number = [&](absl::string_view s, double* v) {
     return absl::SimpleAtod(s, v) && *v >= min_value && *v <= 1e7;
   };
-  const auto bad = absl::InvalidArgumentError(
-      absl::StrCat("--", flag, ": expected a list like 1,2,4 or START:END:STEP of numbers >= ",
-                   min_value, ", got '", text, "'"));
+  const auto bad = absl::InvalidArgumentError(absl::StrCat(
+      "--", flag, ": expected a list like 1,2,4 or START:END:STEP of numbers >= ", min_value,
+      ", got '", text, "'"));
   if (range.size() == 3) {
     double a = 0, b = 0, step = 0;
     if (!number(range[0], &a) || !number(range[1], &b) || !number(range[2], &step) || step <= 0 ||
@@ -100,8 +100,8 @@ absl::StatusOr<StepResult> RunMeasuredStep(const client::DogClient& client,
   stop = true;
   runner.join();
   if (!load_status.ok()) return load_status;
-  const std::size_t used = result.stable ? static_cast<std::size_t>(sweep.stability_windows)
-                                         : windows.size();
+  const std::size_t used =
+      result.stable ? static_cast<std::size_t>(sweep.stability_windows) : windows.size();
   std::vector<Sample> merged;
   double duration = 0;
   for (std::size_t i = windows.size() - used; i < windows.size(); ++i) {
@@ -144,11 +144,11 @@ int RunBenchCommand(std::span<const std::string> args) {
   parser.AddDouble("warmup-s", "S", "Warm-up per step (not measured)", &warmup, 0.0, 3600.0);
   parser.AddDouble("window-ms", "MS", "Measurement window", &window_ms, 50.0, 3600e3);
   parser.AddDouble("stability-percent", "P", "Windows agree within P %", &stability, 0.1, 100.0);
-  parser.AddInt("stability-windows", "N", "Consecutive windows that must agree",
-                &stability_windows, 1, 100);
+  parser.AddInt("stability-windows", "N", "Consecutive windows that must agree", &stability_windows,
+                1, 100);
   parser.AddInt("max-windows", "N", "Windows per step at most", &max_windows, 1, 10000);
-  parser.AddInt("max-outstanding", "N", "Open loop: requests outstanding at most",
-                &max_outstanding, 1, 1 << 20);
+  parser.AddInt("max-outstanding", "N", "Open loop: requests outstanding at most", &max_outstanding,
+                1, 1 << 20);
   parser.AddInt("seed", "S", "Seed of the Poisson arrivals and generated frames", &seed, 0,
                 INT64_MAX);
   parser.AddInt("frames", "N", "Use at most N frames of the recording (0: all)", &frames, 0,
@@ -171,8 +171,8 @@ int RunBenchCommand(std::span<const std::string> args) {
     return 0;
   }
   if (parser.IsSet("concurrency") && !rates.empty()) {
-    return ReportUsageError(parser, absl::InvalidArgumentError(
-                                        "--concurrency and --request-rate exclude each other"));
+    return ReportUsageError(
+        parser, absl::InvalidArgumentError("--concurrency and --request-rate exclude each other"));
   }
   if (replay && input.empty()) {
     return ReportUsageError(parser,
@@ -187,9 +187,9 @@ int RunBenchCommand(std::span<const std::string> args) {
     if (dims.size() != 2 || !absl::SimpleAtoi(dims[0], &rows) ||
         !absl::SimpleAtoi(dims[1], &cols) || rows < 8 || cols < 8 || rows > kMaxGridDim ||
         cols > kMaxGridDim) {
-      return ReportUsageError(parser, absl::InvalidArgumentError(absl::StrCat(
-                                          "--generate: expected ROWSxCOLS with 8..", kMaxGridDim,
-                                          ", got '", generate, "'")));
+      return ReportUsageError(
+          parser, absl::InvalidArgumentError(absl::StrCat("--generate: expected ROWSxCOLS with 8..",
+                                                          kMaxGridDim, ", got '", generate, "'")));
     }
   }
 
@@ -205,7 +205,7 @@ int RunBenchCommand(std::span<const std::string> args) {
   auto client = client::DogClient::Connect(client_flags.server, ToClientOptions(client_flags));
   if (!client.ok()) return Fail(client.status());
   LoadSettings load;
-  load.task = task == "segment" ? v1::TASK_SEGMENT
+  load.task = task == "segment"  ? v1::TASK_SEGMENT
               : task == "orient" ? v1::TASK_ORIENT
                                  : v1::TASK_BASELINE;
   load.stream = stream;
@@ -220,14 +220,17 @@ int RunBenchCommand(std::span<const std::string> args) {
                            {"source", input.empty() ? "generated " + generate : input}};
 
   if (replay) {
-    auto result = RunReplayBench(*client, loaded->requests, loaded->timestamps_us, load,
-                                 miss_ms, static_cast<int>(max_outstanding));
+    auto result = RunReplayBench(*client, loaded->requests, loaded->timestamps_us, load, miss_ms,
+                                 static_cast<int>(max_outstanding));
     if (!result.ok()) return Fail(result.status());
     std::fputs(FormatReplayBench(*result).c_str(), stdout);
     report["replay"] = ReplayBenchJson(*result);
   } else {
-    SweepSettings sweep{warmup, window_ms / 1000.0, stability,
-                        static_cast<int>(stability_windows), static_cast<int>(max_windows),
+    SweepSettings sweep{warmup,
+                        window_ms / 1000.0,
+                        stability,
+                        static_cast<int>(stability_windows),
+                        static_cast<int>(max_windows),
                         static_cast<int>(max_outstanding)};
     std::vector<StepResult> steps;
     nlohmann::json steps_json = nlohmann::json::array();
@@ -263,7 +266,8 @@ int RunBenchCommand(std::span<const std::string> args) {
     }
   }
   if (!json_out.empty()) {
-    if (absl::Status s = io::WriteFileAtomic(json_out, report.dump(1) + "\n"); !s.ok()) return Fail(s);
+    if (absl::Status s = io::WriteFileAtomic(json_out, report.dump(1) + "\n"); !s.ok())
+      return Fail(s);
   }
   return 0;
 }

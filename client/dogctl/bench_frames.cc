@@ -21,8 +21,8 @@ absl::StatusOr<BenchFrames> LoadBenchFrames(const std::string& path, uint64_t ma
     if (!raw->has_value()) break;
     v1::InferenceRequest request;
     if (!request.mutable_grid()->ParseFromString((*raw)->grid_payload)) {
-      return absl::DataLossError(absl::StrCat(path, ": frame ", (*raw)->frame_index,
-                                              ": grid record does not parse"));
+      return absl::DataLossError(
+          absl::StrCat(path, ": frame ", (*raw)->frame_index, ": grid record does not parse"));
     }
     frames.timestamps_us.push_back(request.grid().timestamp_us());
     frames.requests.push_back(std::move(request));
@@ -43,8 +43,8 @@ BenchFrames GenerateBenchFrames(int rows, int cols, int count, uint64_t seed) {
   std::vector<Vehicle> vehicles;
   for (int k = 0; k < 10; ++k) {
     const double speed = uniform(5, 12), dir = uniform(-std::numbers::pi, std::numbers::pi);
-    vehicles.push_back({uniform(0, rows), uniform(0, cols), speed * std::cos(dir),
-                        speed * std::sin(dir)});
+    vehicles.push_back(
+        {uniform(0, rows), uniform(0, cols), speed * std::cos(dir), speed * std::sin(dir)});
   }
   constexpr float kCell = 0.15f;
   for (int f = 0; f < count; ++f) {

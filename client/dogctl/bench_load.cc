@@ -24,15 +24,18 @@ double MicrosBetween(Clock::time_point a, Clock::time_point b) {
 
 ServerStages StagesOf(const v1::InferenceResponse& r) {
   const v1::StageTiming& t = r.timing();
-  return {t.decode_us(), t.queue_us(), t.preprocess_us(), t.infer_us(), t.postprocess_us(),
-          t.encode_us(), t.total_us()};
+  return {t.decode_us(),      t.queue_us(),  t.preprocess_us(), t.infer_us(),
+          t.postprocess_us(), t.encode_us(), t.total_us()};
 }
 
 const char* MethodOf(v1::Task task) {
   switch (task) {
-    case v1::TASK_SEGMENT: return "/dog.v1.DogInference/Segment";
-    case v1::TASK_ORIENT: return "/dog.v1.DogInference/Orient";
-    default: return "/dog.v1.DogInference/Baseline";
+    case v1::TASK_SEGMENT:
+      return "/dog.v1.DogInference/Segment";
+    case v1::TASK_ORIENT:
+      return "/dog.v1.DogInference/Orient";
+    default:
+      return "/dog.v1.DogInference/Baseline";
   }
 }
 
@@ -76,7 +79,9 @@ class Slots {
 class Arrivals {
  public:
   Arrivals(const StepSpec& step, Clock::time_point start)
-      : step_(step), start_(start), poisson_(step.rate > 0 ? step.rate : 1.0, step.seed),
+      : step_(step),
+        start_(start),
+        poisson_(step.rate > 0 ? step.rate : 1.0, step.seed),
         next_(start) {}
   bool Next(Clock::time_point* due) {
     if (step_.mode == StepSpec::Mode::kSchedule) {
@@ -103,8 +108,12 @@ class UnaryDriver {
  public:
   UnaryDriver(const client::DogClient& client, const std::vector<v1::InferenceRequest>& requests,
               const LoadSettings& settings, SampleSink& sink, Slots& slots)
-      : client_(client), stub_(client.channel()), requests_(requests), method_(MethodOf(settings.task)),
-        sink_(sink), slots_(slots) {
+      : client_(client),
+        stub_(client.channel()),
+        requests_(requests),
+        method_(MethodOf(settings.task)),
+        sink_(sink),
+        slots_(slots) {
     poller_ = std::thread([this] { Poll(); });
   }
   ~UnaryDriver() {
@@ -180,7 +189,8 @@ class UnaryDriver {
         sample.recv_us = MicrosBetween(t0, t1);
         sample.latency_us = MicrosBetween(call->due, t1);
       } else {
-        sample.code = absl::StatusCodeToString(static_cast<absl::StatusCode>(call->status.error_code()));
+        sample.code =
+            absl::StatusCodeToString(static_cast<absl::StatusCode>(call->status.error_code()));
         sample.latency_us = MicrosBetween(call->due, Clock::now());
       }
       sink_.Add(std::move(sample));
@@ -313,8 +323,8 @@ absl::Status RunStream(const client::DogClient& client,
   for (const auto& p : pending) {
     Sample sample;
     sample.index = p.first;
-    sample.code = absl::StatusCodeToString(status.ok() ? absl::StatusCode::kUnavailable
-                                                       : status.code());
+    sample.code =
+        absl::StatusCodeToString(status.ok() ? absl::StatusCode::kUnavailable : status.code());
     sample.latency_us = MicrosBetween(p.second, Clock::now());
     sink.Add(std::move(sample));
   }

@@ -29,9 +29,9 @@ std::string Micros(double v) { return v < 0 ? "" : absl::StrFormat("%.0f", v); }
 }  // namespace
 
 std::string BenchTable(const std::vector<StepResult>& steps) {
-  std::string out = absl::StrFormat(
-      "%-12s %10s %9s %9s %9s %9s %9s %9s %9s %9s  %-6s %s\n", "step", "infer/s", "p50 ms",
-      "p90 ms", "p95 ms", "p99 ms", "max ms", "send us", "recv us", "srv ms", "stable", "errors");
+  std::string out = absl::StrFormat("%-12s %10s %9s %9s %9s %9s %9s %9s %9s %9s  %-6s %s\n", "step",
+                                    "infer/s", "p50 ms", "p90 ms", "p95 ms", "p99 ms", "max ms",
+                                    "send us", "recv us", "srv ms", "stable", "errors");
   for (const StepResult& s : steps) {
     const WindowStats& w = s.stats;
     absl::StrAppendFormat(
@@ -39,8 +39,8 @@ std::string BenchTable(const std::vector<StepResult>& steps) {
         s.open_loop ? absl::StrFormat("rate %.4g", s.level) : absl::StrFormat("conc %.0f", s.level),
         w.throughput, w.p50_us / 1e3, w.p90_us / 1e3, w.p95_us / 1e3, w.p99_us / 1e3,
         w.max_us / 1e3, w.send_us < 0 ? "-" : Micros(w.send_us),
-        w.recv_us < 0 ? "-" : Micros(w.recv_us), w.server.total_us / 1e3,
-        s.stable ? "yes" : "no", ErrorsText(w));
+        w.recv_us < 0 ? "-" : Micros(w.recv_us), w.server.total_us / 1e3, s.stable ? "yes" : "no",
+        ErrorsText(w));
   }
   return out;
 }
@@ -56,14 +56,14 @@ std::string BenchCsv(const std::vector<StepResult>& steps) {
     const WindowStats& w = s.stats;
     uint64_t errors = 0;
     for (const auto& [code, n] : w.errors) errors += n;
-    absl::StrAppend(&out, absl::StrFormat("%g", s.level), ",", absl::StrFormat("%.2f", w.throughput),
-                    ",", Micros(w.send_us), ",", Micros(NetworkUs(w)), ",",
-                    Micros(w.server.queue_us), ",", Micros(ComputeInput(w.server)), ",",
-                    Micros(w.server.infer_us), ",", Micros(ComputeOutput(w.server)), ",",
-                    Micros(w.recv_us), ",", Micros(w.p50_us), ",", Micros(w.p90_us), ",",
-                    Micros(w.p95_us), ",", Micros(w.p99_us), ",", Micros(w.avg_us), ",",
-                    Micros(w.max_us), ",", Micros(w.server.total_us), ",", w.requests, ",",
-                    errors, ",", s.stable ? "1" : "0", "\n");
+    absl::StrAppend(&out, absl::StrFormat("%g", s.level), ",",
+                    absl::StrFormat("%.2f", w.throughput), ",", Micros(w.send_us), ",",
+                    Micros(NetworkUs(w)), ",", Micros(w.server.queue_us), ",",
+                    Micros(ComputeInput(w.server)), ",", Micros(w.server.infer_us), ",",
+                    Micros(ComputeOutput(w.server)), ",", Micros(w.recv_us), ",", Micros(w.p50_us),
+                    ",", Micros(w.p90_us), ",", Micros(w.p95_us), ",", Micros(w.p99_us), ",",
+                    Micros(w.avg_us), ",", Micros(w.max_us), ",", Micros(w.server.total_us), ",",
+                    w.requests, ",", errors, ",", s.stable ? "1" : "0", "\n");
   }
   return out;
 }
@@ -71,25 +71,31 @@ std::string BenchCsv(const std::vector<StepResult>& steps) {
 nlohmann::json StepJson(const StepResult& s) {
   const WindowStats& w = s.stats;
   auto opt = [](double v) { return v < 0 ? nlohmann::json(nullptr) : nlohmann::json(v); };
-  nlohmann::json step = {
-      {"stable", s.stable},
-      {"windows", s.windows},
-      {"duration_s", w.duration_s},
-      {"requests", w.requests},
-      {"ok", w.ok},
-      {"throughput_per_s", w.throughput},
-      {"latency_us",
-       {{"p50", w.p50_us}, {"p90", w.p90_us}, {"p95", w.p95_us}, {"p99", w.p99_us},
-        {"max", w.max_us}, {"avg", w.avg_us}}},
-      {"errors", w.errors},
-      {"client_send_us", opt(w.send_us)},
-      {"client_recv_us", opt(w.recv_us)},
-      {"network_us", NetworkUs(w)},
-      {"server_us",
-       {{"decode", w.server.decode_us}, {"queue", w.server.queue_us},
-        {"preprocess", w.server.preprocess_us}, {"infer", w.server.infer_us},
-        {"postprocess", w.server.postprocess_us}, {"encode", w.server.encode_us},
-        {"total", w.server.total_us}}}};
+  nlohmann::json step = {{"stable", s.stable},
+                         {"windows", s.windows},
+                         {"duration_s", w.duration_s},
+                         {"requests", w.requests},
+                         {"ok", w.ok},
+                         {"throughput_per_s", w.throughput},
+                         {"latency_us",
+                          {{"p50", w.p50_us},
+                           {"p90", w.p90_us},
+                           {"p95", w.p95_us},
+                           {"p99", w.p99_us},
+                           {"max", w.max_us},
+                           {"avg", w.avg_us}}},
+                         {"errors", w.errors},
+                         {"client_send_us", opt(w.send_us)},
+                         {"client_recv_us", opt(w.recv_us)},
+                         {"network_us", NetworkUs(w)},
+                         {"server_us",
+                          {{"decode", w.server.decode_us},
+                           {"queue", w.server.queue_us},
+                           {"preprocess", w.server.preprocess_us},
+                           {"infer", w.server.infer_us},
+                           {"postprocess", w.server.postprocess_us},
+                           {"encode", w.server.encode_us},
+                           {"total", w.server.total_us}}}};
   if (s.open_loop) {
     step["request_rate"] = s.level;
   } else {

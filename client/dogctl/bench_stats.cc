@@ -45,9 +45,9 @@ WindowStats Summarize(std::span<const Sample> samples, double duration_s) {
     w.max_us = latency.Max();
     w.avg_us = latency.Mean();
     const double k = static_cast<double>(w.ok);
-    for (double* v : {&w.server.decode_us, &w.server.queue_us, &w.server.preprocess_us,
-                      &w.server.infer_us, &w.server.postprocess_us, &w.server.encode_us,
-                      &w.server.total_us}) {
+    for (double* v :
+         {&w.server.decode_us, &w.server.queue_us, &w.server.preprocess_us, &w.server.infer_us,
+          &w.server.postprocess_us, &w.server.encode_us, &w.server.total_us}) {
       *v /= k;
     }
   }
@@ -76,7 +76,7 @@ bool IsStable(std::span<const WindowStats> history, int windows, double percent)
 }
 
 double PoissonArrivals::NextGapSeconds() {
-  const uint64_t bits = rng_() >> 11;                          // 53 bits
+  const uint64_t bits = rng_() >> 11;                            // 53 bits
   const double u = (static_cast<double>(bits) + 1.0) * 0x1p-53;  // (0, 1]
   return -std::log(u) / rate_;
 }

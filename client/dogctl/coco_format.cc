@@ -56,11 +56,12 @@ std::string ToCocoJson(const AnnotationSet& set) {
 
 namespace {
 
-absl::StatusOr<std::vector<PixelPoint>> PolygonFromFlat(const Json& flat, const std::string& where) {
+absl::StatusOr<std::vector<PixelPoint>> PolygonFromFlat(const Json& flat,
+                                                        const std::string& where) {
   if (!flat.is_array()) return absl::InvalidArgumentError(where + ": expected an array");
   if (flat.size() % 2 != 0 || flat.size() < 6) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        where, ": expected an even number (>= 6) of coordinates, got ", flat.size()));
+    return absl::InvalidArgumentError(
+        absl::StrCat(where, ": expected an even number (>= 6) of coordinates, got ", flat.size()));
   }
   std::vector<PixelPoint> polygon;
   for (std::size_t i = 0; i < flat.size(); i += 2) {
@@ -113,9 +114,9 @@ absl::StatusOr<AnnotationSet> ParseCocoJson(std::string_view text) {
     if (!index.has_value()) {
       const Json* fi = json_fields::Find(image, "frame_index");
       if (fi == nullptr || !fi->is_number_unsigned()) {
-        return absl::InvalidArgumentError(absl::StrCat(
-            where, ".file_name: '", *file_name,
-            "' names no frame (expected frame_<N>.png) and there is no frame_index"));
+        return absl::InvalidArgumentError(
+            absl::StrCat(where, ".file_name: '", *file_name,
+                         "' names no frame (expected frame_<N>.png) and there is no frame_index"));
       }
       index = fi->get<uint64_t>();
     }
@@ -146,8 +147,8 @@ absl::StatusOr<AnnotationSet> ParseCocoJson(std::string_view text) {
     }
     if (const Json* crowd = json_fields::Find(a, "iscrowd");
         crowd != nullptr && crowd->is_number() && crowd->get<double>() != 0) {
-      return absl::InvalidArgumentError(
-          where + ".iscrowd: RLE masks are not supported; export polygons");
+      return absl::InvalidArgumentError(where +
+                                        ".iscrowd: RLE masks are not supported; export polygons");
     }
     auto segmentation = json_fields::Array(a, "segmentation", where);
     if (!segmentation.ok()) return segmentation.status();

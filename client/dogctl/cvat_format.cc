@@ -104,7 +104,8 @@ absl::StatusOr<std::vector<PixelPoint>> ParsePoints(const char* text, const std:
     if (xy.size() != 2 || !absl::SimpleAtod(absl::StripAsciiWhitespace(xy[0]), &x) ||
         !absl::SimpleAtod(absl::StripAsciiWhitespace(xy[1]), &y) || !std::isfinite(x) ||
         !std::isfinite(y)) {
-      return absl::InvalidArgumentError(absl::StrCat(where, ".points: expected 'x,y;x,y;...' with "
+      return absl::InvalidArgumentError(absl::StrCat(where,
+                                                     ".points: expected 'x,y;x,y;...' with "
                                                      "finite numbers, got '",
                                                      std::string(pair), "'"));
     }

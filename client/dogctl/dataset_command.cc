@@ -91,16 +91,17 @@ int RunDatasetCommand(std::span<const std::string> args) {
   if (absl::Status s = parser.Parse(split_args.flags); !s.ok()) return ReportUsageError(parser, s);
   if (parser.help_requested()) {
     std::fputs(parser.Usage().c_str(), stdout);
-    std::fputs("\nArguments:\n  RECORDINGS...\n      Recordings (.dogrec with ground truth), "
-               "unless --manifest is given\n",
-               stdout);
+    std::fputs(
+        "\nArguments:\n  RECORDINGS...\n      Recordings (.dogrec with ground truth), "
+        "unless --manifest is given\n",
+        stdout);
     return 0;
   }
   const std::vector<std::string>& recordings = split_args.positionals;
   if (manifest.empty() == recordings.empty()) {
-    return ReportUsageError(parser, absl::InvalidArgumentError(
-                                        "expected either RECORDINGS... or --manifest, not both "
-                                        "and not neither"));
+    return ReportUsageError(
+        parser, absl::InvalidArgumentError("expected either RECORDINGS... or --manifest, not both "
+                                           "and not neither"));
   }
   auto training_split = TrainingSplitName(split, "--split");
   if (!training_split.ok()) return ReportUsageError(parser, training_split.status());

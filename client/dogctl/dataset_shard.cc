@@ -37,8 +37,7 @@ struct Streams {
   }
 };
 
-absl::StatusOr<Streams> OpenStreams(const ShardSpec& spec, int64_t n, int64_t rows,
-                                    int64_t cols) {
+absl::StatusOr<Streams> OpenStreams(const ShardSpec& spec, int64_t n, int64_t rows, int64_t cols) {
   Streams s;
   auto open = [&](const std::string& file, io::NpyDtype dtype,
                   std::vector<int64_t> shape) -> absl::StatusOr<NpyStream> {
@@ -57,8 +56,8 @@ absl::StatusOr<Streams> OpenStreams(const ShardSpec& spec, int64_t n, int64_t ro
   if (!occupied.ok()) return occupied.status();
   s.occupied = *std::move(occupied);
   for (const InputEncoding& e : spec.encodings) {
-    auto input = open(EncodedInputFileName(e), io::NpyDtype::kUint8,
-                      {n, kEncodedChannels, rows, cols});
+    auto input =
+        open(EncodedInputFileName(e), io::NpyDtype::kUint8, {n, kEncodedChannels, rows, cols});
     if (!input.ok()) return input.status();
     s.inputs.push_back(*std::move(input));
   }
@@ -164,8 +163,8 @@ absl::StatusOr<ShardInfo> WriteShard(const ShardSpec& spec, const std::function<
     if (!frame.ok()) return frame.status();
     const std::string where = absl::StrCat(spec.recording, ": frame ", frame->frame_index);
     auto grid = wire::GridFromProto(frame->grid);
-    if (!grid.ok()) return absl::Status(grid.status().code(), absl::StrCat(where, ": ",
-                                                                           grid.status().message()));
+    if (!grid.ok())
+      return absl::Status(grid.status().code(), absl::StrCat(where, ": ", grid.status().message()));
     if (!frame->truth.has_value()) {
       return absl::FailedPreconditionError(
           absl::StrCat(where, ": no ground-truth record (a dataset needs labels for every frame)"));
@@ -178,19 +177,20 @@ absl::StatusOr<ShardInfo> WriteShard(const ShardSpec& spec, const std::function<
       if (!opened.ok()) return opened.status();
       streams = *std::move(opened);
     } else if (grid->rows() != info.rows || grid->cols() != info.cols) {
-      return absl::FailedPreconditionError(
-          absl::StrCat(where, ": grid is ", grid->rows(), " x ", grid->cols(), ", expected ",
-                       info.rows, " x ", info.cols, " as the first frame"));
+      return absl::FailedPreconditionError(absl::StrCat(where, ": grid is ", grid->rows(), " x ",
+                                                        grid->cols(), ", expected ", info.rows,
+                                                        " x ", info.cols, " as the first frame"));
     }
     auto truth = TruthFromProto(*frame->truth, info.rows, info.cols);
-    if (!truth.ok()) return absl::DataLossError(absl::StrCat(where, ": ", truth.status().message()));
+    if (!truth.ok())
+      return absl::DataLossError(absl::StrCat(where, ": ", truth.status().message()));
     if (absl::Status s = WriteFrame(spec, *grid, *truth, *streams); !s.ok()) return s;
     ++info.frames;
     if (on_frame) on_frame();
   }
   if (absl::Status s = streams->Close(); !s.ok()) return s;
   if (absl::Status s = io::WriteFileAtomic(JoinPath(spec.folder, "meta.json"),
-                                       MetaJson(spec, info).dump(2) + "\n");
+                                           MetaJson(spec, info).dump(2) + "\n");
       !s.ok()) {
     return s;
   }

@@ -81,17 +81,27 @@ std::string HtmlEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
 }
 
-std::string HtmlTable(const eval::Evaluation& e, const EvalRunSettings& s, const std::string& group) {
+std::string HtmlTable(const eval::Evaluation& e, const EvalRunSettings& s,
+                      const std::string& group) {
   std::string html =
       "<table><tr><th>method</th><th>threshold</th><th>accuracy</th><th>precision</th>"
       "<th>recall</th><th>F1</th><th>AUC</th><th>occupied cells</th><th>heading error (velocity)"
@@ -100,16 +110,16 @@ std::string HtmlTable(const eval::Evaluation& e, const EvalRunSettings& s, const
     const eval::MethodSummary x = e.Summarize(group, m.name);
     auto heading = [](const eval::HeadingErrorStats& h) {
       return h.count == 0 ? std::string("-")
-                          : absl::StrFormat("%.2f&deg; &plusmn; %.2f (n=%d)", h.mean_deg,
-                                            h.std_deg, h.count);
+                          : absl::StrFormat("%.2f&deg; &plusmn; %.2f (n=%d)", h.mean_deg, h.std_deg,
+                                            h.count);
     };
-    absl::StrAppendFormat(&html,
-                          "<tr><td>%s</td><td>%.3g</td><td>%.2f %%</td><td>%.2f %%</td><td>%.2f "
-                          "%%</td><td>%.4f</td><td>%.4f</td><td>%d</td><td>%s</td><td>%s</td></tr>\n",
-                          HtmlEscape(m.name), m.threshold, 100 * x.at_threshold.accuracy,
-                          100 * x.at_threshold.precision, 100 * x.at_threshold.recall,
-                          x.at_threshold.f1, x.auc, x.occupied_cells, heading(x.heading_velocity),
-                          heading(x.heading_cnn));
+    absl::StrAppendFormat(
+        &html,
+        "<tr><td>%s</td><td>%.3g</td><td>%.2f %%</td><td>%.2f %%</td><td>%.2f "
+        "%%</td><td>%.4f</td><td>%.4f</td><td>%d</td><td>%s</td><td>%s</td></tr>\n",
+        HtmlEscape(m.name), m.threshold, 100 * x.at_threshold.accuracy,
+        100 * x.at_threshold.precision, 100 * x.at_threshold.recall, x.at_threshold.f1, x.auc,
+        x.occupied_cells, heading(x.heading_velocity), heading(x.heading_cnn));
   }
   return html + "</table>\n";
 }
@@ -126,7 +136,8 @@ json EvalReportJson(const eval::Evaluation& evaluation, const EvalRunSettings& s
                        {"orientation_heads", m.orientation}});
   }
   json per_scenario = json::object();
-  for (const std::string& g : evaluation.groups()) per_scenario[g] = GroupJson(evaluation, settings, g);
+  for (const std::string& g : evaluation.groups())
+    per_scenario[g] = GroupJson(evaluation, settings, g);
   return {{"format", "dogctl-eval"},
           {"version", 1},
           {"occupancy_threshold", ShortestDouble(settings.occupancy_threshold)},
@@ -138,10 +149,10 @@ json EvalReportJson(const eval::Evaluation& evaluation, const EvalRunSettings& s
 }
 
 std::string EvalTable(const eval::Evaluation& evaluation, const EvalRunSettings& settings) {
-  std::string out = absl::StrFormat(
-      "occupied cells: BetP(O) >= %g\n%-14s %-16s %8s %9s %8s %8s %8s %8s %10s\n",
-      settings.occupancy_threshold, "scenario", "method", "accuracy", "precision", "recall", "F1",
-      "AUC", "cells", "hdg-vel");
+  std::string out =
+      absl::StrFormat("occupied cells: BetP(O) >= %g\n%-14s %-16s %8s %9s %8s %8s %8s %8s %10s\n",
+                      settings.occupancy_threshold, "scenario", "method", "accuracy", "precision",
+                      "recall", "F1", "AUC", "cells", "hdg-vel");
   std::vector<std::string> groups = {""};
   for (const std::string& g : evaluation.groups()) groups.push_back(g);
   for (const std::string& g : groups) {
@@ -161,7 +172,7 @@ absl::Status WriteEvalReport(const eval::Evaluation& evaluation, const EvalRunSe
                              const std::string& dir) {
   if (absl::Status s = EnsureDirectory(dir); !s.ok()) return s;
   if (absl::Status s = io::WriteFileAtomic(JoinPath(dir, "report.json"),
-                                       EvalReportJson(evaluation, settings).dump(1) + "\n");
+                                           EvalReportJson(evaluation, settings).dump(1) + "\n");
       !s.ok()) {
     return s;
   }

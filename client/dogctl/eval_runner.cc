@@ -29,8 +29,8 @@ absl::StatusOr<std::vector<float>> DecodeCellPlane(const v1::Plane& plane, const
 
 // One method on one frame.
 absl::Status EvaluateMethod(const client::DogClient& client, EvalMethod& method,
-                            const EvalRunSettings& settings, const v1::DogGrid& msg, const Grid& grid,
-                            const TruthPlanes& truth, const std::string& group,
+                            const EvalRunSettings& settings, const v1::DogGrid& msg,
+                            const Grid& grid, const TruthPlanes& truth, const std::string& group,
                             eval::Evaluation& evaluation) {
   v1::InferenceRequest request;
   *request.mutable_grid() = msg;
@@ -51,8 +51,8 @@ absl::Status EvaluateMethod(const client::DogClient& client, EvalMethod& method,
   auto response = client.Run(task, request);
   if (!response.ok()) return response.status();
   method.version = response->model_version();
-  method.threshold = method.baseline ? response->mahalanobis_threshold()
-                                     : response->decision_threshold();
+  method.threshold =
+      method.baseline ? response->mahalanobis_threshold() : response->decision_threshold();
   auto labels = wire::LabelsFromResponse(*response);
   if (!labels.ok()) return labels.status();
   std::vector<float> scores(grid.cell_count());
@@ -60,8 +60,8 @@ absl::Status EvaluateMethod(const client::DogClient& client, EvalMethod& method,
   if (method.baseline) {
     ComputeMahalanobisDistance(grid, scores);
   } else {
-    auto probability = DecodeCellPlane(response->dynamic_probability(), grid,
-                                       "response.dynamic_probability");
+    auto probability =
+        DecodeCellPlane(response->dynamic_probability(), grid, "response.dynamic_probability");
     if (!probability.ok()) return probability.status();
     scores = *std::move(probability);
     if (method.orientation) {
@@ -133,8 +133,8 @@ absl::Status RunEvaluation(const client::DogClient& client, EvalRunSettings& set
       auto truth = TruthFromProto(*frame->truth, grid->rows(), grid->cols());
       if (!truth.ok()) return Framed(truth.status(), where);
       for (EvalMethod& method : settings.methods) {
-        absl::Status s = EvaluateMethod(client, method, settings, frame->grid, *grid, *truth, group,
-                                        evaluation);
+        absl::Status s =
+            EvaluateMethod(client, method, settings, frame->grid, *grid, *truth, group, evaluation);
         if (!s.ok()) return Framed(s, absl::StrCat(where, method.name, ": "));
       }
     }

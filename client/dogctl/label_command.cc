@@ -45,7 +45,8 @@ absl::Status WriteOutputs(const AnnotationSet& set, const std::set<std::string>&
   if (formats.contains("coco")) {
     const std::string dir = JoinPath(out, "annotations");
     if (absl::Status s = EnsureDirectory(dir); !s.ok()) return s;
-    if (absl::Status s = io::WriteFileAtomic(JoinPath(dir, "instances_default.json"), ToCocoJson(set));
+    if (absl::Status s =
+            io::WriteFileAtomic(JoinPath(dir, "instances_default.json"), ToCocoJson(set));
         !s.ok()) {
       return s;
     }
@@ -103,8 +104,7 @@ int RunLabelCommand(std::span<const std::string> args) {
   parser.AddString("model", "NAME", "Model (default: the server's default for the task)", &model);
   parser.AddChoice("heading", {"auto", "cnn", "velocity"},
                    "Heading of a region: CNN heads, mean velocity, or CNN when present", &heading);
-  parser.AddString("formats", "LIST", "Annotation formats: coco, cvat, labelstudio",
-                   &formats_text);
+  parser.AddString("formats", "LIST", "Annotation formats: coco, cvat, labelstudio", &formats_text);
   parser.AddString("image-root", "PREFIX",
                    "Label Studio: prefix of data.image before the PNG file name", &image_root);
   parser.AddInt("every", "N", "Label every N-th frame", &every, 1, 1 << 30);
@@ -123,8 +123,8 @@ int RunLabelCommand(std::span<const std::string> args) {
                    "(default DIR/auto_labels.dogrec)",
                    &auto_out);
   parser.AddDouble("min-normalized-velocity", "V",
-                   "--auto: drop clusters whose mean normalised velocity is below V", &min_norm_velocity,
-                   0.0, 1e6);
+                   "--auto: drop clusters whose mean normalised velocity is below V",
+                   &min_norm_velocity, 0.0, 1e6);
   parser.AddDouble("min-p", "P", "--auto: drop clusters with p = m * v below P (thesis eq. 3.10)",
                    &min_p, 0.0, 1e9);
   parser.AddInt("min-cluster-cells", "N", "--auto: drop clusters with fewer cells",
@@ -140,8 +140,8 @@ int RunLabelCommand(std::span<const std::string> args) {
   if (!formats.ok()) return ReportUsageError(parser, formats.status());
   for (const char* flag : {"auto-out", "min-normalized-velocity", "min-p", "min-cluster-cells"}) {
     if (!auto_mode && parser.IsSet(flag)) {
-      return ReportUsageError(parser, absl::InvalidArgumentError(
-                                          absl::StrCat("--", flag, ": only with --auto")));
+      return ReportUsageError(
+          parser, absl::InvalidArgumentError(absl::StrCat("--", flag, ": only with --auto")));
     }
   }
 
@@ -160,7 +160,8 @@ int RunLabelCommand(std::span<const std::string> args) {
   settings.every = static_cast<uint64_t>(every);
   settings.images_dir = JoinPath(out, "images");
   if (auto_mode) {
-    settings.auto_filter = AutoFilter{min_norm_velocity, min_p, static_cast<int>(min_cluster_cells)};
+    settings.auto_filter =
+        AutoFilter{min_norm_velocity, min_p, static_cast<int>(min_cluster_cells)};
     settings.auto_out = auto_out.empty() ? JoinPath(out, "auto_labels.dogrec") : auto_out;
   }
 
@@ -187,8 +188,7 @@ int RunLabelCommand(std::span<const std::string> args) {
     std::printf(", %llu clusters suppressed; labels: %s",
                 static_cast<unsigned long long>(report.suppressed), settings.auto_out.c_str());
   }
-  std::printf("\nwrote %s (images/, %s)\n", out.c_str(),
-              absl::StrJoin(*formats, ", ").c_str());
+  std::printf("\nwrote %s (images/, %s)\n", out.c_str(), absl::StrJoin(*formats, ", ").c_str());
   return 0;
 }
 

@@ -104,16 +104,17 @@ absl::StatusOr<ImportReport> ImportAnnotations(const AnnotationSet& set,
     auto parsed = ParseFrame(**raw);
     if (!parsed.ok()) return parsed.status();
     auto grid = wire::GridFromProto(parsed->grid);
-    if (!grid.ok()) return absl::Status(grid.status().code(), where + std::string(grid.status().message()));
+    if (!grid.ok())
+      return absl::Status(grid.status().code(), where + std::string(grid.status().message()));
     if ((annotation.width != 0 && annotation.width != grid->cols()) ||
         (annotation.height != 0 && annotation.height != grid->rows())) {
-      return absl::FailedPreconditionError(absl::StrCat(
-          where, "image '", annotation.image_name, "' is ", annotation.width, " x ",
-          annotation.height, " px, expected ", grid->cols(), " x ", grid->rows(),
-          " (one pixel per cell)"));
+      return absl::FailedPreconditionError(
+          absl::StrCat(where, "image '", annotation.image_name, "' is ", annotation.width, " x ",
+                       annotation.height, " px, expected ", grid->cols(), " x ", grid->rows(),
+                       " (one pixel per cell)"));
     }
-    const v1::GroundTruth truth = TruthFromRegions(*grid, annotation.frame_index,
-                                                   annotation.regions, settings.truth);
+    const v1::GroundTruth truth =
+        TruthFromRegions(*grid, annotation.frame_index, annotation.regions, settings.truth);
     report.regions += static_cast<uint64_t>(truth.objects_size());
     if (writer.has_value()) {
       if (absl::Status s = writer->Append(io::RecordType::kGrid, (*raw)->grid_payload); !s.ok()) {
@@ -135,7 +136,8 @@ absl::StatusOr<ImportReport> ImportAnnotations(const AnnotationSet& set,
       }
       npy.labels.insert(npy.labels.end(), truth.cell_class().begin(), truth.cell_class().end());
       std::vector<float> heading(grid->cell_count());
-      if (absl::Status s = DecodePlane(wire::ViewOf(truth.heading()), "heading", heading); !s.ok()) {
+      if (absl::Status s = DecodePlane(wire::ViewOf(truth.heading()), "heading", heading);
+          !s.ok()) {
         return s;
       }
       for (float h : heading) npy.heading.push_back(FloatToHalf(h));

@@ -44,8 +44,8 @@ int RunLabelImportCommand(std::span<const std::string> args) {
     return 0;
   }
   if (out.empty() && npy.empty()) {
-    return ReportUsageError(parser,
-                            absl::InvalidArgumentError("expected --out FILE.dogrec and/or --npy DIR"));
+    return ReportUsageError(
+        parser, absl::InvalidArgumentError("expected --out FILE.dogrec and/or --npy DIR"));
   }
   std::ifstream in(annotations, std::ios::binary);
   if (!in) {

@@ -23,7 +23,8 @@ v1::InferenceRequest MakeLabelRequest(v1::DogGrid grid, const LabelSettings& s) 
   request.set_omit_probability(true);
   request.mutable_clustering()->set_eps_cells(s.clustering.eps_cells);
   request.mutable_clustering()->set_min_pts(static_cast<uint32_t>(s.clustering.min_pts));
-  if (s.occupancy_threshold) request.mutable_baseline()->set_occupancy_threshold(*s.occupancy_threshold);
+  if (s.occupancy_threshold)
+    request.mutable_baseline()->set_occupancy_threshold(*s.occupancy_threshold);
   if (s.mahalanobis_threshold) {
     request.mutable_baseline()->set_mahalanobis_threshold(*s.mahalanobis_threshold);
   }
@@ -41,8 +42,8 @@ absl::Status WriteFramePng(const Grid& grid, const std::string& path) {
   if (!cv::imencode(".png", *image, png)) {
     return absl::InternalError(absl::StrCat("cannot encode PNG for ", path));
   }
-  return io::WriteFileAtomic(path, std::string_view(reinterpret_cast<const char*>(png.data()),
-                                                png.size()));
+  return io::WriteFileAtomic(
+      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 
 // --auto: re-clusters the response's labels with the same parameters as the server, drops
@@ -136,7 +137,8 @@ absl::Status RunLabelling(const client::DogClient& client, FrameSource& source,
       return absl::DataLossError(where + "grid record does not parse");
     }
     auto grid = wire::GridFromProto(grid_msg);
-    if (!grid.ok()) return absl::Status(grid.status().code(), where + std::string(grid.status().message()));
+    if (!grid.ok())
+      return absl::Status(grid.status().code(), where + std::string(grid.status().message()));
     auto response = client.Run(settings.task, MakeLabelRequest(std::move(grid_msg), settings));
     if (!response.ok()) {
       return absl::Status(response.status().code(),

@@ -32,11 +32,11 @@ struct LabelSettings {
   v1::Task task = v1::TASK_ORIENT;
   std::string model_name;
   HeadingSource heading = HeadingSource::kAuto;
-  ClusterParams clustering;                 // sent explicitly, so client and server agree
+  ClusterParams clustering;                  // sent explicitly, so client and server agree
   std::optional<float> occupancy_threshold;  // unset: the server's default
   std::optional<float> mahalanobis_threshold;
   std::optional<float> decision_threshold;
-  uint64_t every = 1;  // label frames 0, every, 2 * every, ...
+  uint64_t every = 1;      // label frames 0, every, 2 * every, ...
   std::string images_dir;  // PNGs go here (created)
   std::optional<AutoFilter> auto_filter;
   std::string auto_out;  // with auto_filter: recording with kGroundTruth records
@@ -48,9 +48,9 @@ Region RegionFromObject(const GridGeometry& geometry, const v1::DynamicObject& o
                         HeadingSource source);
 
 struct LabelReport {
-  uint64_t frames = 0;       // frames labelled
-  uint64_t objects = 0;      // regions exported
-  uint64_t suppressed = 0;   // clusters removed by the auto filter
+  uint64_t frames = 0;        // frames labelled
+  uint64_t objects = 0;       // regions exported
+  uint64_t suppressed = 0;    // clusters removed by the auto filter
   std::string model_version;  // "<model_name>:<model_version>" of the answers
 };
 

@@ -25,15 +25,15 @@ std::string ToLabelStudioTasks(const AnnotationSet& set, const std::string& imag
       for (const PixelPoint& p : region.polygon) {
         points.push_back({100.0 * p.x / frame.width, 100.0 * p.y / frame.height});
       }
-      Json polygon = {{"id", id},
-                      {"type", "polygonlabels"},
-                      {"from_name", "label"},
-                      {"to_name", "image"},
-                      {"original_width", frame.width},
-                      {"original_height", frame.height},
-                      {"image_rotation", 0},
-                      {"value",
-                       {{"points", points}, {"closed", true}, {"polygonlabels", {region.label}}}}};
+      Json polygon = {
+          {"id", id},
+          {"type", "polygonlabels"},
+          {"from_name", "label"},
+          {"to_name", "image"},
+          {"original_width", frame.width},
+          {"original_height", frame.height},
+          {"image_rotation", 0},
+          {"value", {{"points", points}, {"closed", true}, {"polygonlabels", {region.label}}}}};
       if (region.score.has_value()) {
         polygon["score"] = *region.score;
         score_sum += *region.score;
@@ -126,7 +126,8 @@ absl::StatusOr<std::vector<Region>> RegionsOf(const Json& result, const std::str
       region.polygon.push_back({*x / 100.0 * *w, *y / 100.0 * *h});
     }
     if (region.polygon.size() < 3) {
-      return absl::InvalidArgumentError(absl::StrCat(rw, ".value.points: expected at least 3 "
+      return absl::InvalidArgumentError(absl::StrCat(rw,
+                                                     ".value.points: expected at least 3 "
                                                      "points, got ",
                                                      region.polygon.size()));
     }
@@ -141,7 +142,8 @@ absl::StatusOr<std::vector<Region>> RegionsOf(const Json& result, const std::str
     regions.push_back(std::move(region));
   }
   for (const auto& [id, heading] : headings) {
-    if (const auto it = by_id.find(id); it != by_id.end()) regions[it->second].heading_deg = heading;
+    if (const auto it = by_id.find(id); it != by_id.end())
+      regions[it->second].heading_deg = heading;
   }
   return regions;
 }
@@ -194,8 +196,8 @@ absl::StatusOr<AnnotationSet> ParseLabelStudioExport(std::string_view text,
     } else if (auto index = FrameIndexFromName(frame.image_name); index.has_value()) {
       frame.frame_index = *index;
     } else {
-      return absl::InvalidArgumentError(absl::StrCat(
-          where, ".data: no frame_index and the image '", frame.image_name, "' names no frame"));
+      return absl::InvalidArgumentError(absl::StrCat(where, ".data: no frame_index and the image '",
+                                                     frame.image_name, "' names no frame"));
     }
     const Json* result = ChooseResult(task, source);
     if (result == nullptr) continue;

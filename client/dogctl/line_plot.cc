@@ -11,8 +11,8 @@
 namespace dog::dogctl {
 namespace {
 
-const cv::Scalar kColours[] = {{180, 119, 31}, {14, 127, 255}, {44, 160, 44}, {40, 39, 214},
-                               {189, 103, 148}, {75, 86, 140}, {194, 119, 227}, {127, 127, 127}};
+const cv::Scalar kColours[] = {{180, 119, 31},  {14, 127, 255}, {44, 160, 44},   {40, 39, 214},
+                               {189, 103, 148}, {75, 86, 140},  {194, 119, 227}, {127, 127, 127}};
 
 // A "nice" tick step for a span (1, 2 or 5 times a power of ten, ~5 ticks).
 double TickStep(double span) {
@@ -67,9 +67,9 @@ absl::StatusOr<cv::Mat> DrawLinePlot(const LinePlot& plot) {
   const int left = 80, right = 20, top = 40, bottom = 60;
   const cv::Rect area(left, top, plot.width - left - right, plot.height - top - bottom);
   auto px = [&](double x, double y) {
-    return cv::Point(static_cast<int>(std::lround(area.x + (x - x0) / (x1 - x0) * area.width)),
-                     static_cast<int>(std::lround(area.y + area.height -
-                                                  (y - y0) / (y1 - y0) * area.height)));
+    return cv::Point(
+        static_cast<int>(std::lround(area.x + (x - x0) / (x1 - x0) * area.width)),
+        static_cast<int>(std::lround(area.y + area.height - (y - y0) / (y1 - y0) * area.height)));
   };
   const int font = cv::FONT_HERSHEY_SIMPLEX;
   const cv::Scalar black(0, 0, 0), grid(225, 225, 225);
@@ -111,9 +111,8 @@ absl::StatusOr<cv::Mat> DrawLinePlot(const LinePlot& plot) {
     if (s.markers) {
       for (const cv::Point& p : shifted) cv::circle(clip, p, 4, colour, cv::FILLED, cv::LINE_AA);
     }
-    const int row = plot.legend_bottom
-                        ? area.height - 20 * static_cast<int>(plot.series.size() - k)
-                        : 20 + 20 * static_cast<int>(k);
+    const int row = plot.legend_bottom ? area.height - 20 * static_cast<int>(plot.series.size() - k)
+                                       : 20 + 20 * static_cast<int>(k);
     const cv::Point legend(area.x + area.width - 230, area.y + row);
     cv::line(image, legend, legend + cv::Point(25, 0), colour, 3, cv::LINE_AA);
     cv::putText(image, s.name, legend + cv::Point(32, 5), font, 0.45, black, 1, cv::LINE_AA);

@@ -25,7 +25,7 @@ struct LinePlot {
   std::string y_label;
   // Axis ranges; when min >= max the range is taken from the data (with 5 % margin, from 0).
   double x_min = 0, x_max = 0, y_min = 0, y_max = 0;
-  bool diagonal = false;  // draw the y = x reference line (ROC chance level)
+  bool diagonal = false;       // draw the y = x reference line (ROC chance level)
   bool legend_bottom = false;  // legend in the lower right corner instead of the upper right
   std::vector<PlotSeries> series;
   int width = 800;

@@ -71,14 +71,13 @@ absl::Status NpyStream::Append(std::span<const std::byte> bytes) {
                                             expected_bytes_, " bytes)"));
   }
   written_ += bytes.size();
-  return file_.Write(
-      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+  return file_.Write(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 
 absl::Status NpyStream::Close() {
   if (written_ != expected_bytes_) {
-    return absl::InternalError(absl::StrCat(file_.path(), ": ", written_, " of ", expected_bytes_,
-                                            " data bytes written"));
+    return absl::InternalError(
+        absl::StrCat(file_.path(), ": ", written_, " of ", expected_bytes_, " data bytes written"));
   }
   return file_.Commit();
 }

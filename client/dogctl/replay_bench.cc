@@ -47,7 +47,8 @@ absl::StatusOr<ReplayBenchResult> RunReplayBench(const client::DogClient& client
   std::atomic<bool> stop{false};
   const auto start = std::chrono::steady_clock::now();
   if (absl::Status s = RunStep(client, requests, load, spec, stop, sink); !s.ok()) return s;
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return ScoreReplay(sink.Take(), deadline_ms, elapsed);
 }
 
@@ -64,7 +65,8 @@ std::string FormatReplayBench(const ReplayBenchResult& r) {
     absl::StrAppend(&out, "missed frames: ", absl::StrJoin(first, ", "),
                     r.missed > first.size() ? ", ..." : "", "\n");
   }
-  for (const auto& [code, n] : r.stats.errors) absl::StrAppend(&out, "errors: ", code, " ", n, "\n");
+  for (const auto& [code, n] : r.stats.errors)
+    absl::StrAppend(&out, "errors: ", code, " ", n, "\n");
   return out;
 }
 
@@ -76,8 +78,12 @@ nlohmann::json ReplayBenchJson(const ReplayBenchResult& r) {
           {"missed_frames", r.missed_frames},
           {"errors", r.stats.errors},
           {"latency_us",
-           {{"p50", r.stats.p50_us}, {"p90", r.stats.p90_us}, {"p95", r.stats.p95_us},
-            {"p99", r.stats.p99_us}, {"max", r.stats.max_us}, {"avg", r.stats.avg_us}}}};
+           {{"p50", r.stats.p50_us},
+            {"p90", r.stats.p90_us},
+            {"p95", r.stats.p95_us},
+            {"p99", r.stats.p99_us},
+            {"max", r.stats.max_us},
+            {"avg", r.stats.avg_us}}}};
 }
 
 }  // namespace dog::dogctl

@@ -21,7 +21,7 @@ struct ReplayBenchResult {
   double duration_s = 0;  // recording span
   WindowStats stats;
   uint64_t frames = 0;
-  uint64_t missed = 0;              // late or failed
+  uint64_t missed = 0;                  // late or failed
   std::vector<uint64_t> missed_frames;  // indices into the recording, ascending
 };
 

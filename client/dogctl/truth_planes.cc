@@ -9,8 +9,8 @@ namespace dog::dogctl {
 absl::StatusOr<TruthPlanes> TruthFromProto(const v1::GroundTruth& truth, int rows, int cols) {
   const std::size_t cells = static_cast<std::size_t>(rows) * cols;
   if (truth.cell_class().size() != cells) {
-    return absl::DataLossError(absl::StrCat("ground_truth.cell_class: expected ", cells,
-                                            " bytes (", rows, " x ", cols, "), got ",
+    return absl::DataLossError(absl::StrCat("ground_truth.cell_class: expected ", cells, " bytes (",
+                                            rows, " x ", cols, "), got ",
                                             truth.cell_class().size()));
   }
   TruthPlanes planes;

@@ -44,9 +44,9 @@ absl::StatusOr<std::vector<ObjectHeading>> ObjectHeadings(
     return absl::InvalidArgumentError(
         absl::StrCat(what, ": expected ", n, " cells (rows x cols), got ", size));
   };
-  for (absl::Status s : {check(truth_labels.size(), "truth_labels"),
-                         check(truth_heading.size(), "truth_heading"),
-                         check(predicted_dynamic.size(), "predicted_dynamic")}) {
+  for (absl::Status s :
+       {check(truth_labels.size(), "truth_labels"), check(truth_heading.size(), "truth_heading"),
+        check(predicted_dynamic.size(), "predicted_dynamic")}) {
     if (!s.ok()) return s;
   }
   if (!cnn_heading.empty()) {

@@ -135,8 +135,9 @@ TEST(AnnotationFormatsTest, MalformedInputNamesTheField) {
           "images": [{"id": 1, "file_name": "x.png", "width": 4, "height": 4}],
           "annotations": []})");
   EXPECT_THAT(crowd.status().message(), HasSubstr("names no frame"));
-  auto xml = ParseCvatXml("<annotations><image name=\"frame_000001.png\"><polygon label=\"dynamic\""
-                          " points=\"1,1;nan,2;3,3\"/></image></annotations>");
+  auto xml = ParseCvatXml(
+      "<annotations><image name=\"frame_000001.png\"><polygon label=\"dynamic\""
+      " points=\"1,1;nan,2;3,3\"/></image></annotations>");
   EXPECT_THAT(xml.status().message(), HasSubstr("annotations.image[0].polygon[0].points"));
   auto broken = ParseCvatXml("<annotations><image>");
   EXPECT_EQ(broken.status().code(), absl::StatusCode::kInvalidArgument);

@@ -1,10 +1,11 @@
 // dogctl bench's measurement logic on known distributions: window summaries, the stability rule,
 // Poisson inter-arrival times, the replay schedule and deadline misses, the CSV header.
+#include "client/dogctl/bench_stats.h"
+
 #include <cmath>
 #include <vector>
 
 #include "client/dogctl/bench_output.h"
-#include "client/dogctl/bench_stats.h"
 #include "client/dogctl/replay_bench.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"

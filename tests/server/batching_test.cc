@@ -38,10 +38,10 @@ class BatchingTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     shared_ = std::make_unique<SharedBatchServer>();
-    std::vector<ModelSpec> specs = {Spec("single", /*max_batch=*/1), Spec("batched", 4, 1'000'000),
-                                    Spec("mixed", 4, 300'000), Spec("slowfill", 4, 1'000'000),
-                                    Spec("tinyqueue", 2, 500'000, 1, 1),
-                                    Spec("twosessions", 1, 0, /*sessions=*/2)};
+    std::vector<ModelSpec> specs = {
+        Spec("single", /*max_batch=*/1),     Spec("batched", 4, 1'000'000),
+        Spec("mixed", 4, 300'000),           Spec("slowfill", 4, 1'000'000),
+        Spec("tinyqueue", 2, 500'000, 1, 1), Spec("twosessions", 1, 0, /*sessions=*/2)};
     for (ModelSpec& spec : specs) spec.optional = true;
     auto started = DogServer::Start(CnnConfig(shared_->repo, specs), [](const std::string&) {});
     ASSERT_TRUE(started.ok()) << started.status();
@@ -173,8 +173,8 @@ TEST_F(BatchingTest, CancelledCallDoesNoDeviceWork) {
   const grpc::Status s = client().stub().Segment(&context, request, &response);
   canceller.join();
   EXPECT_EQ(s.error_code(), grpc::StatusCode::CANCELLED);
-  ASSERT_TRUE(WaitForMetric(
-      "dog_requests_total{code=\"CANCELLED\",model=\"slowfill\",rpc=\"Segment\"} 1"))
+  ASSERT_TRUE(
+      WaitForMetric("dog_requests_total{code=\"CANCELLED\",model=\"slowfill\",rpc=\"Segment\"} 1"))
       << Metrics();
   EXPECT_THAT(Metrics(), HasSubstr("dog_device_frames_total{model=\"slowfill\"} 0"));
 }
@@ -217,8 +217,8 @@ TEST_F(BatchingTest, SeveralSessionsServeOneModelConcurrently) {
     EXPECT_EQ(r[i]->dynamic_probability().data(), expect->dynamic_probability().data());
   }
   EXPECT_EQ(client().GetModelInfo("twosessions")->parameters().at("sessions"), "2");
-  EXPECT_THAT(Metrics(), HasSubstr(absl::StrCat("dog_device_frames_total{model=\"twosessions\"} ",
-                                                kCalls)));
+  EXPECT_THAT(Metrics(),
+              HasSubstr(absl::StrCat("dog_device_frames_total{model=\"twosessions\"} ", kCalls)));
 }
 
 }  // namespace

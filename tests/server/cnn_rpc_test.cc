@@ -92,8 +92,8 @@ TEST_F(CnnRpcTest, SegmentLabelsAreTheRefinedDecisionOfTheProbability) {
   EXPECT_FLOAT_EQ(r->occupancy_threshold(), 0.7f);
   int occupied = 0;
   for (std::size_t i = 0; i < labels.size(); ++i) {
-    const float betp = PignisticOccupancy(grid.plane(Channel::kOccMass)[i],
-                                          grid.plane(Channel::kFreeMass)[i]);
+    const float betp =
+        PignisticOccupancy(grid.plane(Channel::kOccMass)[i], grid.plane(Channel::kFreeMass)[i]);
     ASSERT_GE(p[i], 0.0f);
     ASSERT_LE(p[i], 1.0f);
     if (betp < 0.7f) {
@@ -259,8 +259,8 @@ TEST_F(CnnRpcTest, ListModelsAndGetModelInfoDescribeTheCnns) {
 TEST_F(CnnRpcTest, HealthNamesAndModelMetricsFollowTheLoadedModels) {
   Need({"seg", "orient"});
   const auto channel = grpc::CreateChannel(server().address(), grpc::InsecureChannelCredentials());
-  for (const char* name : {"", "dog.v1.DogInference", "dog.v1.DogAdmin", "seg", "orient",
-                           "nuss_baseline"}) {
+  for (const char* name :
+       {"", "dog.v1.DogInference", "dog.v1.DogAdmin", "seg", "orient", "nuss_baseline"}) {
     EXPECT_EQ(*HealthCheck(channel, name), 1) << name;
   }
   const std::string text = server().metrics().SerializeText();

@@ -170,8 +170,9 @@ TEST(DogserveBinaryTest, SighupReloadsTheConfigAndMissingOptionalModelsAreLogLin
   ModelRepo repo;
   repo.Add("a", "1", "vgg_fcn32s");
   repo.Add("b", "1", "alex_fcn32s");
-  const std::string head = "listen: 127.0.0.1:0\nmetrics-listen: \"\"\nbackend: cpu\nmodels-dir: " +
-                           repo.dir() + "\nmodels:\n  - name: shipped\n    optional: true\n";
+  const std::string head =
+      "listen: 127.0.0.1:0\nmetrics-listen: \"\"\nbackend: cpu\nmodels-dir: " + repo.dir() +
+      "\nmodels:\n  - name: shipped\n    optional: true\n";
   repo.Write("dogserve.yaml", head + "  - name: a\n");
   Child child({"--config", repo.Path("dogserve.yaml")});
   const std::string line = child.ReadLine();

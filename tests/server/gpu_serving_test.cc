@@ -12,10 +12,10 @@
 
 #include "absl/strings/match.h"
 #include "core/engine/cuda/cuda_backend.h"
+#include "core/grid/plane_codec.h"
 #include "gtest/gtest.h"
 #include "tests/server/model_repo.h"
 #include "tests/server/server_fixture.h"
-#include "core/grid/plane_codec.h"
 #include "wire/grid_codec.h"
 #include "wire/response_codec.h"
 
@@ -50,9 +50,8 @@ class GpuServingTest : public ::testing::Test {
     for (const char* name : {"on_cpu", "gpu_single", "gpu_batched"}) {
       shared_->repo.Add(name, "1", kFixture);
     }
-    auto started =
-        DogServer::Start(CnnConfig(shared_->repo, {on_cpu, single, batched}),
-                         [](const std::string&) {});
+    auto started = DogServer::Start(CnnConfig(shared_->repo, {on_cpu, single, batched}),
+                                    [](const std::string&) {});
     ASSERT_TRUE(started.ok()) << started.status();
     shared_->server = *std::move(started);
     client::ClientOptions options;
@@ -140,8 +139,7 @@ TEST_F(GpuServingTest, ModelInfoAndMetricsReportTheGpu) {
   EXPECT_EQ(info->backend(), "cuda");
   EXPECT_FALSE(info->precision().empty());
   const std::string metrics = shared_->server->metrics().SerializeText();
-  EXPECT_TRUE(absl::StrContains(metrics, "dog_model_memory_bytes{model=\"gpu_single\""))
-      << metrics;
+  EXPECT_TRUE(absl::StrContains(metrics, "dog_model_memory_bytes{model=\"gpu_single\"")) << metrics;
 }
 
 }  // namespace

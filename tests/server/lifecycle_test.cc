@@ -158,7 +158,8 @@ TEST_F(LifecycleTest, FailedAndMissingModelsAreReportedWhileOthersServe) {
   const std::string log = Log();
   EXPECT_THAT(log, HasSubstr("model \"bad\" version \"1\" is not served: model \"bad\" version "
                              "\"1\" ("));
-  EXPECT_THAT(log, HasSubstr("optional model \"absent_optional\" skipped: no <version>/model.onnx"));
+  EXPECT_THAT(log,
+              HasSubstr("optional model \"absent_optional\" skipped: no <version>/model.onnx"));
   EXPECT_THAT(log, HasSubstr("model \"absent_required\" version \"\" is not served"));
   const absl::StatusOr<v1::ListLoadedResponse> list = admin_->ListLoaded();
   ASSERT_TRUE(list.ok());
@@ -184,13 +185,12 @@ TEST_F(LifecycleTest, ConfigReloadLoadsBeforeItUnloads) {
   repo_.Add("b", "1", "alex_fcn32s");
   const std::string path = repo_.Path("dogserve.yaml");
   auto write = [&](const std::string& models) {
-    repo_.Write("dogserve.yaml", absl::StrCat("backend: cpu\nmodels-dir: ", repo_.dir(),
-                                              "\nmodels:\n", models));
+    repo_.Write("dogserve.yaml",
+                absl::StrCat("backend: cpu\nmodels-dir: ", repo_.dir(), "\nmodels:\n", models));
   };
   write("  - name: a\n");
-  absl::StatusOr<CommandLine> cl =
-      ParseCommandLine({"dogserve", "--config", path, "--listen", "127.0.0.1:0",
-                        "--metrics-listen", ""});
+  absl::StatusOr<CommandLine> cl = ParseCommandLine(
+      {"dogserve", "--config", path, "--listen", "127.0.0.1:0", "--metrics-listen", ""});
   ASSERT_TRUE(cl.ok()) << cl.status();
   Start(cl->config);
   EXPECT_TRUE(Segment("a").ok());

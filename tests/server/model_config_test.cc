@@ -1,12 +1,13 @@
 // The model and security keys of the server config: the `models:` list, model-defaults, version
 // policies, flags, checks; and the shipped configs/dogserve.yaml.
+#include "server/model_config.h"
+
 #include <string>
 #include <vector>
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/config.h"
-#include "server/model_config.h"
 
 namespace dog::server {
 namespace {

@@ -71,8 +71,8 @@ class SecurityTest : public ServerTest {
   absl::Status Call(client::ClientOptions options) {
     options.deadline = std::chrono::milliseconds(5000);
     // The certificate names 127.0.0.1 and localhost; gRPC matches the target's host name.
-    absl::StatusOr<client::DogClient> c = client::DogClient::Connect(
-        absl::StrCat("localhost:", server().port()), std::move(options));
+    absl::StatusOr<client::DogClient> c =
+        client::DogClient::Connect(absl::StrCat("localhost:", server().port()), std::move(options));
     if (!c.ok()) return c.status();
     return c->Baseline(RequestFor(dog::testing::MakeDemoGrid(16, 16, 1))).status();
   }
@@ -186,7 +186,8 @@ TEST_F(SecurityTest, InferenceTokensWithoutAdminTokensCloseTheAdminService) {
   EXPECT_THAT(std::string(s.message()), HasSubstr("no admin-token-file"));
   repo_.Write("empty.tokens", "# nothing\n");
   config.admin_token_file = repo_.Path("empty.tokens");
-  EXPECT_THAT(std::string(DogServer::Start(config).status().message()), HasSubstr("holds no token"));
+  EXPECT_THAT(std::string(DogServer::Start(config).status().message()),
+              HasSubstr("holds no token"));
 }
 
 TEST_F(SecurityTest, ReflectionCanBeSwitchedOff) {

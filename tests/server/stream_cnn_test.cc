@@ -52,8 +52,8 @@ TEST_F(StreamCnnTest, AnyTaskPerFrameInOrderWithInBandErrors) {
   v1::InferenceRequest unknown = good;
   unknown.set_model_name("nope");
   const std::vector<v1::StreamRequest> frames = {
-      Frame(1, v1::TASK_SEGMENT, good),  Frame(2, v1::TASK_ORIENT, good),
-      Frame(3, v1::TASK_BASELINE, good), Frame(4, v1::TASK_SEGMENT, wrong_size),
+      Frame(1, v1::TASK_SEGMENT, good),   Frame(2, v1::TASK_ORIENT, good),
+      Frame(3, v1::TASK_BASELINE, good),  Frame(4, v1::TASK_SEGMENT, wrong_size),
       Frame(5, v1::TASK_ORIENT, unknown), Frame(6, v1::TASK_ORIENT, good)};
   const std::vector<v1::StreamResponse> responses = RunStream(frames);
   ASSERT_EQ(responses.size(), frames.size());

@@ -46,9 +46,8 @@ TEST(EvaluationTest, CountsOccupiedCellsOnly) {
     }
   }
   Evaluation evaluation;
-  ASSERT_TRUE(evaluation.Add("family_a", "m", s.grid, {s.labels, s.heading},
-                             {scores, predicted, {}})
-                  .ok());
+  ASSERT_TRUE(
+      evaluation.Add("family_a", "m", s.grid, {s.labels, s.heading}, {scores, predicted, {}}).ok());
   const MethodSummary m = evaluation.Summarize("family_a", "m");
   EXPECT_EQ(m.frames, 1);
   EXPECT_EQ(m.occupied_cells, 20 + 9);

@@ -1,6 +1,8 @@
 // Known answers for ROC, AUC, confusion metrics and heading errors. The expected values were
 // computed with training/dogtrain/metrics.py on the same inputs (the generating expressions are
 // repeated in each test), so the training pipeline and dogctl eval agree by construction.
+#include "core/eval/roc.h"
+
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -8,7 +10,6 @@
 
 #include "core/eval/classification.h"
 #include "core/eval/heading.h"
-#include "core/eval/roc.h"
 #include "gtest/gtest.h"
 
 namespace dog::eval {
@@ -22,16 +23,16 @@ TEST(RocTest, PerfectReversedAndTiedScores) {
   EXPECT_DOUBLE_EQ(AucOf({0.9f, 0.8f, 0.2f, 0.1f}, {1, 1, 0, 0}), 1.0);
   EXPECT_DOUBLE_EQ(AucOf({0.1f, 0.2f, 0.8f, 0.9f}, {1, 1, 0, 0}), 0.0);
   // All scores equal: one diagonal step.
-  const RocCurve tied = ComputeRoc(std::vector<float>{0.5f, 0.5f, 0.5f, 0.5f},
-                                   std::vector<uint8_t>{1, 0, 1, 0});
+  const RocCurve tied =
+      ComputeRoc(std::vector<float>{0.5f, 0.5f, 0.5f, 0.5f}, std::vector<uint8_t>{1, 0, 1, 0});
   ASSERT_EQ(tied.fpr.size(), 2u);
   EXPECT_DOUBLE_EQ(Auc(tied), 0.5);
 }
 
 TEST(RocTest, KnownPairsAndThresholds) {
   // pos 0.9, 0.4; neg 0.6, 0.2: 3 of 4 pairs ordered.
-  const RocCurve c = ComputeRoc(std::vector<float>{0.9f, 0.4f, 0.6f, 0.2f},
-                                std::vector<uint8_t>{1, 1, 0, 0});
+  const RocCurve c =
+      ComputeRoc(std::vector<float>{0.9f, 0.4f, 0.6f, 0.2f}, std::vector<uint8_t>{1, 1, 0, 0});
   EXPECT_DOUBLE_EQ(Auc(c), 0.75);
   ASSERT_EQ(c.thresholds.size(), 5u);
   EXPECT_TRUE(std::isinf(c.thresholds[0]));
@@ -94,9 +95,8 @@ TEST(RocTest, MatchesTrainingMetricsOnDistinctScores) {
   for (int k = 0; k < 5000; ++k) {
     const float s = static_cast<float>(std::fmod(k * 0.6180339887498949, 1.0));
     scores.push_back(s);
-    positive.push_back(static_cast<double>((k * 13) % 7) / 7.0 < static_cast<double>(s) * 0.9 + 0.05
-                           ? 1
-                           : 0);
+    positive.push_back(
+        static_cast<double>((k * 13) % 7) / 7.0 < static_cast<double>(s) * 0.9 + 0.05 ? 1 : 0);
   }
   const RocCurve c = ComputeRoc(scores, positive);
   EXPECT_EQ(c.fpr.size(), 5001u);
