@@ -27,6 +27,9 @@ if(TARGET dogserve AND TARGET dogctl AND TARGET dog_make_recording)
                    --dogserve $<TARGET_FILE:dogserve> --dogctl $<TARGET_FILE:dogctl>
                    --make-recording $<TARGET_FILE:dog_make_recording>
                    --fixtures ${CMAKE_SOURCE_DIR}/tests/fixtures/models)
+  foreach(binary dogserve dogctl dog_make_recording)
+    dog_test_area_target(reliability ${binary})
+  endforeach()
   set_tests_properties(e2e.reliability_faults PROPERTIES
     LABELS "e2e;reliability" TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()

@@ -21,6 +21,13 @@ void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
+// Under AddressSanitizer, libraries built without it (gRPC) may allocate through the sanitizer's
+// operator new and free through this file's operator delete; the memory is malloc'ed either way,
+// so the mismatch report is turned off for the binaries that link this probe (and only them).
+#if defined(__SANITIZE_ADDRESS__)
+extern "C" const char* __asan_default_options() { return "alloc_dealloc_mismatch=0"; }
+#endif
+
 namespace dog::testing {
 
 void ResetLargestAllocation() { largest_request = 0; }
