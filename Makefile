@@ -30,7 +30,9 @@ test: build
 # Sanitizer builds (docs/reliability.md, "Sanitizers"), each in its own build/<preset> folder.
 # test-asan: the core, wire and server tests and the fuzz corpus replays under AddressSanitizer +
 # UndefinedBehaviorSanitizer, building only what they need (CI runs it after `make test`).
-# test-asan-all / test-tsan: the whole suite under ASan + UBSan / ThreadSanitizer.
+# test-asan-all: the whole suite under ASan + UBSan. test-tsan: under ThreadSanitizer, every test
+# that runs no gRPC (labels grpc, e2e, python, deploy left out: Debian's gRPC is not built with
+# TSan, so its synchronisation is invisible and every call reports races in gRPC's hand-offs).
 SANITIZER_AREAS ?= core wire server fuzz
 empty :=
 space := $(empty) $(empty)
@@ -48,7 +50,7 @@ test-asan-all: deps
 test-tsan: deps
 	@test -f build/tsan/build.ninja || cmake --preset tsan
 	cmake --build build/tsan -j $(JOBS)
-	ctest --preset tsan -j $(JOBS) $(ARGS)
+	ctest --preset tsan -j $(JOBS) -LE '^(grpc|e2e|python|deploy)$$' $(ARGS)
 
 # libFuzzer campaigns: every target for FUZZ_TIME seconds (scripts/fuzz.sh --help).
 FUZZ_TIME ?= 300

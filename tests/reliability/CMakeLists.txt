@@ -15,10 +15,10 @@ dog_test(reliability_test
   SOURCES edge_input_test.cc stream_fault_test.cc auth_matrix_test.cc model_damage_test.cc
           admission_test.cc unload_race_test.cc
   LIBS dog_reliability_test_util dog_server_test_support dog_core_engine dog_test_util onnx_proto
-  LABELS reliability)
+  LABELS grpc reliability)
 # Its own binary: it replaces the global operator new to record the largest allocation.
 dog_test(reliability_alloc_test SOURCES declared_size_alloc_test.cc
-  LIBS dog_server_test_support dog_test_util dog_test_largest_allocation LABELS reliability)
+  LIBS dog_server_test_support dog_test_util dog_test_largest_allocation LABELS grpc reliability)
 
 include(${CMAKE_SOURCE_DIR}/tests/e2e/DogPython.cmake)
 if(TARGET dogserve AND TARGET dogctl AND TARGET dog_make_recording)

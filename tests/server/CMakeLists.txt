@@ -9,8 +9,8 @@ dog_test(server_unit_test SOURCES unit_test.cc config_test.cc model_config_test.
 dog_test(server_rpc_test
   SOURCES baseline_rpc_test.cc service_rpc_test.cc stream_rpc_test.cc bad_input_test.cc
           scheduling_test.cc
-  LIBS dog_server_test_support dog_core_baseline dog_core_objects)
-dog_test(dogserve_binary_test SOURCES dogserve_binary_test.cc LIBS dog_server_test_support)
+  LIBS dog_server_test_support dog_core_baseline dog_core_objects LABELS grpc)
+dog_test(dogserve_binary_test SOURCES dogserve_binary_test.cc LIBS dog_server_test_support LABELS grpc)
 target_compile_definitions(dogserve_binary_test PRIVATE DOGSERVE_PATH="$<TARGET_FILE:dogserve>")
 add_dependencies(dogserve_binary_test dogserve)
 
@@ -18,11 +18,11 @@ add_dependencies(dogserve_binary_test dogserve)
 # lifecycle (admin RPCs, config reload), security (TLS, mTLS, tokens).
 dog_test(server_cnn_test
   SOURCES cnn_rpc_test.cc batching_test.cc lifecycle_test.cc stream_cnn_test.cc
-  LIBS dog_server_test_support dog_core_objects dog_core_grid)
-dog_test(server_security_test SOURCES security_test.cc LIBS dog_server_test_support)
+  LIBS dog_server_test_support dog_core_objects dog_core_grid LABELS grpc)
+dog_test(server_security_test SOURCES security_test.cc LIBS dog_server_test_support LABELS grpc)
 
 # The cuda backend behind the RPCs (label gpu: skips without a visible CUDA device).
 if(TARGET dog_core_engine_cuda)
   dog_test(server_gpu_test SOURCES gpu_serving_test.cc
-    LIBS dog_server_test_support dog_core_engine_cuda dog_core_grid LABELS gpu)
+    LIBS dog_server_test_support dog_core_engine_cuda dog_core_grid LABELS grpc gpu)
 endif()
