@@ -168,10 +168,7 @@ absl::Status WriteDataset(const DatasetOptions& o,
   const std::string manifest_path = (std::filesystem::path(o.out_dir) / "manifest.json").string();
   // The manifest is written last and atomically (temp file + rename): its presence means the
   // dataset is complete, so an interrupted run must never leave a partial one.
-  absl::StatusOr<io::AtomicFile> out = io::AtomicFile::Create(manifest_path);
-  if (!out.ok()) return out.status();
-  if (absl::Status s = out->Write(manifest); !s.ok()) return s;
-  return out->Commit();
+  return io::WriteFileAtomic(manifest_path, manifest);
 }
 
 }  // namespace dog::sim
