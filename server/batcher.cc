@@ -16,12 +16,20 @@ bool SameOptions(const engine::FrameOptions& a, const engine::FrameOptions& b) {
 
 }  // namespace
 
-Batcher::Batcher(const Options& options, std::vector<std::unique_ptr<engine::Session>> sessions,
+Batcher::Batcher(const Options& options, std::vector<DeviceSessions> devices,
                  BatchObserver* observer)
-    : options_(options), observer_(observer), sessions_(std::move(sessions)) {
-  threads_.reserve(sessions_.size());
-  for (auto& session : sessions_) {
-    threads_.emplace_back([this, s = session.get()] { SessionLoop(s); });
+    : options_(options), observer_(observer), sessions_(std::move(devices)) {
+  devices_.resize(sessions_.size());
+  for (std::size_t d = 0; d < sessions_.size(); ++d) {
+    devices_[d].load.device = sessions_[d].device;
+    devices_[d].load.sessions = static_cast<int>(sessions_[d].sessions.size());
+    devices_[d].idle = devices_[d].load.sessions;  // before the threads start: all take work
+    if (observer_ != nullptr) observer_->OnDeviceInFlight(sessions_[d].device, 0);  // 0 series
+  }
+  for (std::size_t d = 0; d < sessions_.size(); ++d) {
+    for (auto& session : sessions_[d].sessions) {
+      threads_.emplace_back([this, d, s = session.get()] { SessionLoop(d, s); });
+    }
   }
 }
 
@@ -66,6 +74,28 @@ std::size_t Batcher::depth() const {
   return queue_.size();
 }
 
+std::vector<DeviceLoad> Batcher::device_loads() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<DeviceLoad> out;
+  out.reserve(devices_.size());
+  for (const DeviceState& d : devices_) out.push_back(d.load);
+  return out;
+}
+
+std::size_t Batcher::PreferredDeviceLocked() const {
+  std::size_t best = devices_.size();
+  for (std::size_t d = 0; d < devices_.size(); ++d) {
+    const DeviceState& s = devices_[d];
+    if (s.idle == 0) continue;
+    if (best == devices_.size() || s.load.in_flight < devices_[best].load.in_flight ||
+        (s.load.in_flight == devices_[best].load.in_flight &&
+         s.last_take < devices_[best].last_take)) {
+      best = d;
+    }
+  }
+  return best;
+}
+
 void Batcher::Shutdown() {
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -107,14 +137,25 @@ std::vector<std::unique_ptr<BatchJob>> Batcher::TakeBatchLocked(SteadyTime now, 
   return batch;
 }
 
-void Batcher::SessionLoop(engine::Session* session) {
+void Batcher::SessionLoop(std::size_t device, engine::Session* session) {
+  DeviceState& state = devices_[device];  // counted idle from the constructor on
   for (;;) {
     std::vector<std::unique_ptr<BatchJob>> batch;
     {
       std::unique_lock<std::mutex> lock(mu_);
       for (;;) {
         if (queue_.empty()) {
-          if (stopping_) return;
+          if (stopping_) {
+            --state.idle;
+            return;
+          }
+          cv_.wait(lock);
+          continue;
+        }
+        // Another device is less loaded and has an idle session: it takes this batch (it is
+        // woken by the same notifications, and waits on the fill deadline itself). Draining
+        // at shutdown takes whatever session is free.
+        if (!stopping_ && PreferredDeviceLocked() != device) {
           cv_.wait(lock);
           continue;
         }
@@ -123,13 +164,37 @@ void Batcher::SessionLoop(engine::Session* session) {
         if (!batch.empty()) break;
         cv_.wait_until(lock, wake);
       }
+      --state.idle;
+      state.load.in_flight += static_cast<int>(batch.size());
+      state.load.frames += static_cast<int64_t>(batch.size());
+      ++state.load.batches;
+      state.last_take = ++take_count_;
+      if (observer_ != nullptr)
+        observer_->OnDeviceInFlight(state.load.device, state.load.in_flight);
     }
-    cv_.notify_all();  // the queue changed: another session may now have a full batch
-    RunBatch(session, std::move(batch));
+    // The queue and the devices' loads changed: another session may now have a full batch, or
+    // be the preferred one.
+    cv_.notify_all();
+    const int taken = static_cast<int>(batch.size());
+    // The device is free again before the frames are answered, so that a caller who sends its
+    // next frame on the answer finds this device idle and unloaded.
+    RunBatch(sessions_[device].device, session, std::move(batch), [this, &state, taken] {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        state.load.in_flight -= taken;
+        ++state.idle;
+        if (observer_ != nullptr) {
+          observer_->OnDeviceInFlight(state.load.device, state.load.in_flight);
+        }
+      }
+      cv_.notify_all();
+    });
   }
 }
 
-void Batcher::RunBatch(engine::Session* session, std::vector<std::unique_ptr<BatchJob>> batch) {
+void Batcher::RunBatch(const std::string& device, engine::Session* session,
+                       std::vector<std::unique_ptr<BatchJob>> batch,
+                       absl::FunctionRef<void()> release) {
   const SteadyTime start = std::chrono::steady_clock::now();
   const auto wall_now = std::chrono::system_clock::now();
   std::vector<std::unique_ptr<BatchJob>> live;
@@ -168,7 +233,10 @@ void Batcher::RunBatch(engine::Session* session, std::vector<std::unique_ptr<Bat
       live.push_back(std::move(job));
     }
   }
-  if (live.empty()) return;
+  if (live.empty()) {
+    release();
+    return;
+  }
   std::vector<const Grid*> grids;
   grids.reserve(live.size());
   for (const auto& job : live) grids.push_back(job->grid.get());
@@ -177,7 +245,8 @@ void Batcher::RunBatch(engine::Session* session, std::vector<std::unique_ptr<Bat
   const absl::Status status =
       session->RunFrames(std::span<const Grid* const>(grids), live.front()->options, results);
   const double infer_us = MicrosBetween(infer_start, std::chrono::steady_clock::now());
-  if (observer_ != nullptr) observer_->OnBatch(static_cast<int>(live.size()), infer_us);
+  release();
+  if (observer_ != nullptr) observer_->OnBatch(device, static_cast<int>(live.size()), infer_us);
   for (std::size_t i = 0; i < live.size(); ++i) {
     BatchTiming timing;
     timing.queue_us = MicrosBetween(live[i]->enqueued, infer_start);

@@ -4,6 +4,12 @@
 // `max_queue_delay_us`, then runs them as one engine call (Session::RunFrames). Frames with other
 // options (thresholds) stay queued for a later batch, in order.
 //
+// Devices: the sessions are grouped by the device they run on (a model placed on several GPUs).
+// The queue is shared, and a ready batch goes to the device with the fewest frames in flight
+// (taken and not yet answered) among the devices with an idle session; ties go to the device
+// that took a batch least recently, so an idle model's frames rotate over its devices. A device
+// thus holds at most sessions x max_batch frames, and a slower device takes fewer batches.
+//
 // Before any device work every frame of a batch is checked: a passed deadline is answered
 // DEADLINE_EXCEEDED, a cancelled call CANCELLED and a superseded stream frame ABORTED; none of
 // them reaches the engine (expiries are counted by the observer). Thread-safety: Submit() and
@@ -19,10 +25,12 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
 #include "absl/functional/any_invocable.h"
+#include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
 #include "core/engine/backend.h"
 #include "core/grid/grid.h"
@@ -50,13 +58,30 @@ struct BatchJob {
 };
 
 // Counts what happened to frames (metrics); every method is called on a session thread, without
-// the batcher's lock, and must be thread-safe.
+// the batcher's lock unless noted, and must be thread-safe. `device` is a DeviceSessions label.
 class BatchObserver {
  public:
   virtual ~BatchObserver() = default;
-  virtual void OnQueueDepth(std::size_t depth) = 0;       // also under the lock: keep cheap
-  virtual void OnBatch(int frames, double infer_us) = 0;  // one engine call
-  virtual void OnDropped(bool deadline_exceeded) = 0;     // before device work
+  virtual void OnQueueDepth(std::size_t depth) = 0;  // also under the lock: keep cheap
+  // Frames taken by `device` and not yet answered; under the lock: keep cheap.
+  virtual void OnDeviceInFlight(const std::string& device, int frames) = 0;
+  virtual void OnBatch(const std::string& device, int frames, double infer_us) = 0;  // one call
+  virtual void OnDropped(bool deadline_exceeded) = 0;  // before device work
+};
+
+// The sessions of a model on one device.
+struct DeviceSessions {
+  std::string device;  // label for metrics, health and logs: "cpu", "cuda:0", "cuda:1", ...
+  std::vector<std::unique_ptr<engine::Session>> sessions;
+};
+
+// What one device of a batcher has done so far.
+struct DeviceLoad {
+  std::string device;
+  int sessions = 0;
+  int in_flight = 0;   // frames taken and not yet answered
+  int64_t frames = 0;  // frames taken since start (computed, or dropped before device work)
+  int64_t batches = 0;
 };
 
 class Batcher {
@@ -71,9 +96,9 @@ class Batcher {
     int max_queue_wait_us = 0;
   };
 
-  // One thread per session; `observer` may be null and must outlive the Batcher.
-  Batcher(const Options& options, std::vector<std::unique_ptr<engine::Session>> sessions,
-          BatchObserver* observer);
+  // One thread per session; `devices` non-empty, each with at least one session; `observer` may
+  // be null and must outlive the Batcher.
+  Batcher(const Options& options, std::vector<DeviceSessions> devices, BatchObserver* observer);
   ~Batcher();  // Shutdown()
 
   Batcher(const Batcher&) = delete;
@@ -90,21 +115,35 @@ class Batcher {
   void Shutdown();
 
   std::size_t depth() const;
+  std::vector<DeviceLoad> device_loads() const;
   const Options& options() const { return options_; }
 
  private:
-  void SessionLoop(engine::Session* session);
+  struct DeviceState {
+    DeviceLoad load;
+    int idle = 0;            // session threads waiting for a batch
+    uint64_t last_take = 0;  // take_count_ when it last took a batch; 0: never
+  };
+
+  void SessionLoop(std::size_t device, engine::Session* session);
+  // With mu_ held: the device that should take the next batch (see the header comment).
+  std::size_t PreferredDeviceLocked() const;
   // With mu_ held: the frames of the next batch, or empty when the caller should wait until
   // `*wake` (a fill deadline) or a notification.
   std::vector<std::unique_ptr<BatchJob>> TakeBatchLocked(SteadyTime now, SteadyTime* wake);
-  void RunBatch(engine::Session* session, std::vector<std::unique_ptr<BatchJob>> batch);
+  // Drops or runs `batch`, calls `release` once (after the engine call, or when nothing is
+  // left to run), then answers the frames.
+  void RunBatch(const std::string& device, engine::Session* session,
+                std::vector<std::unique_ptr<BatchJob>> batch, absl::FunctionRef<void()> release);
 
   const Options options_;
   BatchObserver* const observer_;
-  std::vector<std::unique_ptr<engine::Session>> sessions_;
+  std::vector<DeviceSessions> sessions_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::unique_ptr<BatchJob>> queue_;
+  std::vector<DeviceState> devices_;  // parallel to sessions_
+  uint64_t take_count_ = 0;
   bool stopping_ = false;
   std::vector<std::thread> threads_;
 };

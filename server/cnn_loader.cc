@@ -22,16 +22,23 @@ int BytesPerValue(engine::Precision p) {
 
 }  // namespace
 
+BackendSet::BackendSet()
+    : BackendSet([](const std::string& name) { return engine::CreateBackend(name); },
+                 [] { return engine::CompiledBackends(); }) {}
+
+BackendSet::BackendSet(Factory factory, CompiledList compiled)
+    : factory_(std::move(factory)), compiled_(std::move(compiled)) {}
+
 absl::StatusOr<const engine::Backend*> BackendSet::Get(const std::string& name) {
   std::lock_guard<std::mutex> lock(mu_);
   std::string resolved = name;
   if (name == "auto") {
     resolved = "cpu";
-    for (const std::string& compiled : engine::CompiledBackends()) {
+    for (const std::string& compiled : compiled_()) {
       if (compiled == "cuda") {
         if (backends_.count("cuda") != 0) {
           resolved = "cuda";
-        } else if (auto cuda = engine::CreateBackend("cuda"); cuda.ok()) {
+        } else if (auto cuda = factory_("cuda"); cuda.ok()) {
           backends_["cuda"] = *std::move(cuda);
           resolved = "cuda";
         }
@@ -40,11 +47,15 @@ absl::StatusOr<const engine::Backend*> BackendSet::Get(const std::string& name) 
   }
   auto it = backends_.find(resolved);
   if (it != backends_.end()) return it->second.get();
-  absl::StatusOr<std::unique_ptr<engine::Backend>> created = engine::CreateBackend(resolved);
+  absl::StatusOr<std::unique_ptr<engine::Backend>> created = factory_(resolved);
   if (!created.ok()) return created.status();
   const engine::Backend* out = created->get();
   backends_[resolved] = *std::move(created);
   return out;
+}
+
+std::string DeviceLabel(const std::string& backend, int ordinal) {
+  return backend == "cpu" ? backend : absl::StrCat(backend, ":", ordinal);
 }
 
 int64_t EstimateModelBytes(const engine::ImportedModel& model, engine::Precision precision,
@@ -85,7 +96,7 @@ v1::ModelInfo CnnModelInfo(const std::string& name, const std::string& version,
   p["orientation_heads"] = engine::OrientationHeadsName(d.orientation_heads);
   p["training_data"] = d.training_data;
   p["max_batch"] = absl::StrCat(settings.max_batch);
-  p["sessions"] = absl::StrCat(settings.sessions);
+  p["sessions"] = absl::StrCat(settings.sessions);  // per device
   p["max_queue_delay_us"] = absl::StrCat(settings.max_queue_delay_us);
   p["queue_size"] = absl::StrCat(settings.queue_size);
   p["macs_per_frame"] = absl::StrCat(engine_info.macs_per_sample);
@@ -108,52 +119,70 @@ absl::StatusOr<std::unique_ptr<CnnServable>> LoadCnnServable(const CnnLoadReques
       settings.backend.empty() ? request.server_backend : settings.backend;
   absl::StatusOr<const engine::Backend*> backend = backends.Get(backend_name);
   if (!backend.ok()) return Annotate(request, backend.status());
+  const engine::BackendInfo described = (*backend)->Describe();
   engine::LoadOptions options;
   options.max_batch = settings.max_batch;
   if (settings.precision.empty()) {
-    const engine::BackendInfo described = (*backend)->Describe();
     if (!described.precisions.empty()) options.precision = described.precisions.front();
   } else {
     absl::StatusOr<engine::Precision> p = engine::ParsePrecision(settings.precision);
     if (!p.ok()) return Annotate(request, p.status());
     options.precision = *p;
   }
-  absl::StatusOr<std::shared_ptr<const engine::Model>> model = (*backend)->Load(*imported, options);
-  if (!model.ok()) return Annotate(request, model.status());
+  absl::StatusOr<std::vector<int>> ordinals =
+      ResolveDevices(settings.devices, described.device_count, described.name, "devices");
+  if (!ordinals.ok()) return Annotate(request, ordinals.status());
 
-  // Sessions, then the warm-up of every (session, batch size) with all-unknown grids.
+  // Per device: the weights, then sessions and the warm-up of every (session, batch size) with
+  // all-unknown grids.
   const engine::ModelDescription& d = imported->description;
   absl::StatusOr<Grid> blank = Grid::Create(GridGeometry{d.rows, d.cols, 0.15f, 0.0, 0.0});
   if (!blank.ok()) return Annotate(request, blank.status());
-  std::vector<std::unique_ptr<engine::Session>> sessions;
+  std::vector<DeviceInstance> instances;
   const SteadyTime warm_start = std::chrono::steady_clock::now();
-  for (int s = 0; s < settings.sessions; ++s) {
-    absl::StatusOr<std::unique_ptr<engine::Session>> session = (*model)->CreateSession();
-    if (!session.ok()) return Annotate(request, session.status());
-    std::vector<engine::FrameResult> results;
-    for (int batch = 1; batch <= settings.max_batch; ++batch) {
-      const std::vector<const Grid*> grids(static_cast<std::size_t>(batch), &*blank);
-      if (absl::Status st = (*session)->RunFrames(grids, engine::FrameOptions{}, results);
-          !st.ok()) {
-        return Annotate(request, absl::Status(st.code(), absl::StrCat("warm-up at batch ", batch,
-                                                                      ": ", st.message())));
+  for (int ordinal : *ordinals) {
+    DeviceInstance instance;
+    instance.device = DeviceLabel(described.name, ordinal);
+    const auto on_device = [&](const absl::Status& st) {
+      return Annotate(request, absl::Status(st.code(), absl::StrCat("device ", instance.device,
+                                                                    ": ", st.message())));
+    };
+    options.device = ordinal;
+    absl::StatusOr<std::shared_ptr<const engine::Model>> model =
+        (*backend)->Load(*imported, options);
+    if (!model.ok()) return on_device(model.status());
+    instance.model = *std::move(model);
+    for (int s = 0; s < settings.sessions; ++s) {
+      absl::StatusOr<std::unique_ptr<engine::Session>> session = instance.model->CreateSession();
+      if (!session.ok()) return on_device(session.status());
+      std::vector<engine::FrameResult> results;
+      for (int batch = 1; batch <= settings.max_batch; ++batch) {
+        const std::vector<const Grid*> grids(static_cast<std::size_t>(batch), &*blank);
+        if (absl::Status st = (*session)->RunFrames(grids, engine::FrameOptions{}, results);
+            !st.ok()) {
+          return on_device(absl::Status(
+              st.code(), absl::StrCat("warm-up at batch ", batch, ": ", st.message())));
+        }
       }
+      instance.sessions.push_back(*std::move(session));
     }
-    sessions.push_back(*std::move(session));
+    instances.push_back(std::move(instance));
   }
   const double warm_ms = MicrosBetween(warm_start, std::chrono::steady_clock::now()) / 1000.0;
 
   CnnServableParts parts;
-  parts.info = CnnModelInfo(request.name, request.version, *imported, (*model)->info(), settings);
+  parts.info = CnnModelInfo(request.name, request.version, *imported,
+                            instances.front().model->info(), settings);
   (*parts.info.mutable_parameters())["warmup_ms"] = absl::StrCat(warm_ms);
-  parts.model = *std::move(model);
-  parts.sessions = std::move(sessions);
+  for (const DeviceInstance& instance : instances) parts.info.add_devices(instance.device);
+  parts.memory_bytes =
+      EstimateModelBytes(*imported, options.precision, settings.max_batch, settings.sessions) *
+      static_cast<int64_t>(instances.size());
+  parts.instances = std::move(instances);
   parts.batching = Batcher::Options{settings.max_batch, settings.max_queue_delay_us,
                                     settings.queue_size, request.max_queue_wait_ms * 1000};
   parts.baseline_defaults = request.baseline_defaults;
   parts.clustering_defaults = request.clustering_defaults;
-  parts.memory_bytes =
-      EstimateModelBytes(*imported, options.precision, settings.max_batch, settings.sessions);
   parts.executor = request.executor;
   parts.observer = request.observer;
   absl::StatusOr<std::unique_ptr<CnnServable>> servable = CnnServable::Create(std::move(parts));

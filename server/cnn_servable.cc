@@ -36,27 +36,55 @@ std::optional<double> CnnObjectHeading(const DynamicObject& object,
 }
 
 absl::StatusOr<std::unique_ptr<CnnServable>> CnnServable::Create(CnnServableParts parts) {
-  if (parts.model == nullptr) return absl::InvalidArgumentError("CnnServable: no model");
-  if (parts.sessions.empty()) return absl::InvalidArgumentError("CnnServable: no session");
+  if (parts.instances.empty()) return absl::InvalidArgumentError("CnnServable: no device");
   if (!parts.executor) return absl::InvalidArgumentError("CnnServable: no executor");
-  if (parts.batching.max_batch > parts.model->info().max_batch) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("CnnServable: max_batch ", parts.batching.max_batch, " exceeds the sessions' ",
-                     parts.model->info().max_batch));
+  for (const DeviceInstance& instance : parts.instances) {
+    if (instance.model == nullptr) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("CnnServable: no model on device ", instance.device));
+    }
+    if (instance.sessions.empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("CnnServable: no session on device ", instance.device));
+    }
+    if (parts.batching.max_batch > instance.model->info().max_batch) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "CnnServable: max_batch ", parts.batching.max_batch, " exceeds the sessions' ",
+          instance.model->info().max_batch, " on device ", instance.device));
+    }
   }
   return absl::WrapUnique(new CnnServable(std::move(parts)));
 }
 
+namespace {
+
+std::vector<std::shared_ptr<const engine::Model>> ModelsOf(
+    const std::vector<DeviceInstance>& instances) {
+  std::vector<std::shared_ptr<const engine::Model>> models;
+  for (const DeviceInstance& instance : instances) models.push_back(instance.model);
+  return models;
+}
+
+std::vector<DeviceSessions> SessionsOf(std::vector<DeviceInstance>& instances) {
+  std::vector<DeviceSessions> devices;
+  for (DeviceInstance& instance : instances) {
+    devices.push_back(DeviceSessions{instance.device, std::move(instance.sessions)});
+  }
+  return devices;
+}
+
+}  // namespace
+
 CnnServable::CnnServable(CnnServableParts parts)
     : info_(std::move(parts.info)),
-      model_(std::move(parts.model)),
+      models_(ModelsOf(parts.instances)),
       baseline_defaults_(parts.baseline_defaults),
       clustering_defaults_(parts.clustering_defaults),
       memory_bytes_(parts.memory_bytes),
       executor_(std::move(parts.executor)),
       observer_(std::move(parts.observer)),
-      batcher_(
-          std::make_unique<Batcher>(parts.batching, std::move(parts.sessions), observer_.get())) {}
+      batcher_(std::make_unique<Batcher>(parts.batching, SessionsOf(parts.instances),
+                                         observer_.get())) {}
 
 CnnServable::~CnnServable() { batcher_->Shutdown(); }
 
@@ -176,7 +204,7 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
     }
   };
   // A refusal (queue full, shutting down) calls the job's done inline with UNAVAILABLE.
-  batcher_->Submit(std::move(job));
+  batcher_->Submit(std::move(job)).IgnoreError();
 }
 
 absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,

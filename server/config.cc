@@ -135,6 +135,9 @@ const std::vector<Key>& Keys() {
        ModelDefaultKey("model-defaults.max-queue-delay-us")},
       {"model-defaults.queue-size", "frames waiting per model before UNAVAILABLE (1..100000)",
        ModelDefaultKey("model-defaults.queue-size")},
+      {"model-defaults.devices",
+       "devices of the backend each model runs on, `sessions` per device: all, or 0,1,...",
+       ModelDefaultKey("model-defaults.devices")},
       {"tls-cert", "server certificate chain, PEM (with tls-key: TLS)",
        StringKey([](ServerConfig* c) -> std::string& { return c->tls_cert; })},
       {"tls-key", "server private key, PEM",
@@ -179,11 +182,12 @@ absl::Status ApplyModels(const YAML::Node& node, ServerConfig* config) {
     std::vector<std::pair<std::string, std::string>> entries;
     for (const auto& kv : item) {
       const std::string key = kv.first.as<std::string>();
-      if (kv.second.IsSequence() && (key == "versions" || key == "version")) {
+      if (kv.second.IsSequence() && (key == "versions" || key == "version" || key == "devices")) {
         for (const YAML::Node& v : kv.second) {
           if (!v.IsScalar()) {
-            return absl::InvalidArgumentError(
-                absl::StrCat(prefix, ".", key, ": expected version names"));
+            return absl::InvalidArgumentError(absl::StrCat(
+                prefix, ".", key,
+                key == "devices" ? ": expected device ordinals" : ": expected version names"));
           }
           entries.emplace_back(key, v.Scalar());
         }
@@ -223,10 +227,21 @@ absl::Status ApplyNode(const YAML::Node& node, const std::string& prefix, Server
       return absl::InvalidArgumentError(
           absl::StrCat("unknown config key \"", name, "\"; known keys: ", KnownKeys()));
     }
-    if (!entry.second.IsScalar() && !entry.second.IsNull()) {
+    std::string value;
+    if (entry.second.IsSequence() && name == "model-defaults.devices") {
+      std::vector<std::string> ordinals;
+      for (const YAML::Node& v : entry.second) {
+        if (!v.IsScalar()) {
+          return absl::InvalidArgumentError(absl::StrCat(name, ": expected device ordinals"));
+        }
+        ordinals.push_back(v.Scalar());
+      }
+      value = absl::StrJoin(ordinals, ",");
+    } else if (!entry.second.IsScalar() && !entry.second.IsNull()) {
       return absl::InvalidArgumentError(absl::StrCat(name, ": expected a single value"));
+    } else {
+      value = entry.second.IsNull() ? "" : entry.second.Scalar();
     }
-    const std::string value = entry.second.IsNull() ? "" : entry.second.Scalar();
     if (absl::Status s = key->set(value, config); !s.ok()) return s;
   }
   return absl::OkStatus();

@@ -152,7 +152,14 @@ void DogServer::RefreshHealth() {
   health->SetServingStatus("", true);
   health->SetServingStatus(kServiceName, true);
   health->SetServingStatus(kAdminServiceName, true);
-  const std::vector<std::string> served = registry_->Names();
+  std::vector<std::string> served = registry_->Names();
+  // Per device: "<model>@<device>" (e.g. "vgg_fcn32s@cuda:1") is SERVING while a served version
+  // of the model runs there.
+  for (const std::shared_ptr<const Servable>& servable : registry_->All()) {
+    for (const std::string& device : servable->info().devices()) {
+      served.push_back(absl::StrCat(servable->info().name(), "@", device));
+    }
+  }
   for (const std::string& name : manager_->KnownNames()) health_names_.insert(name);
   for (const std::string& name : served) health_names_.insert(name);
   // Names never served (failed loads) and names unloaded are NOT_SERVING; SERVING needs a version.

@@ -1,6 +1,9 @@
 #include "server/metrics.h"
 
+#include <map>
+#include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "prometheus/text_serializer.h"
@@ -11,16 +14,27 @@ namespace {
 std::string Str(absl::string_view s) { return std::string(s); }
 
 // BatchObserver of one model: pointers into the server's families (owned by the registry, which
-// outlives every observer because the server owns both). Thread-safe (prometheus-cpp metrics are).
+// outlives every observer because the server owns both). Thread-safe (prometheus-cpp metrics are;
+// the per-device metrics are looked up under mu_).
 class ModelObserver final : public BatchObserver {
  public:
-  ModelObserver(prometheus::Histogram* batch_size, prometheus::Gauge* depth,
-                prometheus::Counter* device_frames, prometheus::Counter* expired)
-      : batch_size_(batch_size), depth_(depth), device_frames_(device_frames), expired_(expired) {}
+  ModelObserver(std::string model, prometheus::Histogram* batch_size, prometheus::Gauge* depth,
+                prometheus::Family<prometheus::Counter>* device_frames,
+                prometheus::Family<prometheus::Gauge>* device_inflight,
+                prometheus::Counter* expired)
+      : model_(std::move(model)),
+        batch_size_(batch_size),
+        depth_(depth),
+        device_frames_(device_frames),
+        device_inflight_(device_inflight),
+        expired_(expired) {}
   void OnQueueDepth(std::size_t depth) override { depth_->Set(static_cast<double>(depth)); }
-  void OnBatch(int frames, double /*infer_us*/) override {
+  void OnDeviceInFlight(const std::string& device, int frames) override {
+    For(device).inflight->Set(frames);
+  }
+  void OnBatch(const std::string& device, int frames, double /*infer_us*/) override {
     batch_size_->Observe(frames);
-    device_frames_->Increment(frames);
+    For(device).frames->Increment(frames);
   }
   // Cancellations are counted by the handler (dog_rejected_requests_total{reason="cancelled"}).
   void OnDropped(bool deadline_exceeded) override {
@@ -28,10 +42,31 @@ class ModelObserver final : public BatchObserver {
   }
 
  private:
+  struct DeviceMetrics {
+    prometheus::Counter* frames;
+    prometheus::Gauge* inflight;
+  };
+  DeviceMetrics& For(const std::string& device) {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = devices_.find(device);
+    if (it == devices_.end()) {
+      const prometheus::Labels labels = {{"model", model_}, {"device", device}};
+      it = devices_
+               .emplace(device,
+                        DeviceMetrics{&device_frames_->Add(labels), &device_inflight_->Add(labels)})
+               .first;
+    }
+    return it->second;
+  }
+
+  const std::string model_;
   prometheus::Histogram* batch_size_;
   prometheus::Gauge* depth_;
-  prometheus::Counter* device_frames_;
+  prometheus::Family<prometheus::Counter>* device_frames_;
+  prometheus::Family<prometheus::Gauge>* device_inflight_;
   prometheus::Counter* expired_;
+  std::mutex mu_;
+  std::map<std::string, DeviceMetrics> devices_;  // device label -> its metrics
 };
 
 }  // namespace
@@ -123,8 +158,16 @@ ServerMetrics::ServerMetrics()
                             .Register(*registry_);
   device_frames_ = &prometheus::BuildCounter()
                         .Name("dog_device_frames_total")
-                        .Help("Frames run through a model's engine (device work done).")
+                        .Help(
+                            "Frames run through a model's engine (device work done), by model "
+                            "and device (cpu, cuda:0, cuda:1, ...).")
                         .Register(*registry_);
+  device_inflight_ = &prometheus::BuildGauge()
+                          .Name("dog_device_inflight_frames")
+                          .Help(
+                              "Frames a device has taken from a model's queue and not yet "
+                              "answered (the load the batcher balances on), by model and device.")
+                          .Register(*registry_);
   expired_ = &prometheus::BuildCounter()
                   .Name("dog_expired_requests_total")
                   .Help(
@@ -144,8 +187,8 @@ ServerMetrics::ServerMetrics()
   model_memory_ = &prometheus::BuildGauge()
                        .Name("dog_model_memory_bytes")
                        .Help(
-                           "Estimated memory held by a loaded model version (weights and session "
-                           "buffers; device memory on cuda), bytes.")
+                           "Estimated memory held by a loaded model version on one device "
+                           "(weights and session buffers; device memory on cuda), bytes.")
                        .Register(*registry_);
   model_loaded_ = &prometheus::BuildGauge()
                        .Name("dog_model_loaded")
@@ -239,10 +282,10 @@ void ServerMetrics::ObserveFrame(absl::string_view model, std::size_t objects,
 }
 
 std::shared_ptr<BatchObserver> ServerMetrics::ForModel(const std::string& model) {
-  return std::make_shared<ModelObserver>(&batch_size_->Add({{"model", model}}, batch_buckets_),
-                                         &model_queue_depth_->Add({{"model", model}}),
-                                         &device_frames_->Add({{"model", model}}),
-                                         &expired_->Add({{"model", model}, {"queue", "model"}}));
+  return std::make_shared<ModelObserver>(
+      model, &batch_size_->Add({{"model", model}}, batch_buckets_),
+      &model_queue_depth_->Add({{"model", model}}), device_frames_, device_inflight_,
+      &expired_->Add({{"model", model}, {"queue", "model"}}));
 }
 
 void ServerMetrics::CountExpired(absl::string_view model, absl::string_view queue) {
@@ -259,25 +302,28 @@ void ServerMetrics::ObserveComparison(absl::string_view model, double disagreeme
 
 void ServerMetrics::ModelLoaded(const std::string& model, const std::string& version,
                                 const std::string& backend, const std::string& precision,
-                                int64_t bytes) {
-  ModelUnloaded(model, version);  // a reload may change backend or precision
+                                const std::vector<std::string>& devices, int64_t bytes_per_device) {
+  ModelUnloaded(model, version);  // a reload may change backend, precision or devices
   std::lock_guard<std::mutex> lock(loaded_mu_);
-  model_memory_->Add({{"model", model}, {"version", version}}).Set(static_cast<double>(bytes));
-  prometheus::Gauge& loaded = model_loaded_->Add(
+  LoadedGauges& gauges = loaded_[{model, version}];
+  for (const std::string& device : devices) {
+    prometheus::Gauge& memory =
+        model_memory_->Add({{"model", model}, {"version", version}, {"device", device}});
+    memory.Set(static_cast<double>(bytes_per_device));
+    gauges.memory.push_back(&memory);
+  }
+  gauges.loaded = &model_loaded_->Add(
       {{"model", model}, {"version", version}, {"backend", backend}, {"precision", precision}});
-  loaded.Set(1);
-  loaded_[{model, version}] = &loaded;
+  gauges.loaded->Set(1);
 }
 
 void ServerMetrics::ModelUnloaded(const std::string& model, const std::string& version) {
   std::lock_guard<std::mutex> lock(loaded_mu_);
-  const prometheus::Labels labels = {{"model", model}, {"version", version}};
-  if (model_memory_->Has(labels)) model_memory_->Remove(&model_memory_->Add(labels));
   auto it = loaded_.find({model, version});
-  if (it != loaded_.end()) {
-    model_loaded_->Remove(it->second);
-    loaded_.erase(it);
-  }
+  if (it == loaded_.end()) return;
+  for (prometheus::Gauge* memory : it->second.memory) model_memory_->Remove(memory);
+  model_loaded_->Remove(it->second.loaded);
+  loaded_.erase(it);
 }
 
 void ServerMetrics::CountModelLoad(const std::string& model, bool ok) {

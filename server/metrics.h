@@ -10,6 +10,7 @@
 #include <mutex>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.pb.h"
@@ -67,10 +68,12 @@ class ServerMetrics {
   void CountStale(absl::string_view model);
   // compare_with_baseline: the frame's disagreement ratio.
   void ObserveComparison(absl::string_view model, double disagreement_ratio);
-  // Model (version) lifecycle: a successful load sets dog_model_memory_bytes and
-  // dog_model_loaded; an unload removes both; every attempt counts in dog_model_loads_total.
+  // Model (version) lifecycle: a successful load sets dog_model_memory_bytes (one series per
+  // device) and dog_model_loaded; an unload removes them; every attempt counts in
+  // dog_model_loads_total.
   void ModelLoaded(const std::string& model, const std::string& version, const std::string& backend,
-                   const std::string& precision, int64_t bytes);
+                   const std::string& precision, const std::vector<std::string>& devices,
+                   int64_t bytes_per_device);
   void ModelUnloaded(const std::string& model, const std::string& version);
   void CountModelLoad(const std::string& model, bool ok);
 
@@ -91,6 +94,7 @@ class ServerMetrics {
   prometheus::Family<prometheus::Histogram>* batch_size_;
   prometheus::Family<prometheus::Gauge>* model_queue_depth_;
   prometheus::Family<prometheus::Counter>* device_frames_;
+  prometheus::Family<prometheus::Gauge>* device_inflight_;
   prometheus::Family<prometheus::Counter>* expired_;
   prometheus::Family<prometheus::Counter>* stale_;
   prometheus::Family<prometheus::Histogram>* disagreement_;
@@ -98,8 +102,12 @@ class ServerMetrics {
   prometheus::Family<prometheus::Gauge>* model_loaded_;
   prometheus::Family<prometheus::Counter>* model_loads_;
   const prometheus::Histogram::BucketBoundaries batch_buckets_;
-  std::mutex loaded_mu_;  // guards loaded_ and the add/remove pairs of the two model gauges
-  std::map<std::pair<std::string, std::string>, prometheus::Gauge*> loaded_;
+  struct LoadedGauges {
+    prometheus::Gauge* loaded = nullptr;
+    std::vector<prometheus::Gauge*> memory;  // one per device
+  };
+  std::mutex loaded_mu_;  // guards loaded_ and the add/remove pairs of the model gauges
+  std::map<std::pair<std::string, std::string>, LoadedGauges> loaded_;
   prometheus::Gauge* inflight_;
   prometheus::Gauge* streams_active_;
   prometheus::Gauge* queue_depth_;

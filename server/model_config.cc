@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_split.h"
+#include "absl/strings/strip.h"
 #include "server/model_registry.h"
 
 namespace dog::server {
@@ -57,11 +58,72 @@ absl::Status CheckPrecisionName(absl::string_view key, absl::string_view value) 
   return Bad(key, value, "fp32, tf32, bf16 or fp16");
 }
 
+constexpr int kMaxDeviceOrdinal = 63;
+
 }  // namespace
+
+std::string DevicePlacementText(const DevicePlacement& placement) {
+  return placement.all ? "all" : absl::StrJoin(placement.ordinals, ",");
+}
+
+absl::StatusOr<DevicePlacement> ParseDevicePlacement(absl::string_view key,
+                                                     absl::string_view value) {
+  const absl::string_view expected =
+      "\"all\" or device ordinals 0..63 separated by ',' (e.g. \"0,1\" or [0, 1])";
+  absl::string_view text = absl::StripAsciiWhitespace(value);
+  DevicePlacement placement;
+  if (text == "all") {
+    placement.all = true;
+    placement.ordinals.clear();
+    return placement;
+  }
+  if (absl::ConsumePrefix(&text, "[") && !absl::ConsumeSuffix(&text, "]")) {
+    return Bad(key, value, expected);
+  }
+  placement.ordinals.clear();
+  for (absl::string_view part : absl::StrSplit(text, ',')) {
+    int ordinal = -1;
+    if (!absl::SimpleAtoi(absl::StripAsciiWhitespace(part), &ordinal) || ordinal < 0 ||
+        ordinal > kMaxDeviceOrdinal) {
+      return Bad(key, value, expected);
+    }
+    if (std::find(placement.ordinals.begin(), placement.ordinals.end(), ordinal) !=
+        placement.ordinals.end()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(key, ": device ", ordinal, " is listed twice in \"", value, "\""));
+    }
+    placement.ordinals.push_back(ordinal);
+  }
+  return placement;
+}
+
+absl::StatusOr<std::vector<int>> ResolveDevices(const DevicePlacement& placement, int device_count,
+                                                absl::string_view backend, absl::string_view key) {
+  const std::string sees = device_count == 1
+                               ? absl::StrCat("the ", backend, " backend sees 1 device (0)")
+                               : absl::StrCat("the ", backend, " backend sees ", device_count,
+                                              " devices (0..", device_count - 1, ")");
+  if (placement.all) {
+    if (device_count < 1) {
+      return absl::InvalidArgumentError(absl::StrCat(key, ": all: ", sees));
+    }
+    std::vector<int> all(static_cast<std::size_t>(device_count));
+    for (int d = 0; d < device_count; ++d) all[static_cast<std::size_t>(d)] = d;
+    return all;
+  }
+  for (int ordinal : placement.ordinals) {
+    if (ordinal >= device_count) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(key, ": device ", ordinal, " is not visible: ", sees));
+    }
+  }
+  return placement.ordinals;
+}
 
 const std::vector<std::string>& ModelSettingKeys() {
   static const std::vector<std::string> keys = {"backend",   "precision",          "sessions",
-                                                "max-batch", "max-queue-delay-us", "queue-size"};
+                                                "max-batch", "max-queue-delay-us", "queue-size",
+                                                "devices"};
   return keys;
 }
 
@@ -73,6 +135,7 @@ ModelSettings EffectiveSettings(const ModelSettings& defaults, const ModelSpec& 
   if (spec.max_batch) s.max_batch = *spec.max_batch;
   if (spec.max_queue_delay_us) s.max_queue_delay_us = *spec.max_queue_delay_us;
   if (spec.queue_size) s.queue_size = *spec.queue_size;
+  if (spec.devices) s.devices = *spec.devices;
   return s;
 }
 
@@ -135,6 +198,12 @@ absl::Status SetModelSetting(absl::string_view key, absl::string_view value,
     s->precision = std::string(value);
     return absl::OkStatus();
   }
+  if (key == "devices") {
+    absl::StatusOr<DevicePlacement> placement = ParseDevicePlacement(full_key, value);
+    if (!placement.ok()) return placement.status();
+    s->devices = *std::move(placement);
+    return absl::OkStatus();
+  }
   int* field = key == "sessions"             ? &s->sessions
                : key == "max-batch"          ? &s->max_batch
                : key == "max-queue-delay-us" ? &s->max_queue_delay_us
@@ -164,6 +233,26 @@ absl::StatusOr<ModelSpec> ParseModelSpec(
         continue;
       }
       spec.versions.push_back(value);
+    } else if (key == "devices") {
+      // Repeats once per element of a YAML list; "all" stands alone.
+      absl::StatusOr<DevicePlacement> part = ParseDevicePlacement(full, value);
+      if (!part.ok()) return part.status();
+      if (!spec.devices) {
+        spec.devices = *std::move(part);
+        continue;
+      }
+      if (spec.devices->all || part->all) {
+        return absl::InvalidArgumentError(
+            absl::StrCat(full, ": expected \"all\" or a list of ordinals, not a mix"));
+      }
+      for (int ordinal : part->ordinals) {
+        if (std::find(spec.devices->ordinals.begin(), spec.devices->ordinals.end(), ordinal) !=
+            spec.devices->ordinals.end()) {
+          return absl::InvalidArgumentError(
+              absl::StrCat(full, ": device ", ordinal, " is listed twice"));
+        }
+        spec.devices->ordinals.push_back(ordinal);
+      }
     } else if (key == "optional") {
       absl::StatusOr<bool> b = ParseBool(full, value);
       if (!b.ok()) return b.status();

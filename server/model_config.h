@@ -19,6 +19,30 @@
 
 namespace dog::server {
 
+// Which devices of its backend a model runs on (`devices:` key): every visible one, or a list of
+// ordinals. Each listed device holds its own copy of the weights and `sessions` sessions.
+struct DevicePlacement {
+  bool all = false;              // every device the backend sees (cpu: its one device)
+  std::vector<int> ordinals{0};  // when !all: distinct ordinals 0..63, in the order given
+
+  bool operator==(const DevicePlacement&) const = default;
+};
+
+// "all" or the ordinals joined with ',' ("0,1"), as ParseDevicePlacement reads it back.
+std::string DevicePlacementText(const DevicePlacement& placement);
+
+// Parses a `devices` value: "all", or one or more ordinals separated by ',' (optionally in
+// brackets: "[0, 1]"). INVALID_ARGUMENT naming `key` for anything else, a duplicate or an
+// ordinal outside 0..63.
+absl::StatusOr<DevicePlacement> ParseDevicePlacement(absl::string_view key,
+                                                     absl::string_view value);
+
+// The ordinals `placement` means on a backend that sees `device_count` devices. INVALID_ARGUMENT
+// naming `key` when an ordinal is not visible ("devices: device 2 is not visible: the cuda
+// backend sees 2 devices (0..1)").
+absl::StatusOr<std::vector<int>> ResolveDevices(const DevicePlacement& placement, int device_count,
+                                                absl::string_view backend, absl::string_view key);
+
 // Scheduling and placement of one model (all sessions of all its loaded versions).
 struct ModelSettings {
   std::string backend;            // "auto", "cpu", "cuda"; "" = the server's `backend`
@@ -27,6 +51,9 @@ struct ModelSettings {
   int max_batch = 4;              // frames per engine call, 1..256
   int max_queue_delay_us = 1000;  // longest wait for a batch to fill, 0..1000000 us
   int queue_size = 64;            // frames waiting for a session; beyond: UNAVAILABLE, 1..100000
+  DevicePlacement devices;        // `sessions` sessions on each of these devices
+
+  bool operator==(const ModelSettings&) const = default;
 };
 
 // One entry of the `models:` list. Unset overrides take `model-defaults`.
@@ -43,6 +70,7 @@ struct ModelSpec {
   std::optional<int> max_batch;
   std::optional<int> max_queue_delay_us;
   std::optional<int> queue_size;
+  std::optional<DevicePlacement> devices;
 
   bool operator==(const ModelSpec&) const = default;
 };
@@ -62,13 +90,15 @@ absl::Status CheckModelSpecs(const std::vector<ModelSpec>& specs);
 bool IsSafeModelName(absl::string_view name);
 
 // Parses one `models:` entry given as key/value text pairs (the YAML reader flattens each entry
-// to (key, scalar) pairs; `versions` may repeat, once per list element, or be "latest"/"all").
+// to (key, scalar) pairs; `versions` may repeat, once per list element, or be "latest"/"all";
+// `devices` may repeat, once per list element, or be "all").
 // INVALID_ARGUMENT naming "models[index].key" for unknown keys and bad values.
 absl::StatusOr<ModelSpec> ParseModelSpec(
     int index, const std::vector<std::pair<std::string, std::string>>& entries);
 
 // Setter of a `model-defaults.KEY` value (KEY one of backend, precision, sessions, max-batch,
-// max-queue-delay-us, queue-size). NOT_FOUND for another KEY, INVALID_ARGUMENT for a bad value.
+// max-queue-delay-us, queue-size, devices). NOT_FOUND for another KEY, INVALID_ARGUMENT for a bad
+// value.
 absl::Status SetModelSetting(absl::string_view key, absl::string_view value,
                              absl::string_view full_key, ModelSettings* settings);
 

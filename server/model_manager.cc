@@ -23,12 +23,6 @@ const ModelSpec* FindSpec(const ServerConfig& config, const std::string& name) {
   return nullptr;
 }
 
-bool SameSettings(const ModelSettings& a, const ModelSettings& b) {
-  return std::tie(a.backend, a.precision, a.sessions, a.max_batch, a.max_queue_delay_us,
-                  a.queue_size) == std::tie(b.backend, b.precision, b.sessions, b.max_batch,
-                                            b.max_queue_delay_us, b.queue_size);
-}
-
 }  // namespace
 
 ModelManager::ModelManager(ModelRegistry* registry, ServerMetrics* metrics, Executor executor,
@@ -171,13 +165,16 @@ absl::StatusOr<v1::ModelStatus> ModelManager::LoadAndPublish(const Target& targe
     return absl::FailedPreconditionError(old.status().message());
   }
   metrics_->CountModelLoad(target.name, true);
-  metrics_->ModelLoaded(target.name, target.version, info.backend(), info.precision(),
-                        servable->memory_bytes());
+  std::vector<std::string> devices(info.devices().begin(), info.devices().end());
+  if (devices.empty()) devices.push_back(info.backend());
+  metrics_->ModelLoaded(target.name, target.version, info.backend(), info.precision(), devices,
+                        servable->memory_bytes() / static_cast<int64_t>(devices.size()));
   Log(absl::StrCat(*old == nullptr ? "loaded" : "reloaded", " model \"", target.name,
                    "\" version \"", target.version, "\" (", info.architecture(), ", ",
                    info.backend(), " ", info.precision(), ", ", info.rows(), " x ", info.cols(),
                    ", max_batch ", target.settings.max_batch, ", ", target.settings.sessions,
-                   " session(s)) in ", static_cast<int>(ms), " ms"));
+                   " session(s) on each of ", absl::StrJoin(devices, ", "), ") in ",
+                   static_cast<int>(ms), " ms"));
   std::lock_guard<std::mutex> lock(mu_);
   // A "model folder missing" failure of this name is resolved now.
   if (auto it = records_.find({target.name, ""}); it != records_.end() && target.version != "") {
@@ -215,8 +212,7 @@ std::vector<v1::ModelStatus> ModelManager::ApplyConfig(const ServerConfig& confi
       std::lock_guard<std::mutex> lock(mu_);
       auto it = records_.find({target.name, target.version});
       if (it != records_.end() && it->second.status.state() == v1::MODEL_STATE_READY &&
-          SameSettings(it->second.target.settings, target.settings) &&
-          it->second.target.path == target.path &&
+          it->second.target.settings == target.settings && it->second.target.path == target.path &&
           it->second.file_stamp == FileStamp(target.path)) {
         load = false;  // unchanged
         it->second.target.origin = "config";

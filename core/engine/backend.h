@@ -33,12 +33,13 @@ absl::StatusOr<Precision> ParsePrecision(std::string_view name);
 struct LoadOptions {
   Precision precision = Precision::kFp32;
   int max_batch = 4;  // sessions preallocate for batches 1..max_batch
-  int device = 0;     // CUDA device ordinal (ignored by cpu)
+  int device = 0;     // device ordinal, 0..BackendInfo::device_count - 1 (cpu: only 0)
 };
 
 struct BackendInfo {
   std::string name;                   // "cpu", "cuda"
-  std::string device;                 // human-readable: CPU model and ISA, or GPU name
+  std::string device;                 // human-readable: CPU model and ISA, or GPU 0's name
+  int device_count = 1;               // devices a model can be loaded on (LoadOptions::device)
   std::vector<Precision> precisions;  // those this machine runs; the first is the default
 };
 

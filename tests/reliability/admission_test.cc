@@ -110,8 +110,9 @@ TEST(BatcherAdmissionTest, ModelQueueRefusesABacklogAndDropsFramesThatWaitedTooL
   std::shared_future<void> released = release.get_future().share();
   auto session = std::make_unique<BlockingSession>(released);
   BlockingSession* raw = session.get();
-  std::vector<std::unique_ptr<engine::Session>> sessions;
-  sessions.push_back(std::move(session));
+  std::vector<DeviceSessions> sessions(1);
+  sessions[0].device = "cpu";
+  sessions[0].sessions.push_back(std::move(session));
   Batcher::Options options;
   options.max_batch = 1;
   options.max_queue_delay_us = 0;

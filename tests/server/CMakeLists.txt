@@ -6,6 +6,9 @@ target_link_libraries(dog_server_test_support
 target_include_directories(dog_server_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 
 dog_test(server_unit_test SOURCES unit_test.cc config_test.cc model_config_test.cc LIBS dog_server)
+# Placement on several devices and the batcher's balancing across them (no gRPC, no GPU).
+dog_test(server_device_test SOURCES device_placement_test.cc
+  LIBS dog_server_test_support dog_core_engine)
 dog_test(server_rpc_test
   SOURCES baseline_rpc_test.cc service_rpc_test.cc stream_rpc_test.cc bad_input_test.cc
           scheduling_test.cc

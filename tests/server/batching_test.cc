@@ -120,8 +120,8 @@ TEST_F(BatchingTest, ConcurrentFramesBatchAndMatchUnbatchedBitForBit) {
   const std::string text = Metrics();
   EXPECT_THAT(text, HasSubstr("dog_batch_size_count{model=\"batched\"} 1"));
   EXPECT_THAT(text, HasSubstr("dog_batch_size_sum{model=\"batched\"} 4"));
-  EXPECT_THAT(text, HasSubstr("dog_device_frames_total{model=\"batched\"} 4"));
-  EXPECT_THAT(text, HasSubstr("dog_device_frames_total{model=\"single\"} 4"));
+  EXPECT_THAT(text, HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"batched\"} 4"));
+  EXPECT_THAT(text, HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"single\"} 4"));
 }
 
 TEST_F(BatchingTest, FramesWithOtherOptionsRunInTheirOwnBatch) {
@@ -156,7 +156,7 @@ TEST_F(BatchingTest, DeadlinePassedInTheModelQueueDoesNoDeviceWork) {
   EXPECT_EQ(s.code(), absl::StatusCode::kDeadlineExceeded) << s;
   ASSERT_TRUE(WaitForMetric("dog_expired_requests_total{model=\"slowfill\",queue=\"model\"} 1"))
       << Metrics();
-  EXPECT_THAT(Metrics(), HasSubstr("dog_device_frames_total{model=\"slowfill\"} 0"));
+  EXPECT_THAT(Metrics(), HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"slowfill\"} 0"));
   EXPECT_THAT(Metrics(), HasSubstr("dog_requests_total{code=\"DEADLINE_EXCEEDED\","
                                    "model=\"slowfill\",rpc=\"Segment\"} 1"));
 }
@@ -176,7 +176,7 @@ TEST_F(BatchingTest, CancelledCallDoesNoDeviceWork) {
   ASSERT_TRUE(
       WaitForMetric("dog_requests_total{code=\"CANCELLED\",model=\"slowfill\",rpc=\"Segment\"} 1"))
       << Metrics();
-  EXPECT_THAT(Metrics(), HasSubstr("dog_device_frames_total{model=\"slowfill\"} 0"));
+  EXPECT_THAT(Metrics(), HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"slowfill\"} 0"));
 }
 
 TEST_F(BatchingTest, FullModelQueueIsUnavailableWithRetryHint) {
@@ -218,7 +218,8 @@ TEST_F(BatchingTest, SeveralSessionsServeOneModelConcurrently) {
   }
   EXPECT_EQ(client().GetModelInfo("twosessions")->parameters().at("sessions"), "2");
   EXPECT_THAT(Metrics(),
-              HasSubstr(absl::StrCat("dog_device_frames_total{model=\"twosessions\"} ", kCalls)));
+              HasSubstr(absl::StrCat(
+                  "dog_device_frames_total{device=\"cpu\",model=\"twosessions\"} ", kCalls)));
 }
 
 }  // namespace

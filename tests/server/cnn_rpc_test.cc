@@ -253,6 +253,7 @@ TEST_F(CnnRpcTest, ListModelsAndGetModelInfoDescribeTheCnns) {
   EXPECT_TRUE(info->ready());
   EXPECT_EQ(info->parameters().at("max_batch"), "4");
   EXPECT_EQ(info->parameters().at("orientation_heads"), "tanh");
+  EXPECT_THAT(info->devices(), ::testing::ElementsAre("cpu"));
   EXPECT_FALSE(client().GetModelInfo("seg")->orientation_heads());
 }
 
@@ -260,14 +261,18 @@ TEST_F(CnnRpcTest, HealthNamesAndModelMetricsFollowTheLoadedModels) {
   Need({"seg", "orient"});
   const auto channel = grpc::CreateChannel(server().address(), grpc::InsecureChannelCredentials());
   for (const char* name :
-       {"", "dog.v1.DogInference", "dog.v1.DogAdmin", "seg", "orient", "nuss_baseline"}) {
+       {"", "dog.v1.DogInference", "dog.v1.DogAdmin", "seg", "orient", "nuss_baseline",
+        "seg@cpu", "orient@cpu"}) {
     EXPECT_EQ(*HealthCheck(channel, name), 1) << name;
   }
+  EXPECT_EQ(*HealthCheck(channel, "seg@cuda:0"), 3);  // never placed there: unknown
   const std::string text = server().metrics().SerializeText();
   EXPECT_THAT(text, HasSubstr("dog_model_loaded{backend=\"cpu\",model=\"seg\",precision=\"fp32\","
                               "version=\"1\"} 1"));
-  EXPECT_THAT(text, HasSubstr("dog_model_memory_bytes{model=\"orient\",version=\"3\"}"));
+  EXPECT_THAT(text,
+              HasSubstr("dog_model_memory_bytes{device=\"cpu\",model=\"orient\",version=\"3\"}"));
   EXPECT_THAT(text, HasSubstr("dog_model_loads_total{model=\"seg\",result=\"ok\"} 1"));
+  EXPECT_THAT(text, HasSubstr("dog_device_inflight_frames{device=\"cpu\",model=\"seg\"} 0"));
 }
 
 }  // namespace

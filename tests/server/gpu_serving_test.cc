@@ -139,7 +139,9 @@ TEST_F(GpuServingTest, ModelInfoAndMetricsReportTheGpu) {
   EXPECT_EQ(info->backend(), "cuda");
   EXPECT_FALSE(info->precision().empty());
   const std::string metrics = shared_->server->metrics().SerializeText();
-  EXPECT_TRUE(absl::StrContains(metrics, "dog_model_memory_bytes{model=\"gpu_single\"")) << metrics;
+  EXPECT_TRUE(
+      absl::StrContains(metrics, "dog_model_memory_bytes{device=\"cuda:0\",model=\"gpu_single\""))
+      << metrics;
 }
 
 }  // namespace

@@ -80,6 +80,7 @@ TEST_F(LifecycleTest, AdminLoadsUnloadsAndListsVersions) {
   EXPECT_EQ(Segment("m")->model_version(), "2");
   EXPECT_EQ(Segment("m", "1")->model_version(), "1");
   EXPECT_EQ(Health("m"), 1);
+  EXPECT_EQ(Health("m@cpu"), 1);
   const absl::StatusOr<v1::ListLoadedResponse> list = admin_->ListLoaded();
   ASSERT_TRUE(list.ok());
   EXPECT_EQ(list->models_size(), 2);
@@ -89,8 +90,9 @@ TEST_F(LifecycleTest, AdminLoadsUnloadsAndListsVersions) {
   ASSERT_TRUE(admin_->UnloadModel("m").ok());
   EXPECT_EQ(Segment("m").status().code(), absl::StatusCode::kUnavailable);
   EXPECT_EQ(Health("m"), 2);  // NOT_SERVING
+  EXPECT_EQ(Health("m@cpu"), 2);
   EXPECT_THAT(server().metrics().SerializeText(),
-              ::testing::Not(HasSubstr("dog_model_memory_bytes{model=\"m\"")));
+              ::testing::Not(HasSubstr("dog_model_memory_bytes{device=\"cpu\",model=\"m\"")));
 
   EXPECT_EQ(admin_->LoadModel("nope").status().code(), absl::StatusCode::kNotFound);
   EXPECT_EQ(admin_->LoadModel("m", "9").status().code(), absl::StatusCode::kNotFound);

@@ -98,6 +98,75 @@ TEST(ModelConfigTest, BadModelEntriesNameTheKey) {
   }
 }
 
+TEST(ModelConfigTest, DevicesPlaceAModelOnChosenDevicesOrAll) {
+  const absl::StatusOr<ServerConfig> c = FromYaml(R"(
+model-defaults:
+  devices: [0, 1]
+models:
+  - name: everywhere
+    devices: all
+  - name: second
+    devices: 1
+  - name: listed
+    devices: [2, 0]
+  - name: inherits
+)");
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->model_defaults.devices, (DevicePlacement{false, {0, 1}}));
+  const auto settings = [&](int i) { return EffectiveSettings(c->model_defaults, c->models[i]); };
+  EXPECT_TRUE(settings(0).devices.all);
+  EXPECT_EQ(settings(1).devices.ordinals, (std::vector<int>{1}));
+  EXPECT_EQ(settings(2).devices.ordinals, (std::vector<int>{2, 0}));
+  EXPECT_EQ(settings(3).devices.ordinals, (std::vector<int>{0, 1}));
+  EXPECT_EQ(ModelSettings{}.devices.ordinals, (std::vector<int>{0}));  // default: device 0
+
+  const absl::StatusOr<CommandLine> flag =
+      ParseCommandLine({"dogserve", "--model-defaults.devices=all"});
+  ASSERT_TRUE(flag.ok()) << flag.status();
+  EXPECT_TRUE(flag->config.model_defaults.devices.all);
+  const absl::StatusOr<CommandLine> list =
+      ParseCommandLine({"dogserve", "--model-defaults.devices", "0,3"});
+  ASSERT_TRUE(list.ok()) << list.status();
+  EXPECT_EQ(list->config.model_defaults.devices.ordinals, (std::vector<int>{0, 3}));
+  EXPECT_EQ(DevicePlacementText(list->config.model_defaults.devices), "0,3");
+}
+
+TEST(ModelConfigTest, BadDevicesNameTheKeyAndTheExpectedValue) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"models:\n  - name: a\n    devices: gpu1\n",
+       "models[0].devices: expected \"all\" or device ordinals 0..63"},
+      {"models:\n  - name: a\n    devices: [0, 0]\n", "models[0].devices: device 0 is listed twice"},
+      {"models:\n  - name: a\n    devices: [all, 1]\n", "models[0].devices: expected \"all\" or a list"},
+      {"models:\n  - name: a\n    devices: 64\n", "expected \"all\" or device ordinals 0..63"},
+      {"models:\n  - name: a\n    devices: -1\n", "expected \"all\" or device ordinals 0..63"},
+      {"models:\n  - name: a\n    devices: [[0]]\n", "models[0].devices: expected device ordinals"},
+      {"model-defaults:\n  devices: \"1,1\"\n", "model-defaults.devices: device 1 is listed twice"},
+      {"model-defaults:\n  devices: [0, x]\n", "model-defaults.devices: expected \"all\""},
+  };
+  for (const auto& [yaml, message] : cases) {
+    const absl::StatusOr<ServerConfig> c = FromYaml(yaml);
+    ASSERT_FALSE(c.ok()) << yaml;
+    EXPECT_EQ(c.status().code(), absl::StatusCode::kInvalidArgument) << yaml;
+    EXPECT_THAT(std::string(c.status().message()), HasSubstr(message)) << yaml;
+  }
+}
+
+TEST(ModelConfigTest, ResolveDevicesAgainstWhatTheBackendSees) {
+  EXPECT_EQ(*ResolveDevices(DevicePlacement{true, {}}, 4, "cuda", "devices"),
+            (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(*ResolveDevices(DevicePlacement{true, {}}, 1, "cpu", "devices"),
+            (std::vector<int>{0}));
+  EXPECT_EQ(*ResolveDevices(DevicePlacement{false, {1, 0}}, 2, "cuda", "devices"),
+            (std::vector<int>{1, 0}));
+  const auto missing = ResolveDevices(DevicePlacement{false, {0, 2}}, 2, "cuda", "devices");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(missing.status().message(),
+            "devices: device 2 is not visible: the cuda backend sees 2 devices (0..1)");
+  EXPECT_EQ(ResolveDevices(DevicePlacement{false, {1}}, 1, "cpu", "devices").status().message(),
+            "devices: device 1 is not visible: the cpu backend sees 1 device (0)");
+}
+
 TEST(ModelConfigTest, FlagsSetModelAndSecurityKeysAndAreReappliedOnReread) {
   const absl::StatusOr<CommandLine> c = ParseCommandLine(
       {"dogserve", "--models-dir", "m", "--backend=cpu", "--model-defaults.max-batch", "3",

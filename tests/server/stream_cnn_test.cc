@@ -101,7 +101,7 @@ TEST_F(StreamCnnTest, LatestWinsDropsFramesWaitingInTheModelQueue) {
   EXPECT_EQ(responses[2].response().timing().batch_size(), 1u);
   const std::string text = server().metrics().SerializeText();
   EXPECT_THAT(text, HasSubstr("dog_stream_stale_frames_dropped_total{model=\"seg\"} 2"));
-  EXPECT_THAT(text, HasSubstr("dog_device_frames_total{model=\"seg\"} 1"));
+  EXPECT_THAT(text, HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"seg\"} 1"));
   EXPECT_THAT(text, HasSubstr("dog_rejected_requests_total{reason=\"superseded\"} 2"));
 }
 

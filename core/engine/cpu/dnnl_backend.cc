@@ -241,6 +241,12 @@ class DnnlBackend final : public Backend {
     if (options.max_batch < 1 || options.max_batch > 64) {
       return absl::InvalidArgumentError("max_batch must be in 1..64");
     }
+    if (options.device != 0) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("device ", options.device,
+                       ": the cpu backend has one device (0); its sessions share "
+                       "the host's cores"));
+    }
     try {
       dnnl::engine engine(dnnl::engine::kind::cpu, 0);
       WeightCache weights;

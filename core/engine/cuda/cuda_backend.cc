@@ -18,12 +18,20 @@ class CudaBackend final : public Backend {
       info.device =
           absl::StrCat(prop.name, ", sm_", prop.major, prop.minor, ", cuDNN ", cudnnGetVersion());
     }
+    int count = 0;
+    if (cudaGetDeviceCount(&count) == cudaSuccess) info.device_count = count;
     info.precisions = {Precision::kFp16, Precision::kTf32, Precision::kFp32};
     return info;
   }
 
   absl::StatusOr<std::shared_ptr<const Model>> Load(const ImportedModel& model,
                                                     const LoadOptions& options) const override {
+    int count = 0;
+    if (cudaGetDeviceCount(&count) != cudaSuccess) count = 0;
+    if (options.device < 0 || options.device >= count) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "device ", options.device, ": ", count, " CUDA device(s) visible (0..", count - 1, ")"));
+    }
     auto m = CudaModel::Create(model, options);
     if (!m.ok()) return m.status();
     return std::shared_ptr<const Model>(*std::move(m));

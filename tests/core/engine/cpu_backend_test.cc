@@ -31,6 +31,10 @@ TEST(CpuBackendTest, RejectsBadArguments) {
   ASSERT_TRUE(imported.ok());
   auto backend = *CreateBackend("cpu");
   EXPECT_FALSE(backend->Load(*imported, LoadOptions{Precision::kFp16, 1, 0}).ok());
+  EXPECT_EQ(backend->Describe().device_count, 1);
+  const auto other_device = backend->Load(*imported, LoadOptions{Precision::kFp32, 1, 1});
+  EXPECT_EQ(other_device.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(other_device.status().message(), HasSubstr("device 1: the cpu backend has one"));
   auto model = backend->Load(*imported, LoadOptions{Precision::kFp32, 2, 0});
   ASSERT_TRUE(model.ok());
   auto session = *(*model)->CreateSession();
