@@ -173,8 +173,8 @@ absl::StatusOr<v1::ModelStatus> ModelManager::LoadAndPublish(const Target& targe
                    "\" version \"", target.version, "\" (", info.architecture(), ", ",
                    info.backend(), " ", info.precision(), ", ", info.rows(), " x ", info.cols(),
                    ", max_batch ", target.settings.max_batch, ", ", target.settings.sessions,
-                   " session(s) on each of ", absl::StrJoin(devices, ", "), ") in ",
-                   static_cast<int>(ms), " ms"));
+                   " session(s) on ", devices.size() > 1 ? "each of " : "",
+                   absl::StrJoin(devices, ", "), ") in ", static_cast<int>(ms), " ms"));
   std::lock_guard<std::mutex> lock(mu_);
   // A "model folder missing" failure of this name is resolved now.
   if (auto it = records_.find({target.name, ""}); it != records_.end() && target.version != "") {
