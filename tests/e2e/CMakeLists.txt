@@ -31,6 +31,14 @@ foreach(mode unary stream)
   set_tests_properties(e2e.replay_baseline_${mode} PROPERTIES LABELS e2e TIMEOUT 300)
 endforeach()
 
+# scripts/gpu_scaling.py, run on the cpu backend (its one device) with a fixture model.
+add_test(NAME e2e.gpu_scaling_cpu
+         COMMAND ${DOG_PYTHON3} ${_e2e}/gpu_scaling_e2e.py --dogserve $<TARGET_FILE:dogserve>
+                 --dogctl $<TARGET_FILE:dogctl>
+                 --fixture ${CMAKE_SOURCE_DIR}/tests/fixtures/models/alex_fcn4s_orient)
+set_tests_properties(e2e.gpu_scaling_cpu PROPERTIES LABELS e2e TIMEOUT 300
+                     ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+
 # Clients (issue 7): label -> schemas/polygons/import round trip, eval vs dogtrain.evaluate,
 # bench outputs, dataset encodings vs dogtrain.encoding, the CNN path with a fixture model. The
 # scripts import the generated dog.v1 modules (fixture dog_python_stubs, tests/python) through

@@ -260,9 +260,8 @@ TEST_F(CnnRpcTest, ListModelsAndGetModelInfoDescribeTheCnns) {
 TEST_F(CnnRpcTest, HealthNamesAndModelMetricsFollowTheLoadedModels) {
   Need({"seg", "orient"});
   const auto channel = grpc::CreateChannel(server().address(), grpc::InsecureChannelCredentials());
-  for (const char* name :
-       {"", "dog.v1.DogInference", "dog.v1.DogAdmin", "seg", "orient", "nuss_baseline",
-        "seg@cpu", "orient@cpu"}) {
+  for (const char* name : {"", "dog.v1.DogInference", "dog.v1.DogAdmin", "seg", "orient",
+                           "nuss_baseline", "seg@cpu", "orient@cpu"}) {
     EXPECT_EQ(*HealthCheck(channel, name), 1) << name;
   }
   EXPECT_EQ(*HealthCheck(channel, "seg@cuda:0"), 3);  // never placed there: unknown

@@ -135,8 +135,10 @@ TEST(ModelConfigTest, BadDevicesNameTheKeyAndTheExpectedValue) {
   const std::pair<const char*, const char*> cases[] = {
       {"models:\n  - name: a\n    devices: gpu1\n",
        "models[0].devices: expected \"all\" or device ordinals 0..63"},
-      {"models:\n  - name: a\n    devices: [0, 0]\n", "models[0].devices: device 0 is listed twice"},
-      {"models:\n  - name: a\n    devices: [all, 1]\n", "models[0].devices: expected \"all\" or a list"},
+      {"models:\n  - name: a\n    devices: [0, 0]\n",
+       "models[0].devices: device 0 is listed twice"},
+      {"models:\n  - name: a\n    devices: [all, 1]\n",
+       "models[0].devices: expected \"all\" or a list"},
       {"models:\n  - name: a\n    devices: 64\n", "expected \"all\" or device ordinals 0..63"},
       {"models:\n  - name: a\n    devices: -1\n", "expected \"all\" or device ordinals 0..63"},
       {"models:\n  - name: a\n    devices: [[0]]\n", "models[0].devices: expected device ordinals"},
@@ -154,8 +156,7 @@ TEST(ModelConfigTest, BadDevicesNameTheKeyAndTheExpectedValue) {
 TEST(ModelConfigTest, ResolveDevicesAgainstWhatTheBackendSees) {
   EXPECT_EQ(*ResolveDevices(DevicePlacement{true, {}}, 4, "cuda", "devices"),
             (std::vector<int>{0, 1, 2, 3}));
-  EXPECT_EQ(*ResolveDevices(DevicePlacement{true, {}}, 1, "cpu", "devices"),
-            (std::vector<int>{0}));
+  EXPECT_EQ(*ResolveDevices(DevicePlacement{true, {}}, 1, "cpu", "devices"), (std::vector<int>{0}));
   EXPECT_EQ(*ResolveDevices(DevicePlacement{false, {1, 0}}, 2, "cuda", "devices"),
             (std::vector<int>{1, 0}));
   const auto missing = ResolveDevices(DevicePlacement{false, {0, 2}}, 2, "cuda", "devices");

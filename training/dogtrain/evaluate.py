@@ -68,8 +68,10 @@ def object_headings(planes, labels, heading, pred_dynamic, sincos):
     return rows
 
 
-def collect(shards, predictor, rotation=0.0, frame_step=1):
-    """Scores and truths over occupied cells, per scenario, of every `frame_step`-th frame."""
+def collect(shards, predictor, rotation=0.0, frame_step=1, dynamic_threshold=0.5):
+    """Scores and truths over occupied cells, per scenario, of every `frame_step`-th frame; the
+    objects' headings over the cells the model calls dynamic at `dynamic_threshold` (the
+    decision threshold, as `dogctl eval` and the server's Orient do)."""
     out = defaultdict(lambda: {"cnn": [], "base": [], "truth": [], "objects": []})
     for shard in shards:
         scenario = shard.meta.get("scenario", "")
@@ -86,7 +88,7 @@ def collect(shards, predictor, rotation=0.0, frame_step=1):
             if predictor is not None:
                 prob, sincos = predictor(planes)
                 entry["cnn"].append(prob[occ])
-                entry["objects"] += object_headings(planes, labels, heading, (prob >= 0.5) & occ,
+                entry["objects"] += object_headings(planes, labels, heading, (prob >= dynamic_threshold) & occ,
                                                     sincos)
     return {k: {n: (np.concatenate(v) if n != "objects" and v else v) for n, v in e.items()}
             for k, e in out.items()}
@@ -157,7 +159,8 @@ def main(argv=None):
     if threshold is None and predictor is not None:
         val = merge(collect(data.open_split(args.data, args.val_split), predictor))
         threshold, _ = metrics.best_threshold(val["cnn"], val["truth"])
-    per = collect(data.open_split(args.data, args.split), predictor)
+    per = collect(data.open_split(args.data, args.split), predictor,
+                  dynamic_threshold=threshold if threshold is not None else 0.5)
     overall = merge(per)
     report = {"split": args.split, "cnn_threshold": threshold,
               "baseline_mahalanobis_threshold": base_threshold,
