@@ -48,8 +48,7 @@ absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
       refused = absl::UnavailableError(
           absl::StrCat("server busy: the model queue is full (", options_.queue_size,
                        " frames waiting); retry after a short backoff"));
-    } else if (options_.max_queue_wait_us > 0 &&
-               oldest_us > options_.max_queue_wait_us + options_.max_queue_delay_us) {
+    } else if (WaitedTooLong(oldest_us)) {
       // A standing backlog: this frame would wait longer than the oldest one already has.
       refused = absl::UnavailableError(
           absl::StrFormat("server busy: the oldest frame in the model queue has waited %.1f ms "
@@ -67,6 +66,11 @@ absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
   }
   cv_.notify_all();  // session threads waiting for a batch to fill re-check the count
   return absl::OkStatus();
+}
+
+bool Batcher::WaitedTooLong(double waited_us) const {
+  return options_.max_queue_wait_us > 0 &&
+         waited_us > options_.max_queue_wait_us + options_.max_queue_delay_us;
 }
 
 std::size_t Batcher::depth() const {
@@ -202,9 +206,7 @@ void Batcher::RunBatch(const std::string& device, engine::Session* session,
   for (auto& job : batch) {
     BatchTiming timing;
     timing.queue_us = MicrosBetween(job->enqueued, start);
-    const bool waited_too_long =
-        options_.max_queue_wait_us > 0 &&
-        timing.queue_us > options_.max_queue_wait_us + options_.max_queue_delay_us;
+    const bool waited_too_long = WaitedTooLong(timing.queue_us);
     if (waited_too_long && job->deadline > wall_now) {
       if (observer_ != nullptr) observer_->OnDropped(/*deadline_exceeded=*/false);
       std::move(job->done)(

@@ -125,6 +125,9 @@ class Batcher {
     uint64_t last_take = 0;  // take_count_ when it last took a batch; 0: never
   };
 
+  // True when a frame that has waited `waited_us` is beyond the wait bound (max-queue-wait-ms on
+  // top of the batch fill delay); never without a bound.
+  bool WaitedTooLong(double waited_us) const;
   void SessionLoop(std::size_t device, engine::Session* session);
   // With mu_ held: the device that should take the next batch (see the header comment).
   std::size_t PreferredDeviceLocked() const;

@@ -264,7 +264,8 @@ TEST_F(CnnRpcTest, HealthNamesAndModelMetricsFollowTheLoadedModels) {
                            "nuss_baseline", "seg@cpu", "orient@cpu"}) {
     EXPECT_EQ(*HealthCheck(channel, name), 1) << name;
   }
-  EXPECT_EQ(*HealthCheck(channel, "seg@cuda:0"), 3);  // never placed there: unknown
+  // Never placed there: an unknown service name.
+  EXPECT_EQ(HealthCheck(channel, "seg@cuda:0").status().code(), absl::StatusCode::kNotFound);
   const std::string text = server().metrics().SerializeText();
   EXPECT_THAT(text, HasSubstr("dog_model_loaded{backend=\"cpu\",model=\"seg\",precision=\"fp32\","
                               "version=\"1\"} 1"));

@@ -150,6 +150,17 @@ std::shared_ptr<const Grid> SmallGrid() {
   return std::make_shared<const Grid>(dog::testing::MakeDemoGrid(4, 4, 1));
 }
 
+// Submits `frames` frames at once, waits for every answer (each must be OK), shuts the batcher
+// down and returns the frames each device took.
+std::map<std::string, int64_t> RunConcurrently(Batcher& batcher, int frames) {
+  const auto grid = SmallGrid();
+  std::vector<std::future<absl::Status>> answers;
+  for (int i = 0; i < frames; ++i) answers.push_back(SubmitFrame(batcher, grid));
+  for (auto& answer : answers) EXPECT_TRUE(answer.get().ok());
+  batcher.Shutdown();
+  return FramesByDevice(batcher);
+}
+
 TEST(DeviceBalancingTest, FramesOfAnIdleModelRotateOverItsDevices) {
   DeviceLog log;
   CountingObserver observer;
@@ -198,12 +209,7 @@ TEST(DeviceBalancingTest, ConcurrentFramesSpreadEvenlyOverEqualDevices) {
   Batcher batcher(OneFramePerBatch(),
                   Devices({{"cuda:0", 2, milliseconds(10)}, {"cuda:1", 2, milliseconds(10)}}, &log),
                   nullptr);
-  const auto grid = SmallGrid();
-  std::vector<std::future<absl::Status>> answers;
-  for (int i = 0; i < 40; ++i) answers.push_back(SubmitFrame(batcher, grid));
-  for (auto& answer : answers) ASSERT_TRUE(answer.get().ok());
-  batcher.Shutdown();
-  const std::map<std::string, int64_t> frames = FramesByDevice(batcher);
+  const std::map<std::string, int64_t> frames = RunConcurrently(batcher, 40);
   EXPECT_EQ(frames.at("cuda:0") + frames.at("cuda:1"), 40);
   EXPECT_GE(frames.at("cuda:0"), 14) << frames.at("cuda:1");
   EXPECT_GE(frames.at("cuda:1"), 14) << frames.at("cuda:0");
@@ -217,12 +223,7 @@ TEST(DeviceBalancingTest, ASlowerDeviceTakesFewerFrames) {
   Batcher batcher(OneFramePerBatch(),
                   Devices({{"slow", 1, milliseconds(40)}, {"fast", 1, milliseconds(4)}}, &log),
                   nullptr);
-  const auto grid = SmallGrid();
-  std::vector<std::future<absl::Status>> answers;
-  for (int i = 0; i < 40; ++i) answers.push_back(SubmitFrame(batcher, grid));
-  for (auto& answer : answers) ASSERT_TRUE(answer.get().ok());
-  batcher.Shutdown();
-  const std::map<std::string, int64_t> frames = FramesByDevice(batcher);
+  const std::map<std::string, int64_t> frames = RunConcurrently(batcher, 40);
   EXPECT_EQ(frames.at("slow") + frames.at("fast"), 40);
   EXPECT_GT(frames.at("fast"), 3 * frames.at("slow"));
   EXPECT_GE(frames.at("slow"), 1);  // it was used, not starved
