@@ -171,7 +171,6 @@ void Batcher::SessionLoop(std::size_t device, engine::Session* session) {
       --state.idle;
       state.load.in_flight += static_cast<int>(batch.size());
       state.load.frames += static_cast<int64_t>(batch.size());
-      ++state.load.batches;
       state.last_take = ++take_count_;
       if (observer_ != nullptr)
         observer_->OnDeviceInFlight(state.load.device, state.load.in_flight);

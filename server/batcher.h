@@ -81,7 +81,6 @@ struct DeviceLoad {
   int sessions = 0;
   int in_flight = 0;   // frames taken and not yet answered
   int64_t frames = 0;  // frames taken since start (computed, or dropped before device work)
-  int64_t batches = 0;
 };
 
 class Batcher {

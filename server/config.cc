@@ -165,6 +165,18 @@ std::string KnownKeys() {
   return absl::StrJoin(Keys(), ", ", [](std::string* out, const Key& k) { out->append(k.name); });
 }
 
+// A YAML list of device ordinals as the `devices` text ParseDevicePlacement reads ("0,1").
+absl::StatusOr<std::string> JoinDeviceList(const YAML::Node& list, absl::string_view key) {
+  std::vector<std::string> ordinals;
+  for (const YAML::Node& v : list) {
+    if (!v.IsScalar()) {
+      return absl::InvalidArgumentError(absl::StrCat(key, ": expected device ordinals"));
+    }
+    ordinals.push_back(v.Scalar());
+  }
+  return absl::StrJoin(ordinals, ",");
+}
+
 // `models:` — a list of mappings whose values are scalars (or, for `versions`, a scalar or a
 // list of scalars); replaces any earlier list.
 absl::Status ApplyModels(const YAML::Node& node, ServerConfig* config) {
@@ -182,15 +194,21 @@ absl::Status ApplyModels(const YAML::Node& node, ServerConfig* config) {
     std::vector<std::pair<std::string, std::string>> entries;
     for (const auto& kv : item) {
       const std::string key = kv.first.as<std::string>();
-      if (kv.second.IsSequence() && (key == "versions" || key == "version" || key == "devices")) {
+      if (kv.second.IsSequence() && (key == "versions" || key == "version")) {
         for (const YAML::Node& v : kv.second) {
           if (!v.IsScalar()) {
-            return absl::InvalidArgumentError(absl::StrCat(
-                prefix, ".", key,
-                key == "devices" ? ": expected device ordinals" : ": expected version names"));
+            return absl::InvalidArgumentError(
+                absl::StrCat(prefix, ".", key, ": expected version names"));
           }
           entries.emplace_back(key, v.Scalar());
         }
+        continue;
+      }
+      if (kv.second.IsSequence() && key == "devices") {
+        absl::StatusOr<std::string> ordinals =
+            JoinDeviceList(kv.second, absl::StrCat(prefix, ".", key));
+        if (!ordinals.ok()) return ordinals.status();
+        entries.emplace_back(key, *std::move(ordinals));
         continue;
       }
       if (!kv.second.IsScalar() && !kv.second.IsNull()) {
@@ -229,14 +247,9 @@ absl::Status ApplyNode(const YAML::Node& node, const std::string& prefix, Server
     }
     std::string value;
     if (entry.second.IsSequence() && name == "model-defaults.devices") {
-      std::vector<std::string> ordinals;
-      for (const YAML::Node& v : entry.second) {
-        if (!v.IsScalar()) {
-          return absl::InvalidArgumentError(absl::StrCat(name, ": expected device ordinals"));
-        }
-        ordinals.push_back(v.Scalar());
-      }
-      value = absl::StrJoin(ordinals, ",");
+      absl::StatusOr<std::string> ordinals = JoinDeviceList(entry.second, name);
+      if (!ordinals.ok()) return ordinals.status();
+      value = *std::move(ordinals);
     } else if (!entry.second.IsScalar() && !entry.second.IsNull()) {
       return absl::InvalidArgumentError(absl::StrCat(name, ": expected a single value"));
     } else {

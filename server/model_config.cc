@@ -6,6 +6,7 @@
 #include <system_error>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/match.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -62,10 +63,6 @@ constexpr int kMaxDeviceOrdinal = 63;
 
 }  // namespace
 
-std::string DevicePlacementText(const DevicePlacement& placement) {
-  return placement.all ? "all" : absl::StrJoin(placement.ordinals, ",");
-}
-
 absl::StatusOr<DevicePlacement> ParseDevicePlacement(absl::string_view key,
                                                      absl::string_view value) {
   const absl::string_view expected =
@@ -76,6 +73,10 @@ absl::StatusOr<DevicePlacement> ParseDevicePlacement(absl::string_view key,
     placement.all = true;
     placement.ordinals.clear();
     return placement;
+  }
+  if (absl::StrContains(text, "all")) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(key, ": expected \"all\" or a list of ordinals, not a mix"));
   }
   if (absl::ConsumePrefix(&text, "[") && !absl::ConsumeSuffix(&text, "]")) {
     return Bad(key, value, expected);
@@ -233,26 +234,6 @@ absl::StatusOr<ModelSpec> ParseModelSpec(
         continue;
       }
       spec.versions.push_back(value);
-    } else if (key == "devices") {
-      // Repeats once per element of a YAML list; "all" stands alone.
-      absl::StatusOr<DevicePlacement> part = ParseDevicePlacement(full, value);
-      if (!part.ok()) return part.status();
-      if (!spec.devices) {
-        spec.devices = *std::move(part);
-        continue;
-      }
-      if (spec.devices->all || part->all) {
-        return absl::InvalidArgumentError(
-            absl::StrCat(full, ": expected \"all\" or a list of ordinals, not a mix"));
-      }
-      for (int ordinal : part->ordinals) {
-        if (std::find(spec.devices->ordinals.begin(), spec.devices->ordinals.end(), ordinal) !=
-            spec.devices->ordinals.end()) {
-          return absl::InvalidArgumentError(
-              absl::StrCat(full, ": device ", ordinal, " is listed twice"));
-        }
-        spec.devices->ordinals.push_back(ordinal);
-      }
     } else if (key == "optional") {
       absl::StatusOr<bool> b = ParseBool(full, value);
       if (!b.ok()) return b.status();
@@ -272,6 +253,7 @@ absl::StatusOr<ModelSpec> ParseModelSpec(
       if (key == "max-batch") spec.max_batch = scratch.max_batch;
       if (key == "max-queue-delay-us") spec.max_queue_delay_us = scratch.max_queue_delay_us;
       if (key == "queue-size") spec.queue_size = scratch.queue_size;
+      if (key == "devices") spec.devices = scratch.devices;
     }
   }
   if (!has_name) {

@@ -28,12 +28,9 @@ struct DevicePlacement {
   bool operator==(const DevicePlacement&) const = default;
 };
 
-// "all" or the ordinals joined with ',' ("0,1"), as ParseDevicePlacement reads it back.
-std::string DevicePlacementText(const DevicePlacement& placement);
-
 // Parses a `devices` value: "all", or one or more ordinals separated by ',' (optionally in
-// brackets: "[0, 1]"). INVALID_ARGUMENT naming `key` for anything else, a duplicate or an
-// ordinal outside 0..63.
+// brackets: "[0, 1]"). INVALID_ARGUMENT naming `key` for anything else, "all" among ordinals,
+// a duplicate or an ordinal outside 0..63.
 absl::StatusOr<DevicePlacement> ParseDevicePlacement(absl::string_view key,
                                                      absl::string_view value);
 
@@ -91,7 +88,7 @@ bool IsSafeModelName(absl::string_view name);
 
 // Parses one `models:` entry given as key/value text pairs (the YAML reader flattens each entry
 // to (key, scalar) pairs; `versions` may repeat, once per list element, or be "latest"/"all";
-// `devices` may repeat, once per list element, or be "all").
+// a `devices` list arrives joined with ',').
 // INVALID_ARGUMENT naming "models[index].key" for unknown keys and bad values.
 absl::StatusOr<ModelSpec> ParseModelSpec(
     int index, const std::vector<std::pair<std::string, std::string>>& entries);

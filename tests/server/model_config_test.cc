@@ -128,7 +128,6 @@ models:
       ParseCommandLine({"dogserve", "--model-defaults.devices", "0,3"});
   ASSERT_TRUE(list.ok()) << list.status();
   EXPECT_EQ(list->config.model_defaults.devices.ordinals, (std::vector<int>{0, 3}));
-  EXPECT_EQ(DevicePlacementText(list->config.model_defaults.devices), "0,3");
 }
 
 TEST(ModelConfigTest, BadDevicesNameTheKeyAndTheExpectedValue) {
