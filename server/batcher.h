@@ -72,6 +72,9 @@ class BatchObserver {
 // The sessions of a model on one device.
 struct DeviceSessions {
   std::string device;  // label for metrics, health and logs: "cpu", "cuda:0", "cuda:1", ...
+  // The weights on this device that `sessions` run (declared first: it outlives them); null for
+  // sessions that hold what they need.
+  std::shared_ptr<const engine::Model> model;
   std::vector<std::unique_ptr<engine::Session>> sessions;
 };
 

@@ -138,10 +138,10 @@ absl::StatusOr<std::unique_ptr<CnnServable>> LoadCnnServable(const CnnLoadReques
   const engine::ModelDescription& d = imported->description;
   absl::StatusOr<Grid> blank = Grid::Create(GridGeometry{d.rows, d.cols, 0.15f, 0.0, 0.0});
   if (!blank.ok()) return Annotate(request, blank.status());
-  std::vector<DeviceInstance> instances;
+  std::vector<DeviceSessions> instances;
   const SteadyTime warm_start = std::chrono::steady_clock::now();
   for (int ordinal : *ordinals) {
-    DeviceInstance instance;
+    DeviceSessions instance;
     instance.device = DeviceLabel(described.name, ordinal);
     const auto on_device = [&](const absl::Status& st) {
       return Annotate(request, absl::Status(st.code(), absl::StrCat("device ", instance.device,
@@ -174,11 +174,11 @@ absl::StatusOr<std::unique_ptr<CnnServable>> LoadCnnServable(const CnnLoadReques
   parts.info = CnnModelInfo(request.name, request.version, *imported,
                             instances.front().model->info(), settings);
   (*parts.info.mutable_parameters())["warmup_ms"] = absl::StrCat(warm_ms);
-  for (const DeviceInstance& instance : instances) parts.info.add_devices(instance.device);
+  for (const DeviceSessions& instance : instances) parts.info.add_devices(instance.device);
   parts.memory_bytes =
       EstimateModelBytes(*imported, options.precision, settings.max_batch, settings.sessions) *
       static_cast<int64_t>(instances.size());
-  parts.instances = std::move(instances);
+  parts.devices = std::move(instances);
   parts.batching = Batcher::Options{settings.max_batch, settings.max_queue_delay_us,
                                     settings.queue_size, request.max_queue_wait_ms * 1000};
   parts.baseline_defaults = request.baseline_defaults;

@@ -36,9 +36,9 @@ std::optional<double> CnnObjectHeading(const DynamicObject& object,
 }
 
 absl::StatusOr<std::unique_ptr<CnnServable>> CnnServable::Create(CnnServableParts parts) {
-  if (parts.instances.empty()) return absl::InvalidArgumentError("CnnServable: no device");
+  if (parts.devices.empty()) return absl::InvalidArgumentError("CnnServable: no device");
   if (!parts.executor) return absl::InvalidArgumentError("CnnServable: no executor");
-  for (const DeviceInstance& instance : parts.instances) {
+  for (const DeviceSessions& instance : parts.devices) {
     if (instance.model == nullptr) {
       return absl::InvalidArgumentError(
           absl::StrCat("CnnServable: no model on device ", instance.device));
@@ -56,35 +56,16 @@ absl::StatusOr<std::unique_ptr<CnnServable>> CnnServable::Create(CnnServablePart
   return absl::WrapUnique(new CnnServable(std::move(parts)));
 }
 
-namespace {
-
-std::vector<std::shared_ptr<const engine::Model>> ModelsOf(
-    const std::vector<DeviceInstance>& instances) {
-  std::vector<std::shared_ptr<const engine::Model>> models;
-  for (const DeviceInstance& instance : instances) models.push_back(instance.model);
-  return models;
-}
-
-std::vector<DeviceSessions> SessionsOf(std::vector<DeviceInstance>& instances) {
-  std::vector<DeviceSessions> devices;
-  for (DeviceInstance& instance : instances) {
-    devices.push_back(DeviceSessions{instance.device, std::move(instance.sessions)});
-  }
-  return devices;
-}
-
-}  // namespace
-
 CnnServable::CnnServable(CnnServableParts parts)
     : info_(std::move(parts.info)),
-      models_(ModelsOf(parts.instances)),
+      model_(parts.devices.front().model),
       baseline_defaults_(parts.baseline_defaults),
       clustering_defaults_(parts.clustering_defaults),
       memory_bytes_(parts.memory_bytes),
       executor_(std::move(parts.executor)),
       observer_(std::move(parts.observer)),
-      batcher_(std::make_unique<Batcher>(parts.batching, SessionsOf(parts.instances),
-                                         observer_.get())) {}
+      batcher_(
+          std::make_unique<Batcher>(parts.batching, std::move(parts.devices), observer_.get())) {}
 
 CnnServable::~CnnServable() { batcher_->Shutdown(); }
 

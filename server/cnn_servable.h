@@ -14,7 +14,7 @@
 //     confident ones here. (The engine's FrameResult does not expose the raw planes.)
 //   - compare_with_baseline: baseline_comparison.h.
 //
-// Devices: the model may be loaded on several devices (DeviceInstance); their sessions feed from
+// Devices: the model may be loaded on several devices (DeviceSessions); their sessions feed from
 // the one batcher queue, which balances frames across devices by load (batcher.h).
 //
 // Thread-safety: every method is const and thread-safe; the batcher owns the sessions.
@@ -37,16 +37,11 @@ namespace dog::server {
 // Runs a task on another thread (the server's worker pool); must always run it.
 using Executor = std::function<void(absl::AnyInvocable<void() &&>)>;
 
-// The model loaded on one device, with that device's sessions.
-struct DeviceInstance {
-  std::string device;                                      // "cpu", "cuda:0", ...
-  std::shared_ptr<const engine::Model> model;              // the weights on this device
-  std::vector<std::unique_ptr<engine::Session>> sessions;  // warmed up, of `model`
-};
-
 struct CnnServableParts {
   v1::ModelInfo info;  // complete (name, version, tasks, description, backend, ...), ready
-  std::vector<DeviceInstance> instances;  // one per device; same network and options on each
+  // One per device, each with its model (same network and options on each) and warmed-up
+  // sessions.
+  std::vector<DeviceSessions> devices;
   Batcher::Options batching;
   BaselineParams baseline_defaults;  // occupancy threshold default; compare_with_baseline
   ClusterParams clustering_defaults;
@@ -70,7 +65,7 @@ class CnnServable final : public Servable {
   int64_t memory_bytes() const override { return memory_bytes_; }
   void Drain() const override { batcher_->Shutdown(); }
 
-  const engine::ModelInfo& engine_info() const { return models_.front()->info(); }
+  const engine::ModelInfo& engine_info() const { return model_->info(); }
   std::size_t queue_depth() const { return batcher_->depth(); }
   std::vector<DeviceLoad> device_loads() const { return batcher_->device_loads(); }
 
@@ -83,7 +78,7 @@ class CnnServable final : public Servable {
   engine::FrameOptions OptionsFor(const v1::InferenceRequest& request) const;
 
   v1::ModelInfo info_;
-  std::vector<std::shared_ptr<const engine::Model>> models_;  // one per device; outlive batcher_
+  std::shared_ptr<const engine::Model> model_;  // the first device's (engine_info)
   BaselineParams baseline_defaults_;
   ClusterParams clustering_defaults_;
   int64_t memory_bytes_ = 0;
