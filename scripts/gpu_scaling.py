@@ -54,6 +54,7 @@ def run_point(args, n, dogserve, dogctl, work):
     concurrency = args.per_gpu_concurrency * n
     cmd = [dogctl, "bench", "--server", server.address, "--task", "segment", "--model",
            args.model, "--concurrency", str(concurrency), "--generate", args.generate,
+           "--plane-dtype", "uint8",
            "--warmup-s", str(args.warmup_s), "--window-ms", str(args.window_ms),
            "--max-windows", str(args.max_windows), "--json", report_path]
     try:

@@ -5,7 +5,14 @@
 // Models: every <dir>/*/model.onnx under $DOG_BENCH_MODELS (default bench-models), written by
 //   python3 training/fixtures/make_fixtures.py --bench --out bench-models
 // Environment: DOG_BENCH_BATCHES (default "1"), DOG_BENCH_BACKENDS (default: all compiled),
-// DOG_BENCH_ITERATIONS (default 5), DOG_BENCH_PEERS=0 to leave the CPU peers out (GPU runs).
+// DOG_BENCH_ITERATIONS (default 5), DOG_BENCH_PEERS=0 to leave the CPU peers out (GPU runs),
+// DOG_BENCH_DEVICE_REPEATS (default 10: runs per device/... figure).
+//
+// Backends with a device (cuda) also get device/... rows: Session::TimeOnDevice over the same
+// iterations, device time only (no host copies), the figure comparable with PyTorch's device
+// time (bench/engine/torch_peer.py --ours reads this program's --benchmark_out JSON); their
+// counters give the frame path's device time and the two copies, and a per-node table of
+// device times is printed after the run.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -57,7 +64,13 @@ struct Loaded {
 };
 
 // Keeps models, sessions and inputs alive for the registered benchmark lambdas.
+struct DeviceProfile {
+  std::string tag;
+  DeviceTimes times;
+};
+
 struct Fixtures {
+  std::vector<std::shared_ptr<DeviceProfile>> profiles;
   std::vector<Loaded> models;
   std::vector<std::shared_ptr<const Model>> loaded;
   std::vector<std::shared_ptr<Session>> sessions;
@@ -66,6 +79,7 @@ struct Fixtures {
 };
 
 void Register(Fixtures& f, int iterations) {
+  const int repeats = std::max(1, std::atoi(Env("DOG_BENCH_DEVICE_REPEATS", "10").c_str()));
   const std::string dir = Env("DOG_BENCH_MODELS", "bench-models");
   if (std::filesystem::is_directory(dir)) {
     for (const auto& entry : std::filesystem::directory_iterator(dir)) {
@@ -150,6 +164,29 @@ void Register(Fixtures& f, int iterations) {
               ->Unit(benchmark::kMillisecond)
               ->Iterations(iterations)
               ->UseRealTime();
+          if (!s->TimeOnDevice(b, 1).ok()) continue;
+          auto profile = std::make_shared<DeviceProfile>();
+          profile->tag = tag;
+          f.profiles.push_back(profile);
+          benchmark::RegisterBenchmark(("device/" + tag).c_str(),
+                                       [s, b, repeats, profile](benchmark::State& st) {
+                                         for (auto _ : st) {
+                                           auto times = s->TimeOnDevice(b, repeats);
+                                           if (!times.ok()) {
+                                             st.SkipWithError(times.status().ToString().c_str());
+                                             break;
+                                           }
+                                           profile->times = *std::move(times);
+                                           st.SetIterationTime(profile->times.engine_ms * 1e-3);
+                                         }
+                                         const DeviceTimes& t = profile->times;
+                                         st.counters["frame_ms"] = t.frame_ms;
+                                         st.counters["upload_ms"] = t.upload_ms;
+                                         st.counters["download_ms"] = t.download_ms;
+                                       })
+              ->Unit(benchmark::kMillisecond)
+              ->Iterations(1)
+              ->UseManualTime();
         }
       }
     }
@@ -208,6 +245,24 @@ class RatioReporter : public benchmark::ConsoleReporter {
   std::map<std::string, double> times_;
 };
 
+// Per node: device milliseconds and share of the nodes' sum, for every device/... row.
+void PrintNodeTables(const std::vector<std::shared_ptr<DeviceProfile>>& profiles) {
+  for (const auto& p : profiles) {
+    const DeviceTimes& t = p->times;
+    if (t.nodes.empty()) continue;
+    double sum = 0;
+    for (const auto& n : t.nodes) sum += n.ms;
+    std::printf(
+        "\nDevice time per node, %s (nodes alone %.3f ms; engine graph %.3f ms; frame graph %.3f "
+        "ms; upload %.3f ms; download %.3f ms):\n",
+        p->tag.c_str(), sum, t.engine_ms, t.frame_ms, t.upload_ms, t.download_ms);
+    for (const auto& n : t.nodes) {
+      std::printf("  %-28s %-14s %9.4f ms %5.1f %%\n", n.name.c_str(), n.op.c_str(), n.ms,
+                  sum > 0 ? 100 * n.ms / sum : 0.0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace dog::engine::bench
 
@@ -219,6 +274,7 @@ int main(int argc, char** argv) {
   dog::engine::bench::Register(fixtures, iterations);
   dog::engine::bench::RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
+  dog::engine::bench::PrintNodeTables(fixtures.profiles);
   benchmark::Shutdown();
   return 0;
 }

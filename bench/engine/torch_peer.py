@@ -4,11 +4,15 @@ written by make_fixtures.py --bench), same input, in its best configuration: fp1
 channels-last, cudnn.benchmark autotuning, and CUDA graphs; eager and fp32 are printed too.
 
 Usage: torch_peer.py [--models bench-models] [--batches 1,16] [--iterations 200]
-Prints one line per model x configuration x batch: milliseconds per batch and per frame.
+                     [--ours engine_bench.json]
+Prints one line per model x configuration x batch: milliseconds per batch and per frame. With
+--ours (engine_bench's --benchmark_out JSON from the same card), also the ratio of PyTorch's
+best device time to dogserve's device time (device/... rows) per model, batch and precision:
+fp16 against PyTorch float16, tf32 and fp32 against PyTorch float32 (which may use TF32).
 """
 import argparse
+import json
 import os
-import time
 
 import torch
 
@@ -49,7 +53,9 @@ def main():
     p.add_argument("--models", default="bench-models")
     p.add_argument("--batches", default="1,16")
     p.add_argument("--iterations", type=int, default=200)
+    p.add_argument("--ours", help="engine_bench --benchmark_out JSON to compare with")
     a = p.parse_args()
+    best = {}  # (model, batch, "float16" | "float32") -> fastest PyTorch ms per batch
     torch.backends.cudnn.benchmark = True
     print(f"device {torch.cuda.get_device_name()}, torch {torch.__version__}, "
           f"cudnn {torch.backends.cudnn.version()}")
@@ -71,6 +77,36 @@ def main():
                     tag = f"{str(dtype).split('.')[-1]}{'-cl' if cl else ''}{'-graphs' if graphs else '-eager'}"
                     print(f"torch  {name:24s} b{batch:<3d} {tag:22s} {ms:8.3f} ms/batch "
                           f"{ms / batch:8.3f} ms/frame")
+                    key = (name, batch, str(dtype).split(".")[-1])
+                    best[key] = min(ms, best.get(key, float("inf")))
+    if a.ours:
+        print_ratios(a.ours, best)
+
+
+def device_rows(path):
+    """(model, batch, precision) -> ms of engine_bench's device/MODEL/bN/cuda-PREC rows."""
+    with open(path, encoding="utf-8") as f:
+        report = json.load(f)
+    scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
+    rows = {}
+    for b in report.get("benchmarks", []):
+        parts = b["name"].split("/")
+        if len(parts) < 4 or parts[0] != "device" or not parts[3].startswith("cuda-"):
+            continue
+        rows[(parts[1], int(parts[2][1:]), parts[3][len("cuda-"):])] = (
+            b["real_time"] * scale[b.get("time_unit", "ns")])
+    return rows
+
+
+def print_ratios(path, best):
+    peer_dtype = {"fp16": "float16", "tf32": "float32", "fp32": "float32"}
+    print("\nRatios (PyTorch best device time / dogserve device time; > 1: dogserve faster):")
+    for (model, batch, precision), ours in sorted(device_rows(path).items()):
+        theirs = best.get((model, batch, peer_dtype.get(precision, "")))
+        if theirs is None:
+            continue
+        print(f"  {model:24s} b{batch:<3d} {precision:5s} vs torch {peer_dtype[precision]:8s} "
+              f"{theirs / ours:6.2f}x  ({ours:.3f} ms vs {theirs:.3f} ms)")
 
 
 if __name__ == "__main__":

@@ -117,7 +117,7 @@ absl::StatusOr<StepResult> RunMeasuredStep(const client::DogClient& client,
 
 int RunBenchCommand(std::span<const std::string> args) {
   std::string input, task = "baseline", model, concurrency = "1", rates, csv, json_out, plot,
-                     generate = "600x600";
+                     generate = "600x600", plane_dtype = "float32", probability_dtype = "uint8";
   int64_t frames = 0, generated = 20, stability_windows = 3, max_windows = 10,
           max_outstanding = 4096, seed = 1;
   double warmup = 1.0, window_ms = 2000, stability = 10.0, miss_ms = 100.0;
@@ -155,6 +155,11 @@ int RunBenchCommand(std::span<const std::string> args) {
                 1 << 30);
   parser.AddString("generate", "ROWSxCOLS", "Size of generated frames (no recording)", &generate);
   parser.AddInt("generate-frames", "N", "Number of generated frames", &generated, 1, 10000);
+  parser.AddChoice("plane-dtype", {"float32", "float16", "uint8"},
+                   "Encoding of the grid planes sent (a recording's planes are re-encoded)",
+                   &plane_dtype);
+  parser.AddChoice("probability-dtype", {"uint8", "float16", "float32"},
+                   "Encoding of the dynamic-probability plane asked for", &probability_dtype);
   parser.AddBool("omit-probability", "Ask the server not to return the probability plane",
                  &omit_probability);
   parser.AddBool("replay-timing", "Replay the recording once at its original frame timing",
@@ -198,10 +203,25 @@ int RunBenchCommand(std::span<const std::string> args) {
                                           static_cast<uint64_t>(seed))
                     : LoadBenchFrames(input, static_cast<uint64_t>(frames));
   if (!loaded.ok()) return Fail(loaded.status());
+  const PlaneDtype planes = plane_dtype == "uint8"     ? PlaneDtype::kUint8
+                            : plane_dtype == "float16" ? PlaneDtype::kFloat16
+                                                       : PlaneDtype::kFloat32;
+  if (parser.IsSet("plane-dtype")) {
+    if (absl::Status s = SetPlaneDtype(planes, loaded->requests); !s.ok()) return Fail(s);
+  }
+  const v1::PlaneDtype probability = probability_dtype == "float32"   ? v1::PLANE_DTYPE_FLOAT32
+                                     : probability_dtype == "float16" ? v1::PLANE_DTYPE_FLOAT16
+                                                                      : v1::PLANE_DTYPE_UINT8;
   for (v1::InferenceRequest& r : loaded->requests) {
     r.set_model_name(model);
     r.set_omit_probability(omit_probability);
+    r.set_probability_dtype(probability);
   }
+  const double request_bytes = MeanRequestBytes(loaded->requests);
+  std::printf("request: %.0f bytes per frame (%s planes); response probability plane: %s\n",
+              request_bytes,
+              input.empty() || parser.IsSet("plane-dtype") ? plane_dtype.c_str() : "recorded",
+              omit_probability ? "omitted" : probability_dtype.c_str());
   auto client = client::DogClient::Connect(client_flags.server, ToClientOptions(client_flags));
   if (!client.ok()) return Fail(client.status());
   LoadSettings load;
@@ -210,14 +230,18 @@ int RunBenchCommand(std::span<const std::string> args) {
                                  : v1::TASK_BASELINE;
   load.stream = stream;
   load.deadline = std::chrono::milliseconds(client_flags.deadline_ms);
-  nlohmann::json report = {{"format", "dogctl-bench"},
-                           {"version", 1},
-                           {"server", client_flags.server},
-                           {"task", task},
-                           {"model", model},
-                           {"mode", stream ? "stream" : "unary"},
-                           {"frames", loaded->requests.size()},
-                           {"source", input.empty() ? "generated " + generate : input}};
+  nlohmann::json report = {
+      {"format", "dogctl-bench"},
+      {"version", 1},
+      {"server", client_flags.server},
+      {"task", task},
+      {"model", model},
+      {"mode", stream ? "stream" : "unary"},
+      {"frames", loaded->requests.size()},
+      {"plane_dtype", input.empty() || parser.IsSet("plane-dtype") ? plane_dtype : "recorded"},
+      {"probability_dtype", omit_probability ? "omitted" : probability_dtype},
+      {"request_bytes", request_bytes},
+      {"source", input.empty() ? "generated " + generate : input}};
 
   if (replay) {
     auto result = RunReplayBench(*client, loaded->requests, loaded->timestamps_us, load, miss_ms,

@@ -83,4 +83,22 @@ BenchFrames GenerateBenchFrames(int rows, int cols, int count, uint64_t seed) {
   return frames;
 }
 
+absl::Status SetPlaneDtype(PlaneDtype dtype, std::vector<v1::InferenceRequest>& requests) {
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    auto grid = wire::GridFromProto(requests[i].grid());
+    if (!grid.ok()) {
+      return absl::InvalidArgumentError(absl::StrCat("frame ", i, ": ", grid.status().message()));
+    }
+    *requests[i].mutable_grid() = wire::GridToProto(*grid, dtype);
+  }
+  return absl::OkStatus();
+}
+
+double MeanRequestBytes(const std::vector<v1::InferenceRequest>& requests) {
+  if (requests.empty()) return 0.0;
+  double total = 0;
+  for (const v1::InferenceRequest& r : requests) total += static_cast<double>(r.ByteSizeLong());
+  return total / static_cast<double>(requests.size());
+}
+
 }  // namespace dog::dogctl

@@ -182,6 +182,7 @@ class UnaryDriver {
         }
         if (response.ParseFromString(bytes)) {
           sample.server = StagesOf(response);
+          sample.response_bytes = static_cast<double>(bytes.size());
         } else {
           sample.code = "DATA_LOSS";
         }
@@ -284,6 +285,7 @@ absl::Status RunStream(const client::DogClient& client,
       sample.latency_us = MicrosBetween(sent.second, Clock::now());
       if (response->status().code() == 0) {
         sample.server = StagesOf(response->response());
+        sample.response_bytes = static_cast<double>(response->response().ByteSizeLong());
       } else {
         sample.code =
             absl::StatusCodeToString(static_cast<absl::StatusCode>(response->status().code()));

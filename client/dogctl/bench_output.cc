@@ -88,6 +88,7 @@ nlohmann::json StepJson(const StepResult& s) {
                          {"client_send_us", opt(w.send_us)},
                          {"client_recv_us", opt(w.recv_us)},
                          {"network_us", NetworkUs(w)},
+                         {"response_bytes", w.response_bytes},
                          {"server_us",
                           {{"decode", w.server.decode_us},
                            {"queue", w.server.queue_us},

@@ -35,6 +35,7 @@ WindowStats Summarize(std::span<const Sample> samples, double duration_s) {
     w.server.postprocess_us += s.server.postprocess_us;
     w.server.encode_us += s.server.encode_us;
     w.server.total_us += s.server.total_us;
+    w.response_bytes += s.response_bytes;
   }
   w.throughput = duration_s > 0 ? static_cast<double>(w.ok) / duration_s : 0.0;
   if (w.ok > 0) {
@@ -47,7 +48,7 @@ WindowStats Summarize(std::span<const Sample> samples, double duration_s) {
     const double k = static_cast<double>(w.ok);
     for (double* v :
          {&w.server.decode_us, &w.server.queue_us, &w.server.preprocess_us, &w.server.infer_us,
-          &w.server.postprocess_us, &w.server.encode_us, &w.server.total_us}) {
+          &w.server.postprocess_us, &w.server.encode_us, &w.server.total_us, &w.response_bytes}) {
       *v /= k;
     }
   }

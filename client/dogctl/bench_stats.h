@@ -20,12 +20,13 @@ struct ServerStages {
 };
 
 struct Sample {
-  uint64_t index = 0;       // request number within the step (frame = index % frames)
-  double latency_us = 0.0;  // request due (open loop) or sent (closed loop) -> answer parsed
-  double send_us = -1.0;    // client serialisation of the request; < 0 when not measured
-  double recv_us = -1.0;    // client parsing of the response; < 0 when not measured
-  std::string code = "OK";  // status code name
-  ServerStages server;      // OK answers only
+  uint64_t index = 0;           // request number within the step (frame = index % frames)
+  double latency_us = 0.0;      // request due (open loop) or sent (closed loop) -> answer parsed
+  double send_us = -1.0;        // client serialisation of the request; < 0 when not measured
+  double recv_us = -1.0;        // client parsing of the response; < 0 when not measured
+  std::string code = "OK";      // status code name
+  ServerStages server;          // OK answers only
+  double response_bytes = 0.0;  // serialized InferenceResponse, OK answers only
 };
 
 struct WindowStats {
@@ -37,6 +38,7 @@ struct WindowStats {
   std::map<std::string, uint64_t> errors;  // code name -> count (not OK)
   double send_us = -1.0, recv_us = -1.0;   // means over OK answers; < 0 when not measured
   ServerStages server;                     // means over OK answers
+  double response_bytes = 0.0;             // mean over OK answers
 };
 
 // Summary of `samples` collected over `duration_s` seconds.

@@ -28,6 +28,11 @@ absl::StatusOr<Precision> ParsePrecision(std::string_view name) {
       absl::StrCat("precision '", std::string(name), "' is not one of fp32, tf32, bf16, fp16"));
 }
 
+absl::StatusOr<DeviceTimes> Session::TimeOnDevice(int /*batch*/, int /*repeats*/) {
+  return absl::UnimplementedError(
+      "device timing: this backend runs on the host; time Run or RunFrames instead");
+}
+
 ModelInfo ModelInfo::From(const ImportedModel& model, std::string backend,
                           const LoadOptions& opts) {
   ModelInfo info;

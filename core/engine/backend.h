@@ -1,6 +1,7 @@
 // The backend interface (DESIGN §3, §5): a Backend loads an imported model into a Model (weights
 // converted and placed once, shared by every session); a Session owns the per-caller state
-// (activations, stream, CUDA graphs) and runs batches. Five virtual methods in all.
+// (activations, stream, CUDA graphs) and runs batches. Six virtual methods in all; one of them
+// (Session::TimeOnDevice) is for benchmarks and has a default.
 //
 // Threading: Backend and Model are thread-safe (const). A Session is used by one thread at a
 // time; create one per concurrent caller — sessions of one model run concurrently.
@@ -81,6 +82,22 @@ struct ModelInfo {
   static ModelInfo From(const ImportedModel& model, std::string backend, const LoadOptions& opts);
 };
 
+// Device-side times of one batch (Session::TimeOnDevice), milliseconds per run, the mean over
+// the repeats. Nothing here includes host work or the host <-> device copies except the two
+// copy figures themselves.
+struct DeviceTimes {
+  double engine_ms = 0;    // Run's device work: layout in, network, layout out
+  double frame_ms = 0;     // RunFrames' device work: encode, network, postprocess
+  double upload_ms = 0;    // RunFrames' input copy host -> device (pinned staging)
+  double download_ms = 0;  // RunFrames' answer copy device -> host (pinned staging)
+  struct Node {
+    std::string name;  // the ONNX node's name
+    std::string op;    // OpTypeName
+    double ms = 0;     // this node alone, launched eagerly (launch gaps excluded)
+  };
+  std::vector<Node> nodes;  // every network node, in graph order
+};
+
 class Session {
  public:
   virtual ~Session() = default;
@@ -96,6 +113,13 @@ class Session {
   // Grids must have passed ValidateGrid and have the model's rows x cols; 1..max_batch grids.
   virtual absl::Status RunFrames(std::span<const Grid* const> grids, const FrameOptions& options,
                                  std::vector<FrameResult>& results) = 0;
+
+  // Benchmarks and profiling: runs batch `batch` `repeats` times on the session's resident
+  // buffers (whatever the last call left there; nothing is copied except for the two copy
+  // timings) and reports device time, the figure to set against a framework's device-only time.
+  // UNIMPLEMENTED for backends without a separate device (cpu); INVALID_ARGUMENT when batch is
+  // outside 1..max_batch or repeats < 1.
+  virtual absl::StatusOr<DeviceTimes> TimeOnDevice(int batch, int repeats);
 };
 
 class Model {

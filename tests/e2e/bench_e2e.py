@@ -81,8 +81,40 @@ def main():
         width, height, _ = dog_e2e.read_png_rgb(files["png"])
         assert width >= 200 and height >= 150, (width, height)
 
+        assert report["plane_dtype"] == "recorded", report["plane_dtype"]
+        assert report["probability_dtype"] == "uint8", report["probability_dtype"]
+        assert all(s["response_bytes"] >= 64 * 64 for s in report["steps"]), report["steps"]
+        plane_encodings(a, tmp, rec)
         open_loop_over_a_stream(a, tmp, rec)
         replay_at_original_timing(a, tmp)
+
+
+def plane_encodings(a, tmp, rec):
+    """--plane-dtype re-encodes the recording's planes (UINT8: 1 byte per cell instead of 4) and
+    the report states the bytes per frame on the wire, both ways."""
+    reports = {}
+    with dog_e2e.DogServe(a.dogserve) as server:
+        for planes in ("float32", "uint8"):
+            out = os.path.join(tmp, f"wire_{planes}.json")
+            proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task",
+                                "baseline", "--plane-dtype", planes, "--probability-dtype",
+                                "float16", "--warmup-s", "0.1", "--window-ms", "100",
+                                "--stability-windows", "1", "--max-windows", "1", "--json", out],
+                               timeout_s=60)
+            assert f"({planes} planes)" in proc.stdout, proc.stdout
+            reports[planes] = dog_schemas.validate_file(out, "bench_report.schema.json")
+    f32, u8 = reports["float32"], reports["uint8"]
+    assert (f32["plane_dtype"], u8["plane_dtype"]) == ("float32", "uint8"), (f32, u8)
+    assert u8["probability_dtype"] == "float16", u8
+    cells = 64 * 64
+    # 7 planes: 4 bytes per cell as float32, 1 as uint8 (plus the per-plane scale and offset).
+    assert 7 * 4 * cells <= f32["request_bytes"] < 7 * 4 * cells + 1024, f32["request_bytes"]
+    assert 7 * cells <= u8["request_bytes"] < 7 * cells + 1024, u8["request_bytes"]
+    for r in (f32, u8):
+        step = r["steps"][0]
+        assert not step["errors"] and step["ok"] > 0, step
+        # A baseline answer carries the label plane (1 byte per cell) and the objects.
+        assert step["response_bytes"] >= cells, step["response_bytes"]
 
 
 def open_loop_over_a_stream(a, tmp, rec):
@@ -95,6 +127,7 @@ def open_loop_over_a_stream(a, tmp, rec):
     print(proc.stdout, end="")
     report = dog_schemas.validate_file(out, "bench_report.schema.json")
     assert report["mode"] == "stream", report["mode"]
+    assert report["plane_dtype"] == "recorded", report["plane_dtype"]
     assert [s["request_rate"] for s in report["steps"]] == [20, 40], report["steps"]
     for step in report["steps"]:
         rate, got = step["request_rate"], step["throughput_per_s"]

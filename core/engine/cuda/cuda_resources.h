@@ -54,6 +54,7 @@ using TensorDesc = Owned<cudnnTensorDescriptor_t, cudnnDestroyTensorDescriptor>;
 using FilterDesc = Owned<cudnnFilterDescriptor_t, cudnnDestroyFilterDescriptor>;
 using ConvDesc = Owned<cudnnConvolutionDescriptor_t, cudnnDestroyConvolutionDescriptor>;
 using ActivationDesc = Owned<cudnnActivationDescriptor_t, cudnnDestroyActivationDescriptor>;
+using Event = Owned<cudaEvent_t, cudaEventDestroy>;
 
 // Device memory (cudaMalloc / cudaFree).
 class DeviceBuffer {

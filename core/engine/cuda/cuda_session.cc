@@ -131,78 +131,83 @@ absl::Status CudaSession::SetupConvs(int batch, BatchPlan& plan, void* find_ws,
   return absl::OkStatus();
 }
 
-absl::Status CudaSession::EnqueueNetwork(int batch, const BatchPlan& plan) {
+absl::Status CudaSession::EnqueueNode(std::size_t i, int batch, const BatchPlan& plan) {
   const Graph& g = model_.graph();
   const DevType t = model_.type();
   cudaStream_t st = stream_.get();
   const float one = 1.0f, zero = 0.0f;
-  for (std::size_t i = 0; i < g.nodes.size(); ++i) {
-    const Node& n = g.nodes[i];
-    const ActShape ys = Act(n.output, batch);
-    void* y = values_[n.output].get();
-    const void* x = values_[n.inputs[0]].get();
-    const ActShape xs = Act(n.inputs[0], batch);
-    switch (n.op) {
-      case OpType::kConv:
-      case OpType::kConvTranspose: {
-        const ConvPlan& c = plan.convs[i];
-        const PackedWeights& w = model_.weights(static_cast<int>(i));
-        if (c.fused) {
-          DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBiasActivationForward(
-              cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(), c.conv.get(),
-              static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), workspace_.get(), workspace_bytes_,
-              &zero, c.y.get(), y, c.bias.get(), w.bias.get(), c.relu.get(), c.y.get(), y));
-          break;
-        }
-        if (n.op == OpType::kConv) {
-          DOG_CUDNN_RETURN_IF_ERROR(
-              cudnnConvolutionForward(cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(),
-                                      c.conv.get(), static_cast<cudnnConvolutionFwdAlgo_t>(c.algo),
-                                      workspace_.get(), workspace_bytes_, &zero, c.y.get(), y));
-        } else {
-          DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBackwardData(
-              cudnn_.get(), &one, c.w.get(), w.filter.get(), c.x.get(), x, c.conv.get(),
-              static_cast<cudnnConvolutionBwdDataAlgo_t>(c.algo), workspace_.get(),
-              workspace_bytes_, &zero, c.y.get(), y));
-        }
-        DOG_CUDA_RETURN_IF_ERROR(
-            LaunchBiasActivation(t, y, w.bias.get(), ys, ActivationCode(n.activation), st));
+  const Node& n = g.nodes[i];
+  const ActShape ys = Act(n.output, batch);
+  void* y = values_[n.output].get();
+  const void* x = values_[n.inputs[0]].get();
+  const ActShape xs = Act(n.inputs[0], batch);
+  switch (n.op) {
+    case OpType::kConv:
+    case OpType::kConvTranspose: {
+      const ConvPlan& c = plan.convs[i];
+      const PackedWeights& w = model_.weights(static_cast<int>(i));
+      if (c.fused) {
+        DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBiasActivationForward(
+            cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(), c.conv.get(),
+            static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), workspace_.get(), workspace_bytes_,
+            &zero, c.y.get(), y, c.bias.get(), w.bias.get(), c.relu.get(), c.y.get(), y));
         break;
       }
-      case OpType::kMaxPool:
-        DOG_CUDA_RETURN_IF_ERROR(LaunchMaxPool(t, x, xs, y, ys, n.kernel[0], n.kernel[1],
-                                               n.stride[0], n.stride[1], n.pads[0], n.pads[1], st));
-        break;
-      case OpType::kRelu:
-      case OpType::kSigmoid:
-      case OpType::kTanh: {
-        const int code = n.op == OpType::kRelu ? 1 : n.op == OpType::kSigmoid ? 2 : 3;
-        DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(y, x, ys.elements() * model_.element_bytes(),
-                                                 cudaMemcpyDeviceToDevice, st));
-        DOG_CUDA_RETURN_IF_ERROR(LaunchBiasActivation(t, y, nullptr, ys, code, st));
-        break;
+      if (n.op == OpType::kConv) {
+        DOG_CUDNN_RETURN_IF_ERROR(
+            cudnnConvolutionForward(cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(),
+                                    c.conv.get(), static_cast<cudnnConvolutionFwdAlgo_t>(c.algo),
+                                    workspace_.get(), workspace_bytes_, &zero, c.y.get(), y));
+      } else {
+        DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBackwardData(
+            cudnn_.get(), &one, c.w.get(), w.filter.get(), c.x.get(), x, c.conv.get(),
+            static_cast<cudnnConvolutionBwdDataAlgo_t>(c.algo), workspace_.get(), workspace_bytes_,
+            &zero, c.y.get(), y));
       }
-      case OpType::kAdd:
-        DOG_CUDA_RETURN_IF_ERROR(LaunchAdd(t, x, values_[n.inputs[1]].get(), y, ys.elements(), st));
-        break;
-      case OpType::kSlice:
-        DOG_CUDA_RETURN_IF_ERROR(LaunchSlice(t, x, xs, y, ys, static_cast<int>(n.begin[0]),
-                                             static_cast<int>(n.begin[1]),
-                                             static_cast<int>(n.begin[2]), st));
-        break;
-      case OpType::kConcat: {
-        int offset = 0;
-        for (int in : n.inputs) {
-          const ActShape s = Act(in, batch);
-          DOG_CUDA_RETURN_IF_ERROR(LaunchConcatCopy(t, values_[in].get(), s, y, ys, offset, st));
-          offset += s.c;
-        }
-        break;
-      }
-      case OpType::kSoftmax:
-        DOG_CUDA_RETURN_IF_ERROR(LaunchSoftmax(t, x, y, ys, st));
-        break;
+      DOG_CUDA_RETURN_IF_ERROR(
+          LaunchBiasActivation(t, y, w.bias.get(), ys, ActivationCode(n.activation), st));
+      break;
     }
+    case OpType::kMaxPool:
+      DOG_CUDA_RETURN_IF_ERROR(LaunchMaxPool(t, x, xs, y, ys, n.kernel[0], n.kernel[1], n.stride[0],
+                                             n.stride[1], n.pads[0], n.pads[1], st));
+      break;
+    case OpType::kRelu:
+    case OpType::kSigmoid:
+    case OpType::kTanh: {
+      const int code = n.op == OpType::kRelu ? 1 : n.op == OpType::kSigmoid ? 2 : 3;
+      DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(y, x, ys.elements() * model_.element_bytes(),
+                                               cudaMemcpyDeviceToDevice, st));
+      DOG_CUDA_RETURN_IF_ERROR(LaunchBiasActivation(t, y, nullptr, ys, code, st));
+      break;
+    }
+    case OpType::kAdd:
+      DOG_CUDA_RETURN_IF_ERROR(LaunchAdd(t, x, values_[n.inputs[1]].get(), y, ys.elements(), st));
+      break;
+    case OpType::kSlice:
+      DOG_CUDA_RETURN_IF_ERROR(LaunchSlice(t, x, xs, y, ys, static_cast<int>(n.begin[0]),
+                                           static_cast<int>(n.begin[1]),
+                                           static_cast<int>(n.begin[2]), st));
+      break;
+    case OpType::kConcat: {
+      int offset = 0;
+      for (int in : n.inputs) {
+        const ActShape s = Act(in, batch);
+        DOG_CUDA_RETURN_IF_ERROR(LaunchConcatCopy(t, values_[in].get(), s, y, ys, offset, st));
+        offset += s.c;
+      }
+      break;
+    }
+    case OpType::kSoftmax:
+      DOG_CUDA_RETURN_IF_ERROR(LaunchSoftmax(t, x, y, ys, st));
+      break;
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CudaSession::EnqueueNetwork(int batch, const BatchPlan& plan) {
+  for (std::size_t i = 0; i < model_.graph().nodes.size(); ++i) {
+    DOG_RETURN_IF_ERROR(EnqueueNode(i, batch, plan));
   }
   return absl::OkStatus();
 }
@@ -403,6 +408,63 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
     }
   }
   return absl::OkStatus();
+}
+
+absl::Status CudaSession::TimeRepeated(const std::function<absl::Status()>& enqueue, int repeats,
+                                       double* ms) {
+  Event start, stop;
+  DOG_CUDA_RETURN_IF_ERROR(cudaEventCreate(start.out()));
+  DOG_CUDA_RETURN_IF_ERROR(cudaEventCreate(stop.out()));
+  DOG_RETURN_IF_ERROR(enqueue());
+  DOG_CUDA_RETURN_IF_ERROR(cudaEventRecord(start.get(), stream_.get()));
+  for (int r = 0; r < repeats; ++r) DOG_RETURN_IF_ERROR(enqueue());
+  DOG_CUDA_RETURN_IF_ERROR(cudaEventRecord(stop.get(), stream_.get()));
+  DOG_CUDA_RETURN_IF_ERROR(cudaEventSynchronize(stop.get()));
+  float elapsed = 0;
+  DOG_CUDA_RETURN_IF_ERROR(cudaEventElapsedTime(&elapsed, start.get(), stop.get()));
+  *ms = static_cast<double>(elapsed) / repeats;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<DeviceTimes> CudaSession::TimeOnDevice(int batch, int repeats) {
+  if (batch < 1 || batch > model_.info().max_batch) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("batch must be in 1..", model_.info().max_batch, ", got ", batch));
+  }
+  if (repeats < 1) return absl::InvalidArgumentError("repeats must be >= 1");
+  DOG_CUDA_RETURN_IF_ERROR(cudaSetDevice(model_.device()));
+  const BatchPlan& plan = plans_[batch - 1];
+  cudaStream_t st = stream_.get();
+  DeviceTimes times;
+  auto launch = [st](const GraphExec& graph) {
+    return [st, &graph]() -> absl::Status {
+      DOG_CUDA_RETURN_IF_ERROR(cudaGraphLaunch(graph.get(), st));
+      return absl::OkStatus();
+    };
+  };
+  DOG_RETURN_IF_ERROR(TimeRepeated(launch(plan.engine_graph), repeats, &times.engine_ms));
+  DOG_RETURN_IF_ERROR(TimeRepeated(launch(plan.frame_graph), repeats, &times.frame_ms));
+  auto copy = [st](void* dst, const void* src, std::size_t bytes, cudaMemcpyKind kind) {
+    return [=]() -> absl::Status {
+      DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(dst, src, bytes, kind, st));
+      return absl::OkStatus();
+    };
+  };
+  DOG_RETURN_IF_ERROR(TimeRepeated(
+      copy(frame_in_.get(), pinned_in_.get(), FrameInputBytes(batch), cudaMemcpyHostToDevice),
+      repeats, &times.upload_ms));
+  DOG_RETURN_IF_ERROR(TimeRepeated(
+      copy(pinned_out_.get(), frame_out_.get(), FrameOutputBytes(batch), cudaMemcpyDeviceToHost),
+      repeats, &times.download_ms));
+  const Graph& g = model_.graph();
+  for (std::size_t i = 0; i < g.nodes.size(); ++i) {
+    DeviceTimes::Node node{g.nodes[i].name, OpTypeName(g.nodes[i].op), 0.0};
+    DOG_RETURN_IF_ERROR(
+        TimeRepeated([&, i] { return EnqueueNode(i, batch, plan); }, repeats, &node.ms));
+    times.nodes.push_back(std::move(node));
+  }
+  DOG_CUDA_RETURN_IF_ERROR(cudaStreamSynchronize(st));
+  return times;
 }
 
 }  // namespace dog::engine::cuda

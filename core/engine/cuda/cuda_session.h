@@ -21,6 +21,7 @@ class CudaSession final : public Session {
   absl::Status Run(std::span<const float> input, int batch, std::vector<Tensor>& outputs) override;
   absl::Status RunFrames(std::span<const Grid* const> grids, const FrameOptions& options,
                          std::vector<FrameResult>& results) override;
+  absl::StatusOr<DeviceTimes> TimeOnDevice(int batch, int repeats) override;
 
  private:
   struct ConvPlan {
@@ -39,7 +40,10 @@ class CudaSession final : public Session {
 
   ActShape Act(int value, int batch) const;
   absl::Status SetupConvs(int batch, BatchPlan& plan, void* find_ws, std::size_t find_bytes);
+  absl::Status EnqueueNode(std::size_t i, int batch, const BatchPlan& plan);
   absl::Status EnqueueNetwork(int batch, const BatchPlan& plan);
+  // *ms = mean device milliseconds of `enqueue` over `repeats` runs after one untimed run.
+  absl::Status TimeRepeated(const std::function<absl::Status()>& enqueue, int repeats, double* ms);
   absl::Status EnqueueEngine(int batch, const BatchPlan& plan);
   absl::Status EnqueueFrame(int batch, const BatchPlan& plan);
   absl::Status Capture(const std::function<absl::Status()>& enqueue, GraphExec& exec);

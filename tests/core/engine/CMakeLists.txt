@@ -23,5 +23,5 @@ if(TARGET dog_core_engine_cuda)
            LIBS dog_core_engine dog_engine_test_util opencv_core opencv_dnn LABELS gpu)
   target_compile_definitions(engine_conformance_gpu_test PRIVATE DOG_CONFORMANCE_BACKENDS="cuda")
   dog_test(engine_cuda_kernels_test SOURCES cuda_kernels_test.cc
-           LIBS dog_core_engine dog_core_engine_cuda LABELS gpu)
+           LIBS dog_core_engine dog_core_engine_cuda dog_engine_test_util LABELS gpu)
 endif()

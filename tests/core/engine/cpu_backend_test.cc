@@ -49,6 +49,16 @@ TEST(CpuBackendTest, RejectsBadArguments) {
   EXPECT_THAT(session->RunFrames(grids, FrameOptions{}, results).message(), HasSubstr("61 x 90"));
 }
 
+TEST(CpuBackendTest, HasNoDeviceToTime) {
+  auto imported = ImportOnnxFile(testing::FixturePath("alex_fcn32s/model.onnx"));
+  ASSERT_TRUE(imported.ok());
+  auto model = *(*CreateBackend("cpu"))->Load(*imported, LoadOptions{Precision::kFp32, 1, 0});
+  auto session = *model->CreateSession();
+  const auto times = session->TimeOnDevice(1, 1);
+  EXPECT_EQ(times.status().code(), absl::StatusCode::kUnimplemented);
+  EXPECT_THAT(times.status().message(), HasSubstr("time Run or RunFrames"));
+}
+
 TEST(CpuBackendTest, SessionsOfOneModelRunConcurrently) {
   auto imported = ImportOnnxFile(testing::FixturePath("vgg_fcn8s/model.onnx"));
   ASSERT_TRUE(imported.ok());

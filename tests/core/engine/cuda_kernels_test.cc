@@ -1,4 +1,5 @@
-// The frame-path kernels against the host implementation (GPU; skips without a device).
+// The frame-path kernels against the host implementation, and the session's device timing
+// (GPU; skips without a device).
 #include <cuda_runtime.h>
 
 #include <cstring>
@@ -7,9 +8,12 @@
 
 #include "core/engine/cuda/cuda_backend.h"
 #include "core/engine/cuda/kernels.h"
+#include "core/engine/onnx_import.h"
 #include "core/grid/encoding.h"
 #include "core/grid/grid.h"
+#include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/core/engine/npy.h"
 
 namespace dog::engine::cuda {
 namespace {
@@ -64,6 +68,37 @@ TEST(CudaKernelsTest, EncodingIsBitIdenticalToTheHost) {
   }
   cudaFree(d_planes);
   cudaFree(d_out);
+}
+
+TEST(CudaSessionTest, TimesEveryNodeOnTheDevice) {
+  if (!CudaDeviceVisible()) GTEST_SKIP() << "no CUDA device visible";
+  auto imported = ImportOnnxFile(testing::FixturePath("vgg_fcn8s_orient/model.onnx"));
+  ASSERT_TRUE(imported.ok()) << imported.status();
+  auto backend = CreateCudaBackend();
+  ASSERT_TRUE(backend.ok()) << backend.status();
+  auto model = (*backend)->Load(*imported, LoadOptions{Precision::kFp16, 2, 0});
+  ASSERT_TRUE(model.ok()) << model.status();
+  auto session = *(*model)->CreateSession();
+  for (int batch : {1, 2}) {
+    auto times = session->TimeOnDevice(batch, 3);
+    ASSERT_TRUE(times.ok()) << times.status();
+    ASSERT_EQ(times->nodes.size(), imported->graph.nodes.size());
+    double sum = 0;
+    for (std::size_t i = 0; i < times->nodes.size(); ++i) {
+      EXPECT_EQ(times->nodes[i].name, imported->graph.nodes[i].name);
+      EXPECT_GT(times->nodes[i].ms, 0.0) << times->nodes[i].name;
+      sum += times->nodes[i].ms;
+    }
+    EXPECT_GT(times->engine_ms, 0.0);
+    EXPECT_GT(times->frame_ms, 0.0);
+    EXPECT_GT(times->upload_ms, 0.0);
+    EXPECT_GT(times->download_ms, 0.0);
+    // The captured graph runs the same kernels with no launch gaps; it cannot take many times
+    // longer than the nodes one by one.
+    EXPECT_LT(times->engine_ms, 3 * sum + 0.05);
+  }
+  EXPECT_EQ(session->TimeOnDevice(3, 1).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(session->TimeOnDevice(1, 0).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace
