@@ -158,11 +158,14 @@ std::string EvalTable(const eval::Evaluation& evaluation, const EvalRunSettings&
   for (const std::string& g : groups) {
     for (const EvalMethod& m : settings.methods) {
       const eval::MethodSummary x = evaluation.Summarize(g, m.name);
-      absl::StrAppendFormat(&out, "%-14s %-16s %7.2f%% %8.2f%% %7.2f%% %8.4f %8.4f %8d %9.2f°\n",
+      // A group with no matched object has no heading error: "-", not nan.
+      const std::string heading = x.heading_velocity.count > 0
+                                      ? absl::StrFormat("%9.2f°", x.heading_velocity.mean_deg)
+                                      : absl::StrFormat("%9s ", "-");
+      absl::StrAppendFormat(&out, "%-14s %-16s %7.2f%% %8.2f%% %7.2f%% %8.4f %8.4f %8d %s\n",
                             g.empty() ? "(all)" : g, m.name, 100 * x.at_threshold.accuracy,
                             100 * x.at_threshold.precision, 100 * x.at_threshold.recall,
-                            x.at_threshold.f1, x.auc, x.occupied_cells,
-                            x.heading_velocity.count ? x.heading_velocity.mean_deg : NAN);
+                            x.at_threshold.f1, x.auc, x.occupied_cells, heading);
     }
   }
   return out;

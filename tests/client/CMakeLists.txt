@@ -6,5 +6,5 @@ dog_test(dog_render_test SOURCES render_test.cc LIBS dog_render opencv_imgcodecs
 dog_test(dogctl_replay_test SOURCES replay_test.cc frame_source_test.cc LIBS dogctl_lib dog_core_io
          LABELS grpc client)
 # dogctl bench / label / eval / dataset pieces (no server needed).
-dog_test(dogctl_tools_test SOURCES annotation_formats_test.cc bench_stats_test.cc
+dog_test(dogctl_tools_test SOURCES annotation_formats_test.cc bench_stats_test.cc eval_report_test.cc
          LIBS dogctl_tools LABELS client)
