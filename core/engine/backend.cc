@@ -30,7 +30,7 @@ absl::StatusOr<Precision> ParsePrecision(std::string_view name) {
 
 absl::StatusOr<DeviceTimes> Session::TimeOnDevice(int /*batch*/, int /*repeats*/) {
   return absl::UnimplementedError(
-      "device timing: this backend runs on the host; time Run or RunFrames instead");
+      "device timing is not implemented by this backend; time Run or RunFrames instead");
 }
 
 ModelInfo ModelInfo::From(const ImportedModel& model, std::string backend,

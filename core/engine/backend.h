@@ -84,18 +84,20 @@ struct ModelInfo {
 
 // Device-side times of one batch (Session::TimeOnDevice), milliseconds per run, the mean over
 // the repeats. Nothing here includes host work or the host <-> device copies except the two
-// copy figures themselves.
+// copy figures themselves. On the cpu backend the host is the device: engine_ms is the network
+// on the session's own input buffer, nodes are oneDNN's primitives (the reorders it inserted
+// included), and frame_ms, upload_ms and download_ms are 0 (not measured; no copies exist).
 struct DeviceTimes {
   double engine_ms = 0;    // Run's device work: layout in, network, layout out
   double frame_ms = 0;     // RunFrames' device work: encode, network, postprocess
   double upload_ms = 0;    // RunFrames' input copy host -> device (pinned staging)
   double download_ms = 0;  // RunFrames' answer copy device -> host (pinned staging)
   struct Node {
-    std::string name;  // the ONNX node's name
-    std::string op;    // OpTypeName
-    double ms = 0;     // this node alone, launched eagerly (launch gaps excluded)
+    std::string name;  // the ONNX node's name (cpu: or "reorder <value>")
+    std::string op;    // cuda: OpTypeName; cpu: primitive kind and oneDNN implementation
+    double ms = 0;     // this step alone (cuda: launched eagerly, launch gaps excluded)
   };
-  std::vector<Node> nodes;  // every network node, in graph order
+  std::vector<Node> nodes;  // every step the backend runs, in order
 };
 
 class Session {
@@ -116,8 +118,8 @@ class Session {
 
   // Benchmarks and profiling: runs batch `batch` `repeats` times on the session's resident
   // buffers (whatever the last call left there; nothing is copied except for the two copy
-  // timings) and reports device time, the figure to set against a framework's device-only time.
-  // UNIMPLEMENTED for backends without a separate device (cpu); INVALID_ARGUMENT when batch is
+  // timings) and reports device time, the figure to set against a framework's device-only time,
+  // with every step's share. The default is UNIMPLEMENTED; INVALID_ARGUMENT when batch is
   // outside 1..max_batch or repeats < 1.
   virtual absl::StatusOr<DeviceTimes> TimeOnDevice(int batch, int repeats);
 };

@@ -1,6 +1,7 @@
 #include "core/engine/cpu/dnnl_backend.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <unordered_map>
 #include <utility>
@@ -79,6 +80,7 @@ class DnnlSession final : public Session {
   absl::Status Run(std::span<const float> input, int batch, std::vector<Tensor>& outputs) override;
   absl::Status RunFrames(std::span<const Grid* const> grids, const FrameOptions& options,
                          std::vector<FrameResult>& results) override;
+  absl::StatusOr<DeviceTimes> TimeOnDevice(int batch, int repeats) override;
 
  private:
   const DnnlModel& model_;
@@ -171,6 +173,50 @@ absl::Status DnnlSession::Run(std::span<const float> input, int batch,
     return absl::InternalError(absl::StrCat("oneDNN execution failed: ", e.what()));
   }
   return absl::OkStatus();
+}
+
+absl::StatusOr<DeviceTimes> DnnlSession::TimeOnDevice(int batch, int repeats) {
+  const ModelInfo& info = model_.info();
+  if (batch < 1 || batch > info.max_batch) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("batch must be in 1..", info.max_batch, ", got ", batch));
+  }
+  if (repeats < 1) return absl::InvalidArgumentError("repeats must be >= 1");
+  // The session's own input buffer (whatever the last RunFrames encoded, zeros before).
+  const std::size_t elements = static_cast<std::size_t>(batch) * info.input.elements();
+  if (frame_input_.size() < elements) frame_input_.resize(elements, 0.0f);
+  const std::span<const float> input = std::span(frame_input_).first(elements);
+  using Clock = std::chrono::steady_clock;
+  auto millis = [](Clock::duration d) {
+    return std::chrono::duration<double, std::milli>(d).count();
+  };
+  if (absl::Status s = Run(input, batch, frame_outputs_); !s.ok()) return s;  // binds, warms
+  DeviceTimes times;
+  const Clock::time_point start = Clock::now();
+  for (int r = 0; r < repeats; ++r) {
+    if (absl::Status s = Run(input, batch, frame_outputs_); !s.ok()) return s;
+  }
+  times.engine_ms = millis(Clock::now() - start) / repeats;
+  const DnnlPlan& plan = model_.plan(batch);
+  Bound& bound = bound_[batch - 1];  // still bound to `input` and frame_outputs_ by Run
+  try {
+    for (std::size_t i = 0; i < plan.steps().size(); ++i) {
+      const Step& step = plan.steps()[i];
+      Clock::duration total{};
+      for (int r = 0; r < repeats; ++r) {
+        const Clock::time_point t0 = Clock::now();
+        step.primitive.execute(stream_, bound.args[i]);
+        stream_.wait();
+        total += Clock::now() - t0;
+      }
+      times.nodes.push_back({step.name,
+                             absl::StrCat(PrimitiveKindName(step.primitive), " ", step.impl),
+                             millis(total) / repeats});
+    }
+  } catch (const dnnl::error& e) {
+    return absl::InternalError(absl::StrCat("oneDNN execution failed: ", e.what()));
+  }
+  return times;
 }
 
 absl::Status DnnlSession::RunFrames(std::span<const Grid* const> grids, const FrameOptions& options,

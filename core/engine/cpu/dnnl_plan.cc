@@ -74,6 +74,32 @@ std::size_t PlanArena(const std::vector<memory::desc>& buffers, const std::vecto
 
 }  // namespace
 
+const char* PrimitiveKindName(const dnnl::primitive& primitive) {
+  using Kind = dnnl::primitive::kind;
+  switch (primitive.get_kind()) {
+    case Kind::convolution:
+      return "convolution";
+    case Kind::deconvolution:
+      return "deconvolution";
+    case Kind::pooling:
+      return "pooling";
+    case Kind::reorder:
+      return "reorder";
+    case Kind::binary:
+      return "binary";
+    case Kind::eltwise:
+      return "eltwise";
+    case Kind::softmax:
+      return "softmax";
+    case Kind::concat:
+      return "concat";
+    case Kind::sum:
+      return "sum";
+    default:
+      return "other";
+  }
+}
+
 dnnl::memory WeightCache::Get(int node, const dnnl::memory& user, const memory::desc& md,
                               const dnnl::engine& engine, dnnl::stream& stream) {
   auto& entries = cache_[node];
@@ -137,6 +163,7 @@ class DnnlPlan::Builder {
   }
 
   void Track(const dnnl::primitive_desc_base& pd, Step& step) {
+    step.impl = pd.impl_info_str();
     const std::size_t bytes = pd.scratchpad_desc().get_size();
     if (bytes > 0) {
       step.uses_scratchpad = true;
@@ -373,11 +400,15 @@ class DnnlPlan::Builder {
         return absl::OkStatus();
       }
       case OpType::kSoftmax: {
-        dnnl::softmax_forward::desc d(dnnl::prop_kind::forward_inference, in_md, 1);
+        // Over the channels, in nhwc: oneDNN's vectorised softmax needs the axis dense. Over
+        // nchw or a blocked layout it falls back to its reference code, which took 53 of the
+        // 68 ms of a half-width Alex-32s frame (2 x 608 x 608) on 2 cores.
+        const memory::desc nhwc(in_md.dims(), in_md.data_type(), tag::nhwc);
+        dnnl::softmax_forward::desc d(dnnl::prop_kind::forward_inference, nhwc, 1);
         dnnl::softmax_forward::primitive_desc pd(d, attr_, eng_);
         const int dst = NewBuffer(pd.dst_desc());
         step.primitive = dnnl::softmax_forward(pd);
-        step.args = {{DNNL_ARG_SRC, BufferRef{value_buffer_[in0]}}, {DNNL_ARG_DST, BufferRef{dst}}};
+        step.args = {{DNNL_ARG_SRC, BufferRef{Need(in0, nhwc)}}, {DNNL_ARG_DST, BufferRef{dst}}};
         value_buffer_[n.output] = dst;
         Push(std::move(step), pd);
         return absl::OkStatus();

@@ -38,7 +38,11 @@ struct Step {
   std::vector<std::pair<int, BufferRef>> args;          // DNNL_ARG_* -> activation buffer
   std::vector<std::pair<int, dnnl::memory>> constants;  // DNNL_ARG_* -> weights / bias
   bool uses_scratchpad = false;
+  std::string impl;  // oneDNN's implementation, e.g. "jit:avx512_core" (profiling)
 };
+
+// "convolution", "deconvolution", "pooling", "reorder", ... (profiling).
+const char* PrimitiveKindName(const dnnl::primitive& primitive);
 
 // Reordered weights, keyed by node index and layout, shared by the plans of all batch sizes.
 class WeightCache {

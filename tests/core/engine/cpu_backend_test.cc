@@ -1,4 +1,6 @@
 // cpu backend specifics: argument errors, the bf16 choice, concurrent sessions of one model.
+#include <set>
+#include <string>
 #include <thread>
 
 #include "core/engine/cpu/dnnl_backend.h"
@@ -49,14 +51,34 @@ TEST(CpuBackendTest, RejectsBadArguments) {
   EXPECT_THAT(session->RunFrames(grids, FrameOptions{}, results).message(), HasSubstr("61 x 90"));
 }
 
-TEST(CpuBackendTest, HasNoDeviceToTime) {
-  auto imported = ImportOnnxFile(testing::FixturePath("alex_fcn32s/model.onnx"));
+TEST(CpuBackendTest, TimesTheNetworkAndEveryPrimitive) {
+  auto imported = ImportOnnxFile(testing::FixturePath("vgg_fcn8s/model.onnx"));
   ASSERT_TRUE(imported.ok());
-  auto model = *(*CreateBackend("cpu"))->Load(*imported, LoadOptions{Precision::kFp32, 1, 0});
+  auto model = *(*CreateBackend("cpu"))->Load(*imported, LoadOptions{Precision::kFp32, 2, 0});
   auto session = *model->CreateSession();
-  const auto times = session->TimeOnDevice(1, 1);
-  EXPECT_EQ(times.status().code(), absl::StatusCode::kUnimplemented);
-  EXPECT_THAT(times.status().message(), HasSubstr("time Run or RunFrames"));
+  auto times = session->TimeOnDevice(2, 2);
+  ASSERT_TRUE(times.ok()) << times.status();
+  EXPECT_GT(times->engine_ms, 0.0);
+  EXPECT_EQ(times->frame_ms, 0.0);
+  EXPECT_EQ(times->upload_ms, 0.0);
+  // Every graph node runs as a primitive (the crops are views, not primitives); reorders come
+  // on top. Each step names its node and the implementation oneDNN chose.
+  std::set<std::string> names;
+  for (const auto& n : times->nodes) {
+    names.insert(n.name);
+    EXPECT_GE(n.ms, 0.0) << n.name;
+    EXPECT_THAT(n.op, ::testing::MatchesRegex("[a-z]+ .+")) << n.name;
+  }
+  double sum = 0;
+  for (const auto& n : times->nodes) sum += n.ms;
+  EXPECT_GT(sum, 0.0);
+  for (const Node& n : imported->graph.nodes) {
+    if (n.op == OpType::kConv || n.op == OpType::kConvTranspose || n.op == OpType::kMaxPool) {
+      EXPECT_TRUE(names.count(n.name)) << n.name << " has no timed step";
+    }
+  }
+  EXPECT_EQ(session->TimeOnDevice(3, 1).status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(session->TimeOnDevice(1, 0).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 TEST(CpuBackendTest, SessionsOfOneModelRunConcurrently) {
