@@ -156,9 +156,13 @@ TEST_F(BatchingTest, DeadlinePassedInTheModelQueueDoesNoDeviceWork) {
   EXPECT_EQ(s.code(), absl::StatusCode::kDeadlineExceeded) << s;
   ASSERT_TRUE(WaitForMetric("dog_expired_requests_total{model=\"slowfill\",queue=\"model\"} 1"))
       << Metrics();
+  // The server answers the expired frame a moment after counting it (the client's own deadline
+  // may have fired first): wait for the answer's count.
+  EXPECT_TRUE(
+      WaitForMetric("dog_requests_total{code=\"DEADLINE_EXCEEDED\","
+                    "model=\"slowfill\",rpc=\"Segment\"} 1"))
+      << Metrics();
   EXPECT_THAT(Metrics(), HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"slowfill\"} 0"));
-  EXPECT_THAT(Metrics(), HasSubstr("dog_requests_total{code=\"DEADLINE_EXCEEDED\","
-                                   "model=\"slowfill\",rpc=\"Segment\"} 1"));
 }
 
 TEST_F(BatchingTest, CancelledCallDoesNoDeviceWork) {
