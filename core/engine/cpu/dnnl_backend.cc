@@ -166,7 +166,7 @@ absl::Status DnnlSession::Run(std::span<const float> input, int batch,
       bound.outputs[k].set_data_handle(t.data.data());
     }
     for (std::size_t i = 0; i < plan.steps().size(); ++i) {
-      plan.steps()[i].primitive.execute(stream_, bound.args[i]);
+      ExecuteStep(plan.steps()[i], stream_, bound.args[i]);
     }
     stream_.wait();
   } catch (const dnnl::error& e) {
@@ -205,13 +205,12 @@ absl::StatusOr<DeviceTimes> DnnlSession::TimeOnDevice(int batch, int repeats) {
       Clock::duration total{};
       for (int r = 0; r < repeats; ++r) {
         const Clock::time_point t0 = Clock::now();
-        step.primitive.execute(stream_, bound.args[i]);
+        ExecuteStep(step, stream_, bound.args[i]);
         stream_.wait();
         total += Clock::now() - t0;
       }
-      times.nodes.push_back({step.name,
-                             absl::StrCat(PrimitiveKindName(step.primitive), " ", step.impl),
-                             millis(total) / repeats});
+      times.nodes.push_back(
+          {step.name, absl::StrCat(StepKindName(step), " ", step.impl), millis(total) / repeats});
     }
   } catch (const dnnl::error& e) {
     return absl::InternalError(absl::StrCat("oneDNN execution failed: ", e.what()));

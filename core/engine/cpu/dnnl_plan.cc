@@ -1,7 +1,9 @@
 #include "core/engine/cpu/dnnl_plan.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
+#include <vector>
 
 #include "absl/strings/str_cat.h"
 
@@ -72,11 +74,88 @@ std::size_t PlanArena(const std::vector<memory::desc>& buffers, const std::vecto
   return arena;
 }
 
+// Softmax over two planar f32 channels of `batch` samples with `cells` cells each: with
+// d = x0 - x1 and e = exp(-|d|) <= 1, the larger class gets 1 / (1 + e) and the other e / (1 + e),
+// both accurate to float rounding and never overflowing.
+HostKernel TwoClassSoftmax(dnnl::memory::dim batch, dnnl::memory::dim cells) {
+  return [batch, cells](const std::unordered_map<int, dnnl::memory>& args) {
+    const auto* x = static_cast<const float*>(args.at(DNNL_ARG_SRC).get_data_handle());
+    auto* y = static_cast<float*>(args.at(DNNL_ARG_DST).get_data_handle());
+    for (dnnl::memory::dim n = 0; n < batch; ++n) {
+      const float* x0 = x + n * 2 * cells;
+      const float* x1 = x0 + cells;
+      float* y0 = y + n * 2 * cells;
+      float* y1 = y0 + cells;
+      for (dnnl::memory::dim i = 0; i < cells; ++i) {
+        const float d = x0[i] - x1[i];
+        const float e = std::exp(-std::fabs(d));
+        const float big = 1.0f / (1.0f + e);
+        const float small = e * big;
+        y0[i] = d >= 0 ? big : small;
+        y1[i] = d >= 0 ? small : big;
+      }
+    }
+  };
+}
+
+// ConvTranspose of a few planar f32 channels (group 1, no dilation): every input value scattered
+// through its kernel, rows contiguous. ONNX weights [cin][cout][kh][kw]. oneDNN's GEMM + col2im
+// path took 7-8 ms for the two-channel x32 upsampling of the FCN-32s heads on 2 cores.
+struct NarrowDeconv {
+  dnnl::memory::dim batch, cin, ih, iw, cout, oh, ow;
+  int kh, kw, sh, sw, pt, pl;
+  Activation activation;
+  std::vector<float> weights, bias;
+};
+
+HostKernel NarrowDeconvolution(NarrowDeconv d) {
+  return [d = std::move(d)](const std::unordered_map<int, dnnl::memory>& args) {
+    const auto* x = static_cast<const float*>(args.at(DNNL_ARG_SRC).get_data_handle());
+    auto* y = static_cast<float*>(args.at(DNNL_ARG_DST).get_data_handle());
+    const dnnl::memory::dim plane = d.oh * d.ow;
+    for (dnnl::memory::dim n = 0; n < d.batch; ++n) {
+      float* yn = y + n * d.cout * plane;
+      for (dnnl::memory::dim co = 0; co < d.cout; ++co) {
+        std::fill(yn + co * plane, yn + (co + 1) * plane, d.bias[co]);
+      }
+      for (dnnl::memory::dim ci = 0; ci < d.cin; ++ci) {
+        const float* xc = x + (n * d.cin + ci) * d.ih * d.iw;
+        for (dnnl::memory::dim iy = 0; iy < d.ih; ++iy) {
+          for (dnnl::memory::dim ix = 0; ix < d.iw; ++ix) {
+            const float v = xc[iy * d.iw + ix];
+            const dnnl::memory::dim ox0 = ix * d.sw - d.pl;
+            const int kx0 = static_cast<int>(std::max<dnnl::memory::dim>(0, -ox0));
+            const int kx1 = static_cast<int>(std::min<dnnl::memory::dim>(d.kw, d.ow - ox0));
+            for (dnnl::memory::dim co = 0; co < d.cout; ++co) {
+              const float* wk = d.weights.data() + (ci * d.cout + co) * d.kh * d.kw;
+              for (int ky = 0; ky < d.kh; ++ky) {
+                const dnnl::memory::dim oy = iy * d.sh - d.pt + ky;
+                if (oy < 0 || oy >= d.oh) continue;
+                float* row = yn + co * plane + oy * d.ow + ox0;
+                const float* wr = wk + ky * d.kw;
+                for (int kx = kx0; kx < kx1; ++kx) row[kx] += v * wr[kx];
+              }
+            }
+          }
+        }
+      }
+      if (d.activation == Activation::kNone) continue;
+      for (dnnl::memory::dim i = 0; i < d.cout * plane; ++i) {
+        const float v = yn[i];
+        yn[i] = d.activation == Activation::kRelu      ? std::max(v, 0.0f)
+                : d.activation == Activation::kSigmoid ? 1.0f / (1.0f + std::exp(-v))
+                                                       : std::tanh(v);
+      }
+    }
+  };
+}
+
 }  // namespace
 
-const char* PrimitiveKindName(const dnnl::primitive& primitive) {
+const char* StepKindName(const Step& step) {
+  if (step.host) return "host";
   using Kind = dnnl::primitive::kind;
-  switch (primitive.get_kind()) {
+  switch (step.primitive.get_kind()) {
     case Kind::convolution:
       return "convolution";
     case Kind::deconvolution:
@@ -98,6 +177,16 @@ const char* PrimitiveKindName(const dnnl::primitive& primitive) {
     default:
       return "other";
   }
+}
+
+void ExecuteStep(const Step& step, dnnl::stream& stream,
+                 const std::unordered_map<int, dnnl::memory>& args) {
+  if (step.host) {
+    stream.wait();
+    step.host(args);
+    return;
+  }
+  step.primitive.execute(stream, args);
 }
 
 dnnl::memory WeightCache::Get(int node, const dnnl::memory& user, const memory::desc& md,
@@ -174,7 +263,9 @@ class DnnlPlan::Builder {
   void AddReorderTo(std::string name, BufferRef from, const memory::desc& from_md, int to,
                     const memory::desc& to_md) {
     dnnl::reorder::primitive_desc pd(eng_, from_md, eng_, to_md, attr_);
-    Step step{std::move(name), dnnl::reorder(pd), {}, {}, false};
+    Step step;
+    step.name = std::move(name);
+    step.primitive = dnnl::reorder(pd);
     step.args = {{DNNL_ARG_FROM, from}, {DNNL_ARG_TO, BufferRef{to}}};
     Track(pd, step);
     plan_.steps_.push_back(std::move(step));
@@ -257,6 +348,24 @@ class DnnlPlan::Builder {
     dnnl::primitive_attr attr = ActivationAttr(n.activation);
     Step step;
     step.name = n.name;
+    if (transpose && n.group == 1 && n.dilation[0] == 1 && n.dilation[1] == 1 &&
+        in.c <= kNarrowChannels && n.out_channels <= kNarrowChannels && in_dt == dt::f32) {
+      NarrowDeconv d{
+          batch_,         in.c,         in.h,        in.w,
+          n.out_channels, out.h,        out.w,       n.kernel[0],
+          n.kernel[1],    n.stride[0],  n.stride[1], n.pads[0],
+          n.pads[1],      n.activation, n.weights,   std::vector<float>(n.out_channels, 0.0f)};
+      for (int k = 0; k < n.out_channels && !n.bias.empty(); ++k) d.bias[k] = n.bias[k];
+      const memory::desc src_nchw(Dims(in), dt::f32, tag::nchw);
+      const int src = Need(n.inputs[0], src_nchw);
+      const int dst = NewBuffer(memory::desc(Dims(out), dt::f32, tag::nchw));
+      value_buffer_[n.output] = dst;
+      step.host = NarrowDeconvolution(std::move(d));
+      step.impl = "narrow deconvolution (dogserve)";
+      step.args = {{DNNL_ARG_SRC, BufferRef{src}}, {DNNL_ARG_DST, BufferRef{dst}}};
+      plan_.steps_.push_back(std::move(step));
+      return absl::OkStatus();
+    }
     memory::desc src_md, w_md, dst_md;
     dnnl::primitive_desc_base pd_base;
     if (!transpose) {
@@ -400,6 +509,18 @@ class DnnlPlan::Builder {
         return absl::OkStatus();
       }
       case OpType::kSoftmax: {
+        if (in_md.dims()[1] == 2 && in_md.data_type() == dt::f32) {
+          // Two classes (the FCNs' dynamic/static head): one exp per cell on planar f32, 4-7x
+          // faster than oneDNN's softmax, whose kernels are built for wide channel axes.
+          const memory::desc nchw(in_md.dims(), dt::f32, tag::nchw);
+          const int dst = NewBuffer(nchw);
+          step.host = TwoClassSoftmax(in_md.dims()[0], in_md.dims()[2] * in_md.dims()[3]);
+          step.impl = "two-class softmax (dogserve)";
+          step.args = {{DNNL_ARG_SRC, BufferRef{Need(in0, nchw)}}, {DNNL_ARG_DST, BufferRef{dst}}};
+          value_buffer_[n.output] = dst;
+          plan_.steps_.push_back(std::move(step));
+          return absl::OkStatus();
+        }
         // Over the channels, in nhwc: oneDNN's vectorised softmax needs the axis dense. Over
         // nchw or a blocked layout it falls back to its reference code, which took 53 of the
         // 68 ms of a half-width Alex-32s frame (2 x 608 x 608) on 2 cores.

@@ -9,9 +9,11 @@
 #define DOG_CORE_ENGINE_CPU_DNNL_PLAN_H_
 
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -32,17 +34,26 @@ struct BufferRef {
   dnnl::memory::desc view_md;  // submemory descriptor when view
 };
 
+// Host code run in place of a primitive, over the step's bound arguments (DNNL_ARG_* -> memory).
+using HostKernel = std::function<void(const std::unordered_map<int, dnnl::memory>& args)>;
+
 struct Step {
-  std::string name;  // graph node name (or "reorder ...")
-  dnnl::primitive primitive;
-  std::vector<std::pair<int, BufferRef>> args;          // DNNL_ARG_* -> activation buffer
+  std::string name;                             // graph node name (or "reorder ...")
+  dnnl::primitive primitive;                    // empty when `host` is set
+  HostKernel host;                              // our own code for a case oneDNN runs slowly
+  std::vector<std::pair<int, BufferRef>> args;  // DNNL_ARG_* -> activation buffer
   std::vector<std::pair<int, dnnl::memory>> constants;  // DNNL_ARG_* -> weights / bias
   bool uses_scratchpad = false;
   std::string impl;  // oneDNN's implementation, e.g. "jit:avx512_core" (profiling)
 };
 
-// "convolution", "deconvolution", "pooling", "reorder", ... (profiling).
-const char* PrimitiveKindName(const dnnl::primitive& primitive);
+// "convolution", "deconvolution", "pooling", "reorder", ..., "host" (profiling).
+const char* StepKindName(const Step& step);
+
+// Runs one step on `stream` (a primitive) or on the calling thread (a host kernel; the stream is
+// waited for first). Throws dnnl::error like dnnl::primitive::execute.
+void ExecuteStep(const Step& step, dnnl::stream& stream,
+                 const std::unordered_map<int, dnnl::memory>& args);
 
 // Reordered weights, keyed by node index and layout, shared by the plans of all batch sizes.
 class WeightCache {
