@@ -8,11 +8,11 @@
 // DOG_BENCH_ITERATIONS (default 5), DOG_BENCH_PEERS=0 to leave the CPU peers out (GPU runs),
 // DOG_BENCH_DEVICE_REPEATS (default 10: runs per device/... figure).
 //
-// Backends with a device (cuda) also get device/... rows: Session::TimeOnDevice over the same
-// iterations, device time only (no host copies), the figure comparable with PyTorch's device
-// time (bench/engine/torch_peer.py --ours reads this program's --benchmark_out JSON); their
-// counters give the frame path's device time and the two copies, and a per-node table of
-// device times is printed after the run.
+// Sessions that implement Session::TimeOnDevice (cuda, cpu) also get device/... rows: device
+// time only (no host copies), the figure comparable with PyTorch's device time
+// (bench/engine/torch_peer.py --ours reads this program's --benchmark_out JSON); their counters
+// give the frame path's device time and the two copies, and a per-step table of device times is
+// printed after the run.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -63,12 +63,13 @@ struct Loaded {
   std::shared_ptr<ImportedModel> imported;
 };
 
-// Keeps models, sessions and inputs alive for the registered benchmark lambdas.
+// The last TimeOnDevice result of one device/... row, printed after the run.
 struct DeviceProfile {
   std::string tag;
   DeviceTimes times;
 };
 
+// Keeps models, sessions and inputs alive for the registered benchmark lambdas.
 struct Fixtures {
   std::vector<std::shared_ptr<DeviceProfile>> profiles;
   std::vector<Loaded> models;
@@ -133,6 +134,8 @@ void Register(Fixtures& f, int iterations) {
           (void)s->Run(std::span(*input).first(max_batch * in.elements()), max_batch, out);
         }
         f.sessions.push_back(s);
+        // One probe per session: a backend either implements device timing or does not.
+        const bool timed = s->TimeOnDevice(1, 1).ok();
         for (int b : batches) {
           const std::string tag =
               absl::StrCat(m.name, "/b", b, "/", backend_name, "-", PrecisionName(p));
@@ -164,7 +167,7 @@ void Register(Fixtures& f, int iterations) {
               ->Unit(benchmark::kMillisecond)
               ->Iterations(iterations)
               ->UseRealTime();
-          if (!s->TimeOnDevice(b, 1).ok()) continue;
+          if (!timed) continue;
           auto profile = std::make_shared<DeviceProfile>();
           profile->tag = tag;
           f.profiles.push_back(profile);

@@ -218,10 +218,11 @@ int RunBenchCommand(std::span<const std::string> args) {
     r.set_probability_dtype(probability);
   }
   const double request_bytes = MeanRequestBytes(loaded->requests);
+  const std::string sent_planes =
+      input.empty() || parser.IsSet("plane-dtype") ? plane_dtype : "recorded";
+  const std::string answer_plane = omit_probability ? "omitted" : probability_dtype;
   std::printf("request: %.0f bytes per frame (%s planes); response probability plane: %s\n",
-              request_bytes,
-              input.empty() || parser.IsSet("plane-dtype") ? plane_dtype.c_str() : "recorded",
-              omit_probability ? "omitted" : probability_dtype.c_str());
+              request_bytes, sent_planes.c_str(), answer_plane.c_str());
   auto client = client::DogClient::Connect(client_flags.server, ToClientOptions(client_flags));
   if (!client.ok()) return Fail(client.status());
   LoadSettings load;
@@ -230,18 +231,17 @@ int RunBenchCommand(std::span<const std::string> args) {
                                  : v1::TASK_BASELINE;
   load.stream = stream;
   load.deadline = std::chrono::milliseconds(client_flags.deadline_ms);
-  nlohmann::json report = {
-      {"format", "dogctl-bench"},
-      {"version", 1},
-      {"server", client_flags.server},
-      {"task", task},
-      {"model", model},
-      {"mode", stream ? "stream" : "unary"},
-      {"frames", loaded->requests.size()},
-      {"plane_dtype", input.empty() || parser.IsSet("plane-dtype") ? plane_dtype : "recorded"},
-      {"probability_dtype", omit_probability ? "omitted" : probability_dtype},
-      {"request_bytes", request_bytes},
-      {"source", input.empty() ? "generated " + generate : input}};
+  nlohmann::json report = {{"format", "dogctl-bench"},
+                           {"version", 1},
+                           {"server", client_flags.server},
+                           {"task", task},
+                           {"model", model},
+                           {"mode", stream ? "stream" : "unary"},
+                           {"frames", loaded->requests.size()},
+                           {"plane_dtype", sent_planes},
+                           {"probability_dtype", answer_plane},
+                           {"request_bytes", request_bytes},
+                           {"source", input.empty() ? "generated " + generate : input}};
 
   if (replay) {
     auto result = RunReplayBench(*client, loaded->requests, loaded->timestamps_us, load, miss_ms,

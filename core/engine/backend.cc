@@ -67,6 +67,15 @@ absl::Status CheckRunArguments(const ModelInfo& info, std::span<const float> inp
   return absl::OkStatus();
 }
 
+absl::Status CheckTimeArguments(const ModelInfo& info, int batch, int repeats) {
+  if (batch < 1 || batch > info.max_batch) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("batch must be in 1..", info.max_batch, ", got ", batch));
+  }
+  if (repeats < 1) return absl::InvalidArgumentError("repeats must be >= 1");
+  return absl::OkStatus();
+}
+
 absl::Status CheckFrameArguments(const ModelInfo& info, std::span<const Grid* const> grids,
                                  const FrameOptions& options) {
   const int batch = static_cast<int>(grids.size());

@@ -152,10 +152,11 @@ class Backend {
                                                             const LoadOptions& options) const = 0;
 };
 
-// Checks shared by every backend's Session::Run / RunFrames.
+// Checks shared by every backend's Session::Run / RunFrames / TimeOnDevice.
 absl::Status CheckRunArguments(const ModelInfo& info, std::span<const float> input, int batch);
 absl::Status CheckFrameArguments(const ModelInfo& info, std::span<const Grid* const> grids,
                                  const FrameOptions& options);
+absl::Status CheckTimeArguments(const ModelInfo& info, int batch, int repeats);
 
 }  // namespace dog::engine
 

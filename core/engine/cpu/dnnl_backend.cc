@@ -177,11 +177,7 @@ absl::Status DnnlSession::Run(std::span<const float> input, int batch,
 
 absl::StatusOr<DeviceTimes> DnnlSession::TimeOnDevice(int batch, int repeats) {
   const ModelInfo& info = model_.info();
-  if (batch < 1 || batch > info.max_batch) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("batch must be in 1..", info.max_batch, ", got ", batch));
-  }
-  if (repeats < 1) return absl::InvalidArgumentError("repeats must be >= 1");
+  if (absl::Status s = CheckTimeArguments(info, batch, repeats); !s.ok()) return s;
   // The session's own input buffer (whatever the last RunFrames encoded, zeros before).
   const std::size_t elements = static_cast<std::size_t>(batch) * info.input.elements();
   if (frame_input_.size() < elements) frame_input_.resize(elements, 0.0f);

@@ -427,11 +427,7 @@ absl::Status CudaSession::TimeRepeated(const std::function<absl::Status()>& enqu
 }
 
 absl::StatusOr<DeviceTimes> CudaSession::TimeOnDevice(int batch, int repeats) {
-  if (batch < 1 || batch > model_.info().max_batch) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("batch must be in 1..", model_.info().max_batch, ", got ", batch));
-  }
-  if (repeats < 1) return absl::InvalidArgumentError("repeats must be >= 1");
+  DOG_RETURN_IF_ERROR(CheckTimeArguments(model_.info(), batch, repeats));
   DOG_CUDA_RETURN_IF_ERROR(cudaSetDevice(model_.device()));
   const BatchPlan& plan = plans_[batch - 1];
   cudaStream_t st = stream_.get();
