@@ -4,11 +4,13 @@ written by make_fixtures.py --bench), same input, in its best configuration: fp1
 channels-last, cudnn.benchmark autotuning, and CUDA graphs; eager and fp32 are printed too.
 
 Usage: torch_peer.py [--models bench-models] [--batches 1,16] [--iterations 200]
-                     [--ours engine_bench.json]
+                     [--ours engine_bench.json] [--profile 12]
 Prints one line per model x configuration x batch: milliseconds per batch and per frame. With
 --ours (engine_bench's --benchmark_out JSON from the same card), also the ratio of PyTorch's
 best device time to dogserve's device time (device/... rows) per model, batch and precision:
 fp16 against PyTorch float16, tf32 and fp32 against PyTorch float32 (which may use TF32).
+With --profile N, also the N kernels that take the most device time in one fp16 channels-last
+eager pass per model and batch (torch.profiler), to set against engine_bench's node table.
 """
 import argparse
 import json
@@ -48,12 +50,39 @@ def run(module, x, graphs, iterations):
         return timed(graph.replay, iterations)
 
 
+def print_profile(name, batch, module, x, top):
+    """The `top` kernels by device time of one eager pass (mean of five profiled passes)."""
+    from torch.profiler import ProfilerActivity, profile
+    passes = 5
+    with torch.inference_mode():
+        for _ in range(3):
+            module(x)
+        torch.cuda.synchronize()
+        with profile(activities=[ProfilerActivity.CUDA]) as prof:
+            for _ in range(passes):
+                module(x)
+            torch.cuda.synchronize()
+    kernels = {}
+    for e in prof.events():
+        if e.device_type != torch.autograd.DeviceType.CUDA:
+            continue
+        us = e.time_range.elapsed_us()
+        total, count = kernels.get(e.name, (0.0, 0))
+        kernels[e.name] = (total + us, count + 1)
+    whole = sum(t for t, _ in kernels.values()) / passes
+    print(f"profile {name} b{batch} float16-cl eager: {whole / 1000:.3f} ms of kernels per pass")
+    for kernel, (total, count) in sorted(kernels.items(), key=lambda kv: -kv[1][0])[:top]:
+        print(f"  {total / passes / 1000:8.3f} ms  x{count // passes:<3d} {kernel[:110]}")
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--models", default="bench-models")
     p.add_argument("--batches", default="1,16")
     p.add_argument("--iterations", type=int, default=200)
     p.add_argument("--ours", help="engine_bench --benchmark_out JSON to compare with")
+    p.add_argument("--profile", type=int, default=0, metavar="N",
+                   help="print the N costliest kernels of a float16 channels-last pass")
     a = p.parse_args()
     best = {}  # (model, batch, "float16" | "float32") -> fastest PyTorch ms per batch
     torch.backends.cudnn.benchmark = True
@@ -79,6 +108,8 @@ def main():
                           f"{ms / batch:8.3f} ms/frame")
                     key = (name, batch, str(dtype).split(".")[-1])
                     best[key] = min(ms, best.get(key, float("inf")))
+                if a.profile and dtype == torch.float16:
+                    print_profile(name, batch, module, x, a.profile)
     if a.ours:
         print_ratios(a.ours, best)
 

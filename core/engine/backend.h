@@ -94,7 +94,8 @@ struct DeviceTimes {
   double download_ms = 0;  // RunFrames' answer copy device -> host (pinned staging)
   struct Node {
     std::string name;  // the ONNX node's name (cpu: or "reorder <value>")
-    std::string op;    // cuda: OpTypeName; cpu: primitive kind and oneDNN implementation
+    std::string op;    // cuda: OpTypeName and, for convolutions, the path chosen at load;
+                       // cpu: primitive kind and oneDNN implementation
     double ms = 0;     // this step alone (cuda: launched eagerly, launch gaps excluded)
   };
   std::vector<Node> nodes;  // every step the backend runs, in order

@@ -122,11 +122,91 @@ absl::Status CudaSession::SetupConvs(int batch, BatchPlan& plan, void* find_ws,
           CUDNN_CONVOLUTION_BWD_DATA_ALGO_COUNT, &returned, perf, find_ws, find_bytes));
       found = PickAlgorithm(perf, returned, precision, &c.algo, &memory);
     }
+    if (!found && NarrowFits(i, batch)) {
+      c.narrow = true;
+      continue;
+    }
     if (!found) {
       return absl::UnimplementedError(
           absl::StrCat("cuDNN has no algorithm for ", OpTypeName(n.op), " node '", n.name, "'"));
     }
-    workspace_bytes_ = std::max(workspace_bytes_, memory);
+    c.workspace = memory;
+    DOG_RETURN_IF_ERROR(ChooseConvPath(i, batch, c, find_ws, find_bytes));
+    if (!c.narrow) workspace_bytes_ = std::max(workspace_bytes_, c.workspace);
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CudaSession::EnqueueConv(std::size_t i, int batch, const ConvPlan& c, void* workspace,
+                                      std::size_t workspace_bytes) {
+  const Node& n = model_.graph().nodes[i];
+  const DevType t = model_.type();
+  cudaStream_t st = stream_.get();
+  const float one = 1.0f, zero = 0.0f;
+  const ActShape xs = Act(n.inputs[0], batch), ys = Act(n.output, batch);
+  const void* x = values_[n.inputs[0]].get();
+  void* y = values_[n.output].get();
+  const PackedWeights& w = model_.weights(static_cast<int>(i));
+  if (c.narrow) {
+    DOG_CUDA_RETURN_IF_ERROR(LaunchNarrowDeconv(
+        t, x, xs, w.filter.get(), w.bias.get(), y, ys, n.kernel[0], n.kernel[1], n.stride[0],
+        n.stride[1], n.pads[0], n.pads[1], ActivationCode(n.activation), st));
+    return absl::OkStatus();
+  }
+  if (c.fused) {
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBiasActivationForward(
+        cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(), c.conv.get(),
+        static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), workspace, workspace_bytes, &zero,
+        c.y.get(), y, c.bias.get(), w.bias.get(), c.relu.get(), c.y.get(), y));
+    return absl::OkStatus();
+  }
+  if (n.op == OpType::kConv) {
+    DOG_CUDNN_RETURN_IF_ERROR(
+        cudnnConvolutionForward(cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(),
+                                c.conv.get(), static_cast<cudnnConvolutionFwdAlgo_t>(c.algo),
+                                workspace, workspace_bytes, &zero, c.y.get(), y));
+  } else {
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBackwardData(
+        cudnn_.get(), &one, c.w.get(), w.filter.get(), c.x.get(), x, c.conv.get(),
+        static_cast<cudnnConvolutionBwdDataAlgo_t>(c.algo), workspace, workspace_bytes, &zero,
+        c.y.get(), y));
+  }
+  DOG_CUDA_RETURN_IF_ERROR(
+      LaunchBiasActivation(t, y, w.bias.get(), ys, ActivationCode(n.activation), st));
+  return absl::OkStatus();
+}
+
+bool CudaSession::NarrowFits(std::size_t i, int batch) const {
+  const Node& n = model_.graph().nodes[i];
+  return n.op == OpType::kConvTranspose && n.dilation[0] == 1 && n.dilation[1] == 1 &&
+         Act(n.inputs[0], batch).c <= kMaxNarrowChannels &&
+         Act(n.output, batch).cp <= kMaxNarrowChannels;
+}
+
+absl::Status CudaSession::ChooseConvPath(std::size_t i, int batch, ConvPlan& c, void* workspace,
+                                         std::size_t workspace_bytes) {
+  auto time = [&](double* ms) {
+    return TimeRepeated([&] { return EnqueueConv(i, batch, c, workspace, workspace_bytes); }, 3,
+                        ms);
+  };
+  double best = 0;
+  DOG_RETURN_IF_ERROR(time(&best));
+  if (c.fused) {
+    // cuDNN may run its fused call as three kernels; our bias + activation pass may win.
+    c.fused = false;
+    double unfused = 0;
+    DOG_RETURN_IF_ERROR(time(&unfused));
+    if (unfused < best) {
+      best = unfused;
+    } else {
+      c.fused = true;
+    }
+  }
+  if (NarrowFits(i, batch)) {
+    c.narrow = true;
+    double narrow = 0;
+    DOG_RETURN_IF_ERROR(time(&narrow));
+    c.narrow = narrow < best;
   }
   return absl::OkStatus();
 }
@@ -135,7 +215,6 @@ absl::Status CudaSession::EnqueueNode(std::size_t i, int batch, const BatchPlan&
   const Graph& g = model_.graph();
   const DevType t = model_.type();
   cudaStream_t st = stream_.get();
-  const float one = 1.0f, zero = 0.0f;
   const Node& n = g.nodes[i];
   const ActShape ys = Act(n.output, batch);
   void* y = values_[n.output].get();
@@ -143,31 +222,9 @@ absl::Status CudaSession::EnqueueNode(std::size_t i, int batch, const BatchPlan&
   const ActShape xs = Act(n.inputs[0], batch);
   switch (n.op) {
     case OpType::kConv:
-    case OpType::kConvTranspose: {
-      const ConvPlan& c = plan.convs[i];
-      const PackedWeights& w = model_.weights(static_cast<int>(i));
-      if (c.fused) {
-        DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBiasActivationForward(
-            cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(), c.conv.get(),
-            static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), workspace_.get(), workspace_bytes_,
-            &zero, c.y.get(), y, c.bias.get(), w.bias.get(), c.relu.get(), c.y.get(), y));
-        break;
-      }
-      if (n.op == OpType::kConv) {
-        DOG_CUDNN_RETURN_IF_ERROR(
-            cudnnConvolutionForward(cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(),
-                                    c.conv.get(), static_cast<cudnnConvolutionFwdAlgo_t>(c.algo),
-                                    workspace_.get(), workspace_bytes_, &zero, c.y.get(), y));
-      } else {
-        DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBackwardData(
-            cudnn_.get(), &one, c.w.get(), w.filter.get(), c.x.get(), x, c.conv.get(),
-            static_cast<cudnnConvolutionBwdDataAlgo_t>(c.algo), workspace_.get(), workspace_bytes_,
-            &zero, c.y.get(), y));
-      }
-      DOG_CUDA_RETURN_IF_ERROR(
-          LaunchBiasActivation(t, y, w.bias.get(), ys, ActivationCode(n.activation), st));
+    case OpType::kConvTranspose:
+      DOG_RETURN_IF_ERROR(EnqueueConv(i, batch, plan.convs[i], workspace_.get(), workspace_bytes_));
       break;
-    }
     case OpType::kMaxPool:
       DOG_CUDA_RETURN_IF_ERROR(LaunchMaxPool(t, x, xs, y, ys, n.kernel[0], n.kernel[1], n.stride[0],
                                              n.stride[1], n.pads[0], n.pads[1], st));
@@ -455,6 +512,12 @@ absl::StatusOr<DeviceTimes> CudaSession::TimeOnDevice(int batch, int repeats) {
   const Graph& g = model_.graph();
   for (std::size_t i = 0; i < g.nodes.size(); ++i) {
     DeviceTimes::Node node{g.nodes[i].name, OpTypeName(g.nodes[i].op), 0.0};
+    if (g.nodes[i].op == OpType::kConv || g.nodes[i].op == OpType::kConvTranspose) {
+      const ConvPlan& c = plan.convs[i];
+      node.op += c.narrow  ? " (narrow kernel)"
+                 : c.fused ? absl::StrCat(" (cudnn fused, algo ", c.algo, ")")
+                           : absl::StrCat(" (cudnn algo ", c.algo, " + bias/act)");
+    }
     DOG_RETURN_IF_ERROR(
         TimeRepeated([&, i] { return EnqueueNode(i, batch, plan); }, repeats, &node.ms));
     times.nodes.push_back(std::move(node));

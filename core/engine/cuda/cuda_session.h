@@ -30,7 +30,9 @@ class CudaSession final : public Session {
     ConvDesc conv;
     ActivationDesc relu;
     int algo = 0;
-    bool fused = false;
+    bool fused = false;         // ReLU conv through cudnnConvolutionBiasActivationForward
+    bool narrow = false;        // ConvTranspose through LaunchNarrowDeconv, not cuDNN
+    std::size_t workspace = 0;  // bytes the chosen cuDNN algorithm needs
   };
   struct BatchPlan {
     std::vector<ConvPlan> convs;  // per node
@@ -40,6 +42,14 @@ class CudaSession final : public Session {
 
   ActShape Act(int value, int batch) const;
   absl::Status SetupConvs(int batch, BatchPlan& plan, void* find_ws, std::size_t find_bytes);
+  // Picks, by timing each candidate on this device at load, how node i runs at this batch size:
+  // fused or unfused bias + ReLU, cuDNN or the narrow deconvolution kernel.
+  // Whether node i is a ConvTranspose that LaunchNarrowDeconv can run.
+  bool NarrowFits(std::size_t i, int batch) const;
+  absl::Status ChooseConvPath(std::size_t i, int batch, ConvPlan& c, void* workspace,
+                              std::size_t workspace_bytes);
+  absl::Status EnqueueConv(std::size_t i, int batch, const ConvPlan& c, void* workspace,
+                           std::size_t workspace_bytes);
   absl::Status EnqueueNode(std::size_t i, int batch, const BatchPlan& plan);
   absl::Status EnqueueNetwork(int batch, const BatchPlan& plan);
   // *ms = mean device milliseconds of `enqueue` over `repeats` runs after one untimed run.

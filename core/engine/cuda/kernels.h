@@ -41,6 +41,15 @@ cudaError_t LaunchSoftmax(DevType t, const void* x, void* y, ActShape s, cudaStr
 // y = act(y + bias) in place; bias (length cp, device) may be null.
 cudaError_t LaunchBiasActivation(DevType t, void* y, const void* bias, ActShape s, int act,
                                  cudaStream_t st);
+// ConvTranspose (group 1, no dilation) for narrow tensors, as the FCNs' score and head
+// upsamplings are: y = act(deconv(x, w) + bias), w packed [xs.cp][kh][kw][ys.cp] as in
+// cuda_model.h, bias (length ys.cp) may be null. Needs xs.c <= kMaxNarrowChannels and
+// ys.cp <= kMaxNarrowChannels (cudaErrorInvalidValue otherwise). Each output pixel gathers the
+// taps that reach it, so the cost is ceil(kh/sh) * ceil(kw/sw) * xs.c * ys.c per pixel.
+constexpr int kMaxNarrowChannels = 16;
+cudaError_t LaunchNarrowDeconv(DevType t, const void* x, ActShape xs, const void* w,
+                               const void* bias, void* y, ActShape ys, int kh, int kw, int sh,
+                               int sw, int pt, int pl, int act, cudaStream_t st);
 
 // Frame path. `planes` is n x 7 x rows x cols float32 (the grid channels in Channel order).
 struct EncodeParams {

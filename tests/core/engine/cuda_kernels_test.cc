@@ -1,12 +1,15 @@
 // The frame-path kernels against the host implementation, and the session's device timing
 // (GPU; skips without a device).
+#include <cuda_fp16.h>
 #include <cuda_runtime.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
 
 #include "core/engine/cuda/cuda_backend.h"
+#include "core/engine/cuda/cuda_resources.h"
 #include "core/engine/cuda/kernels.h"
 #include "core/engine/onnx_import.h"
 #include "core/grid/encoding.h"
@@ -68,6 +71,136 @@ TEST(CudaKernelsTest, EncodingIsBitIdenticalToTheHost) {
   }
   cudaFree(d_planes);
   cudaFree(d_out);
+}
+
+// ConvTranspose by its ONNX definition (every input pixel scatters kernel x its value), double
+// accumulation; x [n][h][w][cin], w [cin][kh][kw][cout] unpadded.
+std::vector<double> ReferenceDeconv(const std::vector<float>& x, int n, int h, int w, int cin,
+                                    const std::vector<float>& k, int kh, int kw, int cout,
+                                    const std::vector<float>& bias, int stride, int pad, int oh,
+                                    int ow) {
+  std::vector<double> y(static_cast<std::size_t>(n) * oh * ow * cout);
+  for (int b = 0; b < n; ++b) {
+    for (int yy = 0; yy < oh; ++yy) {
+      for (int xx = 0; xx < ow; ++xx) {
+        for (int co = 0; co < cout; ++co) y[((b * oh + yy) * ow + xx) * cout + co] = bias[co];
+      }
+    }
+    for (int iy = 0; iy < h; ++iy) {
+      for (int ix = 0; ix < w; ++ix) {
+        for (int ci = 0; ci < cin; ++ci) {
+          for (int ky = 0; ky < kh; ++ky) {
+            for (int kx = 0; kx < kw; ++kx) {
+              const int oy = iy * stride - pad + ky, ox = ix * stride - pad + kx;
+              if (oy < 0 || oy >= oh || ox < 0 || ox >= ow) continue;
+              for (int co = 0; co < cout; ++co) {
+                y[((b * oh + oy) * ow + ox) * cout + co] +=
+                    static_cast<double>(x[((b * h + iy) * w + ix) * cin + ci]) *
+                    k[((ci * kh + ky) * kw + kx) * cout + co];
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+  return y;
+}
+
+// Packs an unpadded NHWC tensor into `cp` channels (zeros past c) of float32 or fp16 bytes.
+std::vector<unsigned char> Pack(const std::vector<float>& v, std::size_t pixels, int c, int cp,
+                                DevType t) {
+  const std::size_t size = t == DevType::kF16 ? 2 : 4;
+  std::vector<unsigned char> out(pixels * cp * size, 0);
+  for (std::size_t p = 0; p < pixels; ++p) {
+    for (int ch = 0; ch < c; ++ch) {
+      const float f = v[p * c + ch];
+      if (t == DevType::kF16) {
+        const __half hv = __float2half_rn(f);
+        std::memcpy(&out[(p * cp + ch) * 2], &hv, 2);
+      } else {
+        std::memcpy(&out[(p * cp + ch) * 4], &f, 4);
+      }
+    }
+  }
+  return out;
+}
+
+TEST(CudaKernelsTest, NarrowDeconvolutionMatchesTheOnnxDefinition) {
+  if (!CudaDeviceVisible()) GTEST_SKIP() << "no CUDA device visible";
+  struct Case {
+    int cin, cout, kernel, stride, pad, extra;  // extra: output padding
+  };
+  // The FCNs' x32 score upsampling (64/32/16), x2 and x8 of the skip nets, and odd shapes.
+  const Case cases[] = {{2, 2, 64, 32, 16, 0},
+                        {2, 2, 4, 2, 1, 0},
+                        {3, 5, 16, 8, 4, 0},
+                        {1, 1, 5, 3, 1, 2},
+                        {16, 16, 3, 1, 1, 0}};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (const DevType t : {DevType::kF32, DevType::kF16}) {
+    for (const Case& k : cases) {
+      SCOPED_TRACE(::testing::Message() << (t == DevType::kF16 ? "fp16" : "fp32") << " cin "
+                                        << k.cin << " cout " << k.cout << " kernel " << k.kernel
+                                        << " stride " << k.stride << " pad " << k.pad);
+      const int n = 2, h = 5, w = 4;
+      const int oh = (h - 1) * k.stride - 2 * k.pad + k.kernel + k.extra;
+      const int ow = (w - 1) * k.stride - 2 * k.pad + k.kernel + k.extra;
+      const int cip = t == DevType::kF16 ? (k.cin + 7) / 8 * 8 : k.cin;
+      const int cop = t == DevType::kF16 ? (k.cout + 7) / 8 * 8 : k.cout;
+      std::vector<float> x(n * h * w * k.cin), wt(k.cin * k.kernel * k.kernel * k.cout),
+          bias(k.cout);
+      for (float& v : x) v = u(rng);
+      for (float& v : wt) v = u(rng);
+      for (float& v : bias) v = u(rng);
+      const std::vector<double> ref = ReferenceDeconv(x, n, h, w, k.cin, wt, k.kernel, k.kernel,
+                                                      k.cout, bias, k.stride, k.pad, oh, ow);
+      const auto hx = Pack(x, n * h * w, k.cin, cip, t);
+      const auto hw = Pack(wt, k.cin * k.kernel * k.kernel, k.cout, cop, t);
+      const auto hb = Pack(bias, 1, k.cout, cop, t);
+      const std::size_t size = t == DevType::kF16 ? 2 : 4;
+      const std::size_t y_bytes = static_cast<std::size_t>(n) * oh * ow * cop * size;
+      DeviceBuffer dx, dw, db, dy;
+      ASSERT_TRUE(DeviceBuffer::Allocate(hx.size(), dx).ok());
+      ASSERT_TRUE(DeviceBuffer::Allocate(hw.size(), dw).ok());
+      ASSERT_TRUE(DeviceBuffer::Allocate(hb.size(), db).ok());
+      ASSERT_TRUE(DeviceBuffer::Allocate(y_bytes, dy).ok());
+      ASSERT_EQ(cudaMemcpy(dx.get(), hx.data(), hx.size(), cudaMemcpyHostToDevice), cudaSuccess);
+      ASSERT_EQ(cudaMemcpy(dw.get(), hw.data(), hw.size(), cudaMemcpyHostToDevice), cudaSuccess);
+      ASSERT_EQ(cudaMemcpy(db.get(), hb.data(), hb.size(), cudaMemcpyHostToDevice), cudaSuccess);
+      ASSERT_EQ(cudaMemset(dy.get(), 0x7f, y_bytes), cudaSuccess);  // poison: every cell written
+      ASSERT_EQ(LaunchNarrowDeconv(t, dx.get(), ActShape{n, h, w, k.cin, cip}, dw.get(), db.get(),
+                                   dy.get(), ActShape{n, oh, ow, k.cout, cop}, k.kernel, k.kernel,
+                                   k.stride, k.stride, k.pad, k.pad, /*act=*/0, nullptr),
+                cudaSuccess);
+      std::vector<unsigned char> hy(y_bytes);
+      ASSERT_EQ(cudaMemcpy(hy.data(), dy.get(), y_bytes, cudaMemcpyDeviceToHost), cudaSuccess);
+      double err = 0, norm = 0;
+      int nonzero_padding = 0;
+      for (std::size_t p = 0; p < static_cast<std::size_t>(n) * oh * ow; ++p) {
+        for (int co = 0; co < cop; ++co) {
+          float got;
+          if (t == DevType::kF16) {
+            __half hv;
+            std::memcpy(&hv, &hy[(p * cop + co) * 2], 2);
+            got = __half2float(hv);
+          } else {
+            std::memcpy(&got, &hy[(p * cop + co) * 4], 4);
+          }
+          if (co >= k.cout) {
+            nonzero_padding += got != 0.0f;
+            continue;
+          }
+          const double want = ref[p * k.cout + co];
+          err += (got - want) * (got - want);
+          norm += want * want;
+        }
+      }
+      EXPECT_EQ(nonzero_padding, 0);
+      EXPECT_LT(std::sqrt(err / norm), t == DevType::kF16 ? 2e-3 : 1e-6);
+    }
+  }
 }
 
 TEST(CudaSessionTest, TimesEveryNodeOnTheDevice) {
