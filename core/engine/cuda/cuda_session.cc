@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cstring>
+#include <map>
+#include <optional>
+#include <utility>
 
 #include "absl/strings/str_cat.h"
 #include "core/engine/cuda/cuda_check.h"
@@ -53,86 +56,141 @@ std::size_t CudaSession::FrameOutputBytes(int batch) const {
 
 namespace {
 
-// The fastest successful algorithm of a cudnnFind*AlgorithmEx result (sorted by time), skipping
-// tensor-core algorithms for exact fp32. False when none qualifies.
-template <typename Perf, typename Algo>
-bool PickAlgorithm(const Perf* perf, int returned, Precision precision, Algo* algo,
-                   std::size_t* memory) {
+// Appends every successful algorithm of a cudnnFind*AlgorithmEx result, skipping tensor-core
+// algorithms for exact fp32.
+template <typename Perf>
+void CollectAlgorithms(const Perf* perf, int returned, Precision precision,
+                       std::vector<std::pair<int, double>>& out) {
   for (int k = 0; k < returned; ++k) {
-    if (perf[k].status != CUDNN_STATUS_SUCCESS) continue;
+    if (perf[k].status != CUDNN_STATUS_SUCCESS || perf[k].time < 0) continue;
     if (precision == Precision::kFp32 && perf[k].mathType == CUDNN_TENSOR_OP_MATH) continue;
-    *algo = static_cast<Algo>(perf[k].algo);
-    *memory = perf[k].memory;
-    return true;
+    out.emplace_back(static_cast<int>(perf[k].algo), static_cast<double>(perf[k].time));
   }
-  return false;
 }
 
 }  // namespace
 
-absl::Status CudaSession::SetupConvs(int batch, BatchPlan& plan, void* find_ws,
-                                     std::size_t find_bytes) {
-  const Graph& g = model_.graph();
+absl::Status CudaSession::DescribeConv(std::size_t i, int batch, ConvPlan& c) {
+  const Node& n = model_.graph().nodes[i];
   const cudnnDataType_t dt = model_.type() == DevType::kF16 ? CUDNN_DATA_HALF : CUDNN_DATA_FLOAT;
-  const Precision precision = model_.info().precision;
   const cudnnMathType_t math =
-      precision == Precision::kFp32 ? CUDNN_FMA_MATH : CUDNN_TENSOR_OP_MATH;
-  plan.convs.resize(g.nodes.size());
+      model_.info().precision == Precision::kFp32 ? CUDNN_FMA_MATH : CUDNN_TENSOR_OP_MATH;
+  const bool conv = n.op == OpType::kConv;
+  const ActShape xs = Act(n.inputs[0], batch), ys = Act(n.output, batch);
+  DOG_RETURN_IF_ERROR(SetTensor(c.x, dt, xs));
+  DOG_RETURN_IF_ERROR(SetTensor(c.y, dt, ys));
+  DOG_RETURN_IF_ERROR(SetTensor(c.bias, dt, ActShape{1, 1, 1, ys.c, ys.cp}));
+  DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateFilterDescriptor(c.w.out()));
+  // Conv filter K = out channels, C = in; backward-data filter K = dy (deconv input) channels.
+  DOG_CUDNN_RETURN_IF_ERROR(cudnnSetFilter4dDescriptor(c.w.get(), dt, CUDNN_TENSOR_NHWC,
+                                                       conv ? ys.cp : xs.cp, conv ? xs.cp : ys.cp,
+                                                       n.kernel[0], n.kernel[1]));
+  DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateConvolutionDescriptor(c.conv.out()));
+  DOG_CUDNN_RETURN_IF_ERROR(cudnnSetConvolution2dDescriptor(
+      c.conv.get(), n.pads[0], n.pads[1], n.stride[0], n.stride[1], n.dilation[0], n.dilation[1],
+      CUDNN_CROSS_CORRELATION, CUDNN_DATA_FLOAT));
+  DOG_CUDNN_RETURN_IF_ERROR(cudnnSetConvolutionMathType(c.conv.get(), math));
+  if (conv && n.activation == Activation::kRelu) {
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateActivationDescriptor(c.relu.out()));
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnSetActivationDescriptor(c.relu.get(), CUDNN_ACTIVATION_RELU,
+                                                           CUDNN_NOT_PROPAGATE_NAN, 0.0));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CudaSession::FindAlgorithms(std::size_t i, const ConvPlan& c, void* find_ws,
+                                         std::size_t find_bytes,
+                                         std::vector<std::pair<int, double>>& out) {
+  const Node& n = model_.graph().nodes[i];
+  const Precision precision = model_.info().precision;
+  void* x = values_[n.inputs[0]].get();
+  void* y = values_[n.output].get();
+  const void* w = model_.weights(static_cast<int>(i)).filter.get();
+  int returned = 0;
+  out.clear();
+  if (n.op == OpType::kConv) {
+    cudnnConvolutionFwdAlgoPerf_t perf[CUDNN_CONVOLUTION_FWD_ALGO_COUNT];
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnFindConvolutionForwardAlgorithmEx(
+        cudnn_.get(), c.x.get(), x, c.w.get(), w, c.conv.get(), c.y.get(), y,
+        CUDNN_CONVOLUTION_FWD_ALGO_COUNT, &returned, perf, find_ws, find_bytes));
+    CollectAlgorithms(perf, returned, precision, out);
+  } else {
+    cudnnConvolutionBwdDataAlgoPerf_t perf[CUDNN_CONVOLUTION_BWD_DATA_ALGO_COUNT];
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnFindConvolutionBackwardDataAlgorithmEx(
+        cudnn_.get(), c.w.get(), w, c.x.get(), x, c.conv.get(), c.y.get(), y,
+        CUDNN_CONVOLUTION_BWD_DATA_ALGO_COUNT, &returned, perf, find_ws, find_bytes));
+    CollectAlgorithms(perf, returned, precision, out);
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::size_t> CudaSession::WorkspaceFor(std::size_t i, const ConvPlan& c) {
+  std::size_t bytes = 0;
+  if (c.narrow) return bytes;
+  if (model_.graph().nodes[i].op == OpType::kConv) {
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnGetConvolutionForwardWorkspaceSize(
+        cudnn_.get(), c.x.get(), c.w.get(), c.conv.get(), c.y.get(),
+        static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), &bytes));
+  } else {
+    DOG_CUDNN_RETURN_IF_ERROR(cudnnGetConvolutionBackwardDataWorkspaceSize(
+        cudnn_.get(), c.w.get(), c.x.get(), c.conv.get(), c.y.get(),
+        static_cast<cudnnConvolutionBwdDataAlgo_t>(c.algo), &bytes));
+  }
+  return bytes;
+}
+
+absl::Status CudaSession::PlanConvs(void* find_ws, std::size_t find_bytes) {
+  const Graph& g = model_.graph();
+  const int max_batch = model_.info().max_batch;
+  plans_.resize(max_batch);
+  for (BatchPlan& plan : plans_) plan.convs.resize(g.nodes.size());
+  // The batch sizes whose per-frame times decide: the smallest (latency) and the largest
+  // (throughput). One decision per node holds for every batch size, so that a frame's answer
+  // does not depend on how many frames shared its batch.
+  std::vector<int> probes = {1};
+  if (max_batch > 1) probes.push_back(max_batch);
   for (std::size_t i = 0; i < g.nodes.size(); ++i) {
     const Node& n = g.nodes[i];
     if (n.op != OpType::kConv && n.op != OpType::kConvTranspose) continue;
-    ConvPlan& c = plan.convs[i];
-    const bool conv = n.op == OpType::kConv;
-    const ActShape xs = Act(n.inputs[0], batch), ys = Act(n.output, batch);
-    DOG_RETURN_IF_ERROR(SetTensor(c.x, dt, xs));
-    DOG_RETURN_IF_ERROR(SetTensor(c.y, dt, ys));
-    DOG_RETURN_IF_ERROR(SetTensor(c.bias, dt, ActShape{1, 1, 1, ys.c, ys.cp}));
-    DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateFilterDescriptor(c.w.out()));
-    // Conv filter K = out channels, C = in; backward-data filter K = dy (deconv input) channels.
-    DOG_CUDNN_RETURN_IF_ERROR(cudnnSetFilter4dDescriptor(c.w.get(), dt, CUDNN_TENSOR_NHWC,
-                                                         conv ? ys.cp : xs.cp, conv ? xs.cp : ys.cp,
-                                                         n.kernel[0], n.kernel[1]));
-    DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateConvolutionDescriptor(c.conv.out()));
-    DOG_CUDNN_RETURN_IF_ERROR(cudnnSetConvolution2dDescriptor(
-        c.conv.get(), n.pads[0], n.pads[1], n.stride[0], n.stride[1], n.dilation[0], n.dilation[1],
-        CUDNN_CROSS_CORRELATION, CUDNN_DATA_FLOAT));
-    DOG_CUDNN_RETURN_IF_ERROR(cudnnSetConvolutionMathType(c.conv.get(), math));
-    c.fused = conv && n.activation == Activation::kRelu;
-    if (c.fused) {
-      DOG_CUDNN_RETURN_IF_ERROR(cudnnCreateActivationDescriptor(c.relu.out()));
-      DOG_CUDNN_RETURN_IF_ERROR(cudnnSetActivationDescriptor(c.relu.get(), CUDNN_ACTIVATION_RELU,
-                                                             CUDNN_NOT_PROPAGATE_NAN, 0.0));
+    for (int b = 1; b <= max_batch; ++b)
+      DOG_RETURN_IF_ERROR(DescribeConv(i, b, plans_[b - 1].convs[i]));
+    // Algorithm: found by cuDNN at each probe, scored by the sum of its per-frame times.
+    std::map<int, std::pair<double, std::size_t>> scores;  // algo -> (score, probes found at)
+    std::vector<std::pair<int, double>> found;
+    for (int b : probes) {
+      DOG_RETURN_IF_ERROR(FindAlgorithms(i, plans_[b - 1].convs[i], find_ws, find_bytes, found));
+      for (const auto& [algo, ms] : found) {
+        scores[algo].first += ms / b;
+        ++scores[algo].second;
+      }
     }
-    void* x = values_[n.inputs[0]].get();
-    void* y = values_[n.output].get();
-    const void* w = model_.weights(static_cast<int>(i)).filter.get();
-    int returned = 0;
-    std::size_t memory = 0;
-    bool found = false;
-    if (conv) {
-      cudnnConvolutionFwdAlgoPerf_t perf[CUDNN_CONVOLUTION_FWD_ALGO_COUNT];
-      DOG_CUDNN_RETURN_IF_ERROR(cudnnFindConvolutionForwardAlgorithmEx(
-          cudnn_.get(), c.x.get(), x, c.w.get(), w, c.conv.get(), c.y.get(), y,
-          CUDNN_CONVOLUTION_FWD_ALGO_COUNT, &returned, perf, find_ws, find_bytes));
-      found = PickAlgorithm(perf, returned, precision, &c.algo, &memory);
-    } else {
-      cudnnConvolutionBwdDataAlgoPerf_t perf[CUDNN_CONVOLUTION_BWD_DATA_ALGO_COUNT];
-      DOG_CUDNN_RETURN_IF_ERROR(cudnnFindConvolutionBackwardDataAlgorithmEx(
-          cudnn_.get(), c.w.get(), w, c.x.get(), x, c.conv.get(), c.y.get(), y,
-          CUDNN_CONVOLUTION_BWD_DATA_ALGO_COUNT, &returned, perf, find_ws, find_bytes));
-      found = PickAlgorithm(perf, returned, precision, &c.algo, &memory);
+    ConvChoice choice;
+    double best = 0;
+    for (const auto& [algo, score] : scores) {
+      if (score.second != probes.size()) continue;
+      if (choice.algo < 0 || score.first < best) {
+        choice.algo = algo;
+        best = score.first;
+      }
     }
-    if (!found && NarrowFits(i, batch)) {
-      c.narrow = true;
-      continue;
-    }
-    if (!found) {
+    if (choice.algo < 0 && !NarrowFits(i, 1)) {
       return absl::UnimplementedError(
           absl::StrCat("cuDNN has no algorithm for ", OpTypeName(n.op), " node '", n.name, "'"));
     }
-    c.workspace = memory;
-    DOG_RETURN_IF_ERROR(ChooseConvPath(i, batch, c, find_ws, find_bytes));
-    if (!c.narrow) workspace_bytes_ = std::max(workspace_bytes_, c.workspace);
+    DOG_RETURN_IF_ERROR(ChooseConvPath(i, probes, find_ws, find_bytes, choice));
+    for (int b = 1; b <= max_batch; ++b) {
+      ConvPlan& c = plans_[b - 1].convs[i];
+      c.algo = choice.algo;
+      c.fused = choice.fused;
+      c.narrow = choice.narrow;
+      absl::StatusOr<std::size_t> bytes = WorkspaceFor(i, c);
+      if (!bytes.ok()) {
+        return absl::InternalError(
+            absl::StrCat("cuDNN algorithm ", c.algo, " of ", OpTypeName(n.op), " node '", n.name,
+                         "' fails at batch ", b, ": ", bytes.status().message()));
+      }
+      workspace_bytes_ = std::max(workspace_bytes_, *bytes);
+    }
   }
   return absl::OkStatus();
 }
@@ -183,30 +241,50 @@ bool CudaSession::NarrowFits(std::size_t i, int batch) const {
          Act(n.output, batch).cp <= kMaxNarrowChannels;
 }
 
-absl::Status CudaSession::ChooseConvPath(std::size_t i, int batch, ConvPlan& c, void* workspace,
-                                         std::size_t workspace_bytes) {
-  auto time = [&](double* ms) {
-    return TimeRepeated([&] { return EnqueueConv(i, batch, c, workspace, workspace_bytes); }, 3,
-                        ms);
+absl::Status CudaSession::ChooseConvPath(std::size_t i, const std::vector<int>& probes,
+                                         void* find_ws, std::size_t find_bytes,
+                                         ConvChoice& choice) {
+  const Node& n = model_.graph().nodes[i];
+  // Per-frame device time of one path summed over the probe batch sizes; nullopt when the path
+  // cannot run (cuDNN refuses the fused call for this algorithm, say).
+  auto score = [&](const ConvChoice& path) -> std::optional<double> {
+    double total = 0;
+    for (int b : probes) {
+      ConvPlan& c = plans_[b - 1].convs[i];
+      c.algo = path.algo;
+      c.fused = path.fused;
+      c.narrow = path.narrow;
+      double ms = 0;
+      const absl::Status timed =
+          TimeRepeated([&] { return EnqueueConv(i, b, c, find_ws, find_bytes); }, 3, &ms);
+      if (!timed.ok()) {
+        (void)cudaGetLastError();  // a refused launch leaves no sticky error; clear the last one
+        return std::nullopt;
+      }
+      total += ms / b;
+    }
+    return total;
   };
-  double best = 0;
-  DOG_RETURN_IF_ERROR(time(&best));
-  if (c.fused) {
+  std::vector<ConvChoice> candidates;
+  if (choice.algo >= 0) {
     // cuDNN may run its fused call as three kernels; our bias + activation pass may win.
-    c.fused = false;
-    double unfused = 0;
-    DOG_RETURN_IF_ERROR(time(&unfused));
-    if (unfused < best) {
-      best = unfused;
-    } else {
-      c.fused = true;
+    if (n.op == OpType::kConv && n.activation == Activation::kRelu) {
+      candidates.push_back({choice.algo, /*fused=*/true, false});
+    }
+    candidates.push_back({choice.algo, false, false});
+  }
+  if (NarrowFits(i, 1)) candidates.push_back({-1, false, /*narrow=*/true});
+  std::optional<double> best;
+  for (const ConvChoice& path : candidates) {
+    const std::optional<double> t = score(path);
+    if (t.has_value() && (!best.has_value() || *t < *best)) {
+      best = t;
+      choice = path;
     }
   }
-  if (NarrowFits(i, batch)) {
-    c.narrow = true;
-    double narrow = 0;
-    DOG_RETURN_IF_ERROR(time(&narrow));
-    c.narrow = narrow < best;
+  if (!best.has_value()) {
+    return absl::UnimplementedError(
+        absl::StrCat("no way to run ", OpTypeName(n.op), " node '", n.name, "' on this device"));
   }
   return absl::OkStatus();
 }
@@ -376,10 +454,7 @@ absl::Status CudaSession::Init() {
     DeviceBuffer find_ws;
     const std::size_t find_bytes = std::min(kFindWorkspaceBytes, free_bytes / 4);
     DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(find_bytes, find_ws));
-    plans_.resize(max_batch);
-    for (int b = 1; b <= max_batch; ++b) {
-      DOG_RETURN_IF_ERROR(SetupConvs(b, plans_[b - 1], find_ws.get(), find_bytes));
-    }
+    DOG_RETURN_IF_ERROR(PlanConvs(find_ws.get(), find_bytes));
   }
   DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(workspace_bytes_, workspace_));
   for (int b = 1; b <= max_batch; ++b) {

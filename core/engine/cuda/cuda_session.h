@@ -5,6 +5,7 @@
 #define DOG_CORE_ENGINE_CUDA_CUDA_SESSION_H_
 
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "core/engine/backend.h"
@@ -30,9 +31,14 @@ class CudaSession final : public Session {
     ConvDesc conv;
     ActivationDesc relu;
     int algo = 0;
-    bool fused = false;         // ReLU conv through cudnnConvolutionBiasActivationForward
-    bool narrow = false;        // ConvTranspose through LaunchNarrowDeconv, not cuDNN
-    std::size_t workspace = 0;  // bytes the chosen cuDNN algorithm needs
+    bool fused = false;   // ReLU conv through cudnnConvolutionBiasActivationForward
+    bool narrow = false;  // ConvTranspose through LaunchNarrowDeconv, not cuDNN
+  };
+  // How one convolution node runs, the same at every batch size.
+  struct ConvChoice {
+    int algo = -1;  // cuDNN algorithm; -1: none (narrow only)
+    bool fused = false;
+    bool narrow = false;
   };
   struct BatchPlan {
     std::vector<ConvPlan> convs;  // per node
@@ -41,13 +47,22 @@ class CudaSession final : public Session {
   };
 
   ActShape Act(int value, int batch) const;
-  absl::Status SetupConvs(int batch, BatchPlan& plan, void* find_ws, std::size_t find_bytes);
-  // Picks, by timing each candidate on this device at load, how node i runs at this batch size:
-  // fused or unfused bias + ReLU, cuDNN or the narrow deconvolution kernel.
+  // Descriptors of conv node i at this batch size.
+  absl::Status DescribeConv(std::size_t i, int batch, ConvPlan& c);
+  // (algorithm, ms) of every algorithm cuDNN can run node i with at c's batch size.
+  absl::Status FindAlgorithms(std::size_t i, const ConvPlan& c, void* find_ws,
+                              std::size_t find_bytes, std::vector<std::pair<int, double>>& out);
+  // Workspace bytes c's algorithm needs at c's batch size (0 for the narrow kernel).
+  absl::StatusOr<std::size_t> WorkspaceFor(std::size_t i, const ConvPlan& c);
+  // Fills every batch plan's convolutions: per node one algorithm and path (ChooseConvPath),
+  // chosen by per-frame device time at batch 1 and max_batch; sizes workspace_bytes_.
+  absl::Status PlanConvs(void* find_ws, std::size_t find_bytes);
   // Whether node i is a ConvTranspose that LaunchNarrowDeconv can run.
   bool NarrowFits(std::size_t i, int batch) const;
-  absl::Status ChooseConvPath(std::size_t i, int batch, ConvPlan& c, void* workspace,
-                              std::size_t workspace_bytes);
+  // Times each way to run node i at the probe batch sizes (fused or unfused bias + ReLU with
+  // choice.algo, the narrow deconvolution kernel) and leaves the fastest in `choice`.
+  absl::Status ChooseConvPath(std::size_t i, const std::vector<int>& probes, void* find_ws,
+                              std::size_t find_bytes, ConvChoice& choice);
   absl::Status EnqueueConv(std::size_t i, int batch, const ConvPlan& c, void* workspace,
                            std::size_t workspace_bytes);
   absl::Status EnqueueNode(std::size_t i, int batch, const BatchPlan& plan);
