@@ -84,6 +84,7 @@ absl::StatusOr<DogClient> DogClient::Connect(const std::string& target, ClientOp
     args.SetServiceConfigJSON(
         absl::StrCat(R"({"loadBalancingConfig":[{")", options.lb_policy, R"(":{}}]})"));
   }
+  if (options.own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   auto channel = grpc::CreateCustomChannel(target, *credentials, args);
   if (channel == nullptr) {
     return absl::InternalError(absl::StrCat("cannot create a channel to '", target, "'"));

@@ -30,6 +30,9 @@ struct ClientOptions {
   std::string client_key_path;
   // gRPC load-balancing policy when the target resolves to several addresses.
   std::string lb_policy = "round_robin";
+  // A connection of this client's own: gRPC otherwise lets channels to the same target with the
+  // same arguments share one connection (load generators open several to spread the transport).
+  bool own_connection = false;
 };
 
 // Maps a grpc::Status to an absl::Status with the same code and message.

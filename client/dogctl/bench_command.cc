@@ -66,14 +66,14 @@ struct SweepSettings {
   int max_outstanding = 4096;
 };
 
-absl::StatusOr<StepResult> RunMeasuredStep(const client::DogClient& client,
+absl::StatusOr<StepResult> RunMeasuredStep(std::span<const client::DogClient> clients,
                                            const std::vector<v1::InferenceRequest>& requests,
                                            const LoadSettings& load, const StepSpec& spec,
                                            const SweepSettings& sweep, const std::string& name) {
   SampleSink sink;
   std::atomic<bool> stop{false};
   absl::Status load_status;
-  std::thread runner([&] { load_status = RunStep(client, requests, load, spec, stop, sink); });
+  std::thread runner([&] { load_status = RunStep(clients, requests, load, spec, stop, sink); });
   std::this_thread::sleep_for(std::chrono::duration<double>(sweep.warmup_s));
   sink.Take();  // warm-up answers are not measured
   std::vector<std::vector<Sample>> windows;
@@ -119,7 +119,7 @@ int RunBenchCommand(std::span<const std::string> args) {
   std::string input, task = "baseline", model, concurrency = "1", rates, csv, json_out, plot,
                      generate = "600x600", plane_dtype = "float32", probability_dtype = "uint8";
   int64_t frames = 0, generated = 20, stability_windows = 3, max_windows = 10,
-          max_outstanding = 4096, seed = 1;
+          max_outstanding = 4096, seed = 1, connections = 1;
   double warmup = 1.0, window_ms = 2000, stability = 10.0, miss_ms = 100.0;
   bool stream = false, replay = false, omit_probability = false;
   ClientFlags client_flags;
@@ -138,6 +138,10 @@ int RunBenchCommand(std::span<const std::string> args) {
   parser.AddString("model", "NAME", "Model (default: the server's default for the task)", &model);
   parser.AddBool("stream", "Send over one bidirectional Stream call instead of unary calls",
                  &stream);
+  parser.AddInt("connections", "N",
+                "Unary calls rotate over N connections of their own (one HTTP/2 connection "
+                "carries every call otherwise; it can limit high-throughput runs)",
+                &connections, 1, 64);
   parser.AddString("concurrency", "LIST", "Closed-loop steps: 1,2,4 or START:END:STEP",
                    &concurrency);
   parser.AddString("request-rate", "LIST", "Open-loop steps in requests/s (Poisson)", &rates);
@@ -223,8 +227,14 @@ int RunBenchCommand(std::span<const std::string> args) {
   const std::string answer_plane = omit_probability ? "omitted" : probability_dtype;
   std::printf("request: %.0f bytes per frame (%s planes); response probability plane: %s\n",
               request_bytes, sent_planes.c_str(), answer_plane.c_str());
-  auto client = client::DogClient::Connect(client_flags.server, ToClientOptions(client_flags));
-  if (!client.ok()) return Fail(client.status());
+  std::vector<client::DogClient> clients;
+  for (int64_t k = 0; k < connections; ++k) {
+    client::ClientOptions options = ToClientOptions(client_flags);
+    options.own_connection = connections > 1;
+    auto client = client::DogClient::Connect(client_flags.server, options);
+    if (!client.ok()) return Fail(client.status());
+    clients.push_back(*std::move(client));
+  }
   LoadSettings load;
   load.task = task == "segment"  ? v1::TASK_SEGMENT
               : task == "orient" ? v1::TASK_ORIENT
@@ -237,6 +247,7 @@ int RunBenchCommand(std::span<const std::string> args) {
                            {"task", task},
                            {"model", model},
                            {"mode", stream ? "stream" : "unary"},
+                           {"connections", stream ? 1 : connections},
                            {"frames", loaded->requests.size()},
                            {"plane_dtype", sent_planes},
                            {"probability_dtype", answer_plane},
@@ -244,8 +255,8 @@ int RunBenchCommand(std::span<const std::string> args) {
                            {"source", input.empty() ? "generated " + generate : input}};
 
   if (replay) {
-    auto result = RunReplayBench(*client, loaded->requests, loaded->timestamps_us, load, miss_ms,
-                                 static_cast<int>(max_outstanding));
+    auto result = RunReplayBench(clients.front(), loaded->requests, loaded->timestamps_us, load,
+                                 miss_ms, static_cast<int>(max_outstanding));
     if (!result.ok()) return Fail(result.status());
     std::fputs(FormatReplayBench(*result).c_str(), stdout);
     report["replay"] = ReplayBenchJson(*result);
@@ -267,7 +278,7 @@ int RunBenchCommand(std::span<const std::string> args) {
       spec.max_outstanding = sweep.max_outstanding;
       const std::string name =
           rates.empty() ? absl::StrCat("concurrency ", level) : absl::StrCat("rate ", level);
-      auto step = RunMeasuredStep(*client, loaded->requests, load, spec, sweep, name);
+      auto step = RunMeasuredStep(clients, loaded->requests, load, spec, sweep, name);
       if (!step.ok()) return Fail(step.status());
       steps.push_back(*step);
       steps_json.push_back(StepJson(*step));

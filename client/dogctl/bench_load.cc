@@ -214,28 +214,35 @@ class UnaryDriver {
   std::thread poller_;
 };
 
-absl::Status RunUnary(const client::DogClient& client,
+absl::Status RunUnary(std::span<const client::DogClient> clients,
                       const std::vector<v1::InferenceRequest>& requests,
                       const LoadSettings& settings, const StepSpec& step,
                       const std::atomic<bool>& stop, SampleSink& sink) {
   const bool closed = step.mode == StepSpec::Mode::kClosed;
-  // Declared before the driver: its poller calls on_done until the driver is destroyed.
+  // Declared before the drivers: their pollers call on_done until the drivers are destroyed.
   std::mutex mu;
   std::condition_variable cv;
   int completed = 0;
   Slots slots(closed ? step.concurrency : step.max_outstanding);
-  UnaryDriver driver(client, requests, settings, sink, slots);
+  std::vector<std::unique_ptr<UnaryDriver>> drivers;
+  for (const client::DogClient& client : clients) {
+    drivers.push_back(std::make_unique<UnaryDriver>(client, requests, settings, sink, slots));
+  }
+  std::size_t turn = 0;
+  auto issue = [&](Clock::time_point due) { drivers[turn++ % drivers.size()]->Issue(due); };
   if (closed) {
-    driver.on_done = [&] {
-      {
-        std::lock_guard lock(mu);
-        ++completed;
-      }
-      cv.notify_one();
-    };
+    for (auto& driver : drivers) {
+      driver->on_done = [&] {
+        {
+          std::lock_guard lock(mu);
+          ++completed;
+        }
+        cv.notify_one();
+      };
+    }
     for (int i = 0; i < step.concurrency; ++i) {
       slots.Acquire();
-      driver.Issue(Clock::now());
+      issue(Clock::now());
     }
     // Refill from this thread: one new request per answer, until stopped.
     while (!stop.load()) {
@@ -246,17 +253,17 @@ absl::Status RunUnary(const client::DogClient& client,
       lock.unlock();
       for (int i = 0; i < refill && !stop.load(); ++i) {
         slots.Acquire();
-        driver.Issue(Clock::now());
+        issue(Clock::now());
       }
     }
-    return absl::OkStatus();  // the driver's destructor drains
+    return absl::OkStatus();  // the drivers' destructors drain
   }
   Arrivals arrivals(step, Clock::now());
   Clock::time_point due;
   while (!stop.load() && arrivals.Next(&due)) {
     std::this_thread::sleep_until(due);
     slots.Acquire();
-    driver.Issue(due);
+    issue(due);
   }
   return absl::OkStatus();
 }
@@ -346,13 +353,14 @@ std::vector<Sample> SampleSink::Take() {
   return std::exchange(samples_, {});
 }
 
-absl::Status RunStep(const client::DogClient& client,
+absl::Status RunStep(std::span<const client::DogClient> clients,
                      const std::vector<v1::InferenceRequest>& requests,
                      const LoadSettings& settings, const StepSpec& step,
                      const std::atomic<bool>& stop, SampleSink& sink) {
   if (requests.empty()) return absl::InvalidArgumentError("bench: no frames to send");
-  return settings.stream ? RunStream(client, requests, settings, step, stop, sink)
-                         : RunUnary(client, requests, settings, step, stop, sink);
+  if (clients.empty()) return absl::InvalidArgumentError("bench: no client");
+  return settings.stream ? RunStream(clients.front(), requests, settings, step, stop, sink)
+                         : RunUnary(clients, requests, settings, step, stop, sink);
 }
 
 }  // namespace dog::dogctl

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstdint>
 #include <mutex>
+#include <span>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -52,9 +53,11 @@ struct LoadSettings {
 };
 
 // Runs one step until `stop` becomes true (kSchedule: also when the schedule is done), then
-// drains. `requests` are cycled in order. A stream that breaks ends the step with its status.
-// Sample::code of requests that were cut off by a broken stream is the stream's status.
-absl::Status RunStep(const client::DogClient& client,
+// drains. `requests` are cycled in order. Unary calls rotate over `clients` (one completion
+// queue and poller thread each); a stream runs on the first. A stream that breaks ends the step
+// with its status. Sample::code of requests that were cut off by a broken stream is the
+// stream's status. `clients` must not be empty.
+absl::Status RunStep(std::span<const client::DogClient> clients,
                      const std::vector<v1::InferenceRequest>& requests,
                      const LoadSettings& settings, const StepSpec& step,
                      const std::atomic<bool>& stop, SampleSink& sink);

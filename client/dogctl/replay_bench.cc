@@ -46,7 +46,11 @@ absl::StatusOr<ReplayBenchResult> RunReplayBench(const client::DogClient& client
   SampleSink sink;
   std::atomic<bool> stop{false};
   const auto start = std::chrono::steady_clock::now();
-  if (absl::Status s = RunStep(client, requests, load, spec, stop, sink); !s.ok()) return s;
+  if (absl::Status s =
+          RunStep(std::span<const client::DogClient>(&client, 1), requests, load, spec, stop, sink);
+      !s.ok()) {
+    return s;
+  }
   const double elapsed =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return ScoreReplay(sink.Take(), deadline_ms, elapsed);

@@ -205,5 +205,28 @@ TEST(DogClientTest, LoadBalancingPolicy) {
   EXPECT_TRUE(c.service.calls.load() == 0 || d.service.calls.load() == 0);
 }
 
+TEST(DogClientTest, OwnConnectionOpensAConnectionPerClient) {
+  TestServer server;
+  // By default gRPC lets channels to one target share a connection.
+  auto shared_a = DogClient::Connect(server.address());
+  auto shared_b = DogClient::Connect(server.address());
+  ASSERT_TRUE(shared_a.ok() && shared_b.ok());
+  ASSERT_TRUE(shared_a->Baseline(Frame(1)).ok());
+  ASSERT_TRUE(shared_b->Baseline(Frame(2)).ok());
+  EXPECT_EQ(server.service.peers().size(), 1u);
+
+  TestServer other;
+  std::vector<DogClient> own;
+  for (int k = 0; k < 3; ++k) {
+    auto c = DogClient::Connect(other.address(), ClientOptions{.own_connection = true});
+    ASSERT_TRUE(c.ok()) << c.status();
+    own.push_back(*std::move(c));
+  }
+  for (int round = 0; round < 2; ++round) {
+    for (const DogClient& c : own) ASSERT_TRUE(c.Baseline(Frame(round)).ok());
+  }
+  EXPECT_EQ(other.service.peers().size(), 3u);
+}
+
 }  // namespace
 }  // namespace dog::client

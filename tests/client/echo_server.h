@@ -7,6 +7,7 @@
 #include <chrono>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 
@@ -27,6 +28,11 @@ class EchoService final : public v1::DogInference::Service {
   std::string last_authorization() {
     std::lock_guard lock(mu_);
     return authorization_;
+  }
+  // The distinct client addresses ("ipv4:127.0.0.1:PORT") calls came from: one per connection.
+  std::set<std::string> peers() {
+    std::lock_guard lock(mu_);
+    return peers_;
   }
 
   grpc::Status Segment(grpc::ServerContext* context, const v1::InferenceRequest* request,
@@ -83,6 +89,7 @@ class EchoService final : public v1::DogInference::Service {
   void Remember(grpc::ServerContext* context) {
     ++calls;
     std::lock_guard lock(mu_);
+    peers_.insert(context->peer());
     authorization_.clear();
     auto it = context->client_metadata().find("authorization");
     if (it != context->client_metadata().end()) {
@@ -102,6 +109,7 @@ class EchoService final : public v1::DogInference::Service {
 
   std::mutex mu_;
   std::string authorization_;
+  std::set<std::string> peers_;
 };
 
 // An EchoService on a free loopback port, shut down on destruction.

@@ -69,6 +69,7 @@ def main():
 
         report = dog_schemas.validate_file(files["json"], "bench_report.schema.json")
         assert report["mode"] == "unary" and report["task"] == "baseline", report
+        assert report["connections"] == 1, report
         for step, r in zip(report["steps"], records):
             assert step["concurrency"] == int(r["Concurrency"]), (step, r)
             assert step["requests"] == int(r["Requests"]), (step, r)
@@ -85,8 +86,23 @@ def main():
         assert report["probability_dtype"] == "uint8", report["probability_dtype"]
         assert all(s["response_bytes"] >= 64 * 64 for s in report["steps"]), report["steps"]
         plane_encodings(a, tmp, rec)
+        over_several_connections(a, tmp, rec)
         open_loop_over_a_stream(a, tmp, rec)
         replay_at_original_timing(a, tmp)
+
+
+def over_several_connections(a, tmp, rec):
+    """--connections 3: every call answered, the report says over how many connections."""
+    out = os.path.join(tmp, "connections.json")
+    with dog_e2e.DogServe(a.dogserve) as server:
+        dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task", "baseline",
+                     "--concurrency", "6", "--connections", "3", "--warmup-s", "0.1",
+                     "--window-ms", "100", "--stability-windows", "1", "--max-windows", "2",
+                     "--json", out], timeout_s=60)
+    report = dog_schemas.validate_file(out, "bench_report.schema.json")
+    assert report["connections"] == 3, report
+    step = report["steps"][0]
+    assert step["requests"] > 0 and step["ok"] == step["requests"], step
 
 
 def plane_encodings(a, tmp, rec):
