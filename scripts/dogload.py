@@ -48,8 +48,9 @@ def free_port():
 class Server:
     """A dogserve child process on free loopback ports (or an existing one: pid/address)."""
 
-    def __init__(self, binary, args=(), address=None, metrics_url=None, pid=None, nice=0):
-        self.binary, self.args, self.nice = binary, list(args), nice
+    def __init__(self, binary, args=(), address=None, metrics_url=None, pid=None, nice=0,
+                 cpus=None):
+        self.binary, self.args, self.nice, self.cpus = binary, list(args), nice, cpus
         self.address, self.metrics_url, self.pid = address, metrics_url, pid
         self.proc, self.output = None, []
         self._ready = threading.Event()
@@ -60,10 +61,17 @@ class Server:
         self.metrics_url = f"http://127.0.0.1:{mport}/metrics"
         cmd = [self.binary, "--listen", self.address, "--metrics-listen",
                f"127.0.0.1:{mport}"] + self.args
-        nice = self.nice
+        nice, cpus = self.nice, self.cpus
+
+        def prepare():  # in the child, before exec: niceness and CPU affinity
+            if nice:
+                os.nice(nice)
+            if cpus:
+                os.sched_setaffinity(0, cpus)
+
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      text=True, bufsize=1,
-                                     preexec_fn=(lambda: os.nice(nice)) if nice else None)
+                                     preexec_fn=prepare if nice or cpus else None)
         self.pid = self.proc.pid
         threading.Thread(target=self._read, daemon=True).start()
         if not self._ready.wait(timeout_s) or self.proc.poll() is not None:

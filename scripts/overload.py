@@ -69,6 +69,15 @@ class Sampler(threading.Thread):
         return [s for s in self.samples if t0 <= s[0] <= t1]
 
 
+def cpu_list(text):
+    """'0', '1,3' or '0-3' -> a set of CPU numbers."""
+    cpus = set()
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        cpus.update(range(int(lo), int(hi or lo) + 1))
+    return cpus
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--build-dir", default=os.path.join(dogload.REPO, "build"))
@@ -104,8 +113,15 @@ def main():
     p.add_argument("--server-nice", type=int, default=0,
                    help="niceness added to the started dogserve (run the script with `nice -n "
                         "-10` and this 10 to give the load generator the CPU first)")
+    p.add_argument("--server-cpus", type=cpu_list, default=None, metavar="LIST",
+                   help="CPUs the started dogserve may run on (e.g. 1); with --client-cpus the "
+                        "load generator and the server stop competing for the same cores")
+    p.add_argument("--client-cpus", type=cpu_list, default=None, metavar="LIST",
+                   help="CPUs this script (the load generator) may run on (e.g. 0)")
     p.add_argument("--json", help="write the figures to this file")
     a = p.parse_args()
+    if a.client_cpus:
+        os.sched_setaffinity(0, a.client_cpus)
 
     dogload.setup_imports(a.build_dir)
     tmp = tempfile.mkdtemp(prefix="dog_overload_")
@@ -125,7 +141,8 @@ def main():
             # Admission settings change what a closed loop gets through (refused requests back
             # off), not what the machine can compute: the capacity is that of a server with the
             # default queues, so that runs with other settings get the same offered load.
-            reference = dogload.Server(binary, base_args, nice=a.server_nice).start()
+            reference = dogload.Server(binary, base_args, nice=a.server_nice,
+                                       cpus=a.server_cpus).start()
             try:
                 capacity = measure_capacity(a, reference, model)
             finally:
@@ -134,7 +151,8 @@ def main():
             server = dogload.Server(None, address=a.address, metrics_url=a.metrics_url,
                                     pid=a.pid)
         else:
-            server = dogload.Server(binary, base_args + a.server_arg, nice=a.server_nice).start()
+            server = dogload.Server(binary, base_args + a.server_arg, nice=a.server_nice,
+                                    cpus=a.server_cpus).start()
         try:
             return run(a, server, model, capacity)
         finally:
