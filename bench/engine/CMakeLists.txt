@@ -6,7 +6,7 @@ endif()
 add_executable(engine_bench engine_bench.cc peers.cc peer_libtorch.cc)
 target_include_directories(engine_bench PRIVATE ${CMAKE_SOURCE_DIR})
 target_link_libraries(engine_bench PRIVATE dog_core_engine benchmark::benchmark opencv_core
-                      opencv_dnn absl::strings)
+                      opencv_dnn absl::strings absl::flat_hash_set)
 find_package(Torch CONFIG QUIET)
 if(Torch_FOUND)
   target_link_libraries(engine_bench PRIVATE ${TORCH_LIBRARIES})

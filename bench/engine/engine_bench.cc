@@ -6,7 +6,8 @@
 //   python3 training/fixtures/make_fixtures.py --bench --out bench-models
 // Environment: DOG_BENCH_BATCHES (default "1"), DOG_BENCH_BACKENDS (default: all compiled),
 // DOG_BENCH_ITERATIONS (default 5), DOG_BENCH_PEERS=0 to leave the CPU peers out (GPU runs),
-// DOG_BENCH_DEVICE_REPEATS (default 10: runs per device/... figure).
+// DOG_BENCH_DEVICE_REPEATS (default 10: runs per device/... figure), DOG_BENCH_PRECISIONS (e.g.
+// "fp16,tf32"; default: every precision of each backend).
 //
 // Sessions that implement Session::TimeOnDevice (cuda, cpu) also get device/... rows: device
 // time only (no host copies), the figure comparable with PyTorch's device time
@@ -24,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_split.h"
 #include "bench/engine/peers.h"
@@ -106,6 +108,10 @@ void Register(Fixtures& f, int iterations) {
   if (const std::string only = Env("DOG_BENCH_BACKENDS", ""); !only.empty()) {
     backends = absl::StrSplit(only, ',');
   }
+  absl::flat_hash_set<std::string> precisions;  // empty: every precision of the backend
+  for (auto p : absl::StrSplit(Env("DOG_BENCH_PRECISIONS", ""), ',', absl::SkipEmpty())) {
+    precisions.insert(std::string(p));
+  }
   for (const Loaded& m : f.models) {
     const ModelDescription& d = m.imported->description;
     const Shape in = m.imported->graph.shape(m.imported->graph.input);
@@ -123,6 +129,7 @@ void Register(Fixtures& f, int iterations) {
         continue;
       }
       for (Precision p : (*backend)->Describe().precisions) {
+        if (!precisions.empty() && !precisions.contains(PrecisionName(p))) continue;
         auto model = (*backend)->Load(*m.imported, LoadOptions{p, max_batch, 0});
         if (!model.ok()) continue;
         auto session = (*model)->CreateSession();
