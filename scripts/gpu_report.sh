@@ -40,7 +40,11 @@ step() { echo "== $1 (+$(( $(date +%s) - start )) s)"; }
 python=${PYTHON:-python3}
 failed=0
 
-nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$out/gpu.txt"
+if command -v nvidia-smi >/dev/null; then
+  nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader | tee "$out/gpu.txt"
+else
+  echo "nvidia-smi not found: no NVIDIA driver here" | tee "$out/gpu.txt"
+fi
 
 if [[ ,$parts, == *,tests,* ]]; then
   step "gpu tests"
