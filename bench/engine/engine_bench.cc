@@ -116,7 +116,12 @@ void Register(Fixtures& f, int iterations) {
     const ModelDescription& d = m.imported->description;
     const Shape in = m.imported->graph.shape(m.imported->graph.input);
     const int max_batch = *std::max_element(batches.begin(), batches.end());
-    auto input = std::make_shared<std::vector<float>>(max_batch * in.elements(), 0.5f);
+    // Random values in the encodings' range [0, 1]: a constant input could run faster than
+    // real data (uniform activations, branch-free ReLU, compressible memory traffic).
+    auto input = std::make_shared<std::vector<float>>(max_batch * in.elements());
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+    for (float& v : *input) v = unit(rng);
     auto grid = std::make_shared<Grid>(SyntheticGrid(d.rows, d.cols));
     f.inputs.push_back(input);
     f.grids.push_back(grid);
