@@ -74,17 +74,40 @@ __device__ __forceinline__ float Activate(float v, int act) {
   }
 }
 
+// Position of the group of `lanes` channels with flat index i in an NHWC tensor of shape s
+// (channels fastest, cp / lanes groups per pixel).
+struct NhwcIndex {
+  int n, h, w, c;
+};
+template <typename I>
+__device__ __forceinline__ NhwcIndex Locate(I i, const ActShape& s, int lanes) {
+  const int groups = s.cp / lanes;
+  NhwcIndex p;
+  p.c = static_cast<int>(i % groups) * lanes;
+  I rest = i / groups;
+  p.w = static_cast<int>(rest % s.w);
+  rest /= s.w;
+  p.h = static_cast<int>(rest % s.h);
+  p.n = static_cast<int>(rest / s.h);
+  return p;
+}
+
+// Stores eight channels starting at channel c, those at or past `real` (padding) as 0.
+__device__ __forceinline__ void Store8Padded(__half* y, std::size_t i, float f[kLanes], int c,
+                                             int real) {
+  for (int k = 0; k < kLanes; ++k) {
+    if (c + k >= real) f[k] = 0.0f;
+  }
+  Store8(y, i, FromFloat(f));
+}
+
 template <typename T, typename I>
 __global__ void NchwToNhwc(const float* src, T* dst, ActShape s) {
   const I i = blockIdx.x * static_cast<I>(blockDim.x) + threadIdx.x;
   if (i >= static_cast<I>(s.elements())) return;
-  const int c = static_cast<int>(i % s.cp);
-  I rest = i / s.cp;
-  const int w = static_cast<int>(rest % s.w);
-  rest /= s.w;
-  const int h = static_cast<int>(rest % s.h);
-  const int n = static_cast<int>(rest / s.h);
-  const float v = c < s.c ? src[((static_cast<I>(n) * s.c + c) * s.h + h) * s.w + w] : 0.0f;
+  const NhwcIndex p = Locate(i, s, 1);
+  const float v =
+      p.c < s.c ? src[((static_cast<I>(p.n) * s.c + p.c) * s.h + p.h) * s.w + p.w] : 0.0f;
   Store(dst, i, v);
 }
 
@@ -108,12 +131,7 @@ __global__ void MaxPoolF32(const float* x, ActShape xs, float* y, ActShape ys, i
                            int sh, int sw, int pt, int pl) {
   const I i = blockIdx.x * static_cast<I>(blockDim.x) + threadIdx.x;
   if (i >= static_cast<I>(ys.elements())) return;
-  const int c = static_cast<int>(i % ys.cp);
-  I rest = i / ys.cp;
-  const int ow = static_cast<int>(rest % ys.w);
-  rest /= ys.w;
-  const int oh = static_cast<int>(rest % ys.h);
-  const int n = static_cast<int>(rest / ys.h);
+  const auto [n, oh, ow, c] = Locate(i, ys, 1);
   float m = -FLT_MAX;
   const int h0 = oh * sh - pt, w0 = ow * sw - pl;
   for (int dh = 0; dh < kh; ++dh) {
@@ -132,15 +150,9 @@ __global__ void MaxPoolF32(const float* x, ActShape xs, float* y, ActShape ys, i
 template <typename I>
 __global__ void MaxPoolF16(const __half* x, ActShape xs, __half* y, ActShape ys, int kh, int kw,
                            int sh, int sw, int pt, int pl) {
-  const int groups = ys.cp / kLanes;
   const I i = blockIdx.x * static_cast<I>(blockDim.x) + threadIdx.x;
   if (i >= static_cast<I>(ys.elements() / kLanes)) return;
-  const int c = static_cast<int>(i % groups) * kLanes;
-  I rest = i / groups;
-  const int ow = static_cast<int>(rest % ys.w);
-  rest /= ys.w;
-  const int oh = static_cast<int>(rest % ys.h);
-  const int n = static_cast<int>(rest / ys.h);
+  const auto [n, oh, ow, c] = Locate(i, ys, kLanes);
   const __half2 lowest = __half2half2(__ushort_as_half(0xFC00));  // -inf
   Half8 m{{lowest, lowest, lowest, lowest}};
   const int h0 = oh * sh - pt, w0 = ow * sw - pl;
@@ -156,10 +168,7 @@ __global__ void MaxPoolF16(const __half* x, ActShape xs, __half* y, ActShape ys,
   }
   float f[kLanes];
   ToFloat(m, f);
-  for (int k = 0; k < kLanes; ++k) {
-    if (c + k >= ys.c) f[k] = 0.0f;
-  }
-  Store8(y, i * kLanes, FromFloat(f));
+  Store8Padded(y, i * kLanes, f, c, ys.c);
 }
 
 template <typename T, typename I>
@@ -183,24 +192,15 @@ __global__ void AddF16x8(const __half* a, const __half* b, __half* y, I groups) 
 template <typename T, typename I>
 __global__ void Slice(const T* x, ActShape xs, T* y, ActShape ys, int c0, int h0, int w0,
                       int lanes) {
-  const int groups = ys.cp / lanes;
   const I i = blockIdx.x * static_cast<I>(blockDim.x) + threadIdx.x;
   if (i >= static_cast<I>(ys.elements() / lanes)) return;
-  const int c = static_cast<int>(i % groups) * lanes;
-  I rest = i / groups;
-  const int w = static_cast<int>(rest % ys.w);
-  rest /= ys.w;
-  const int h = static_cast<int>(rest % ys.h);
-  const int n = static_cast<int>(rest / ys.h);
+  const auto [n, h, w, c] = Locate(i, ys, lanes);
   const I src = ((static_cast<I>(n) * xs.h + h + h0) * xs.w + w + w0) * xs.cp + c + c0;
   if constexpr (sizeof(T) == 2) {
     if (lanes == kLanes) {
       float f[kLanes];
       ToFloat(Load8(x, src), f);
-      for (int k = 0; k < kLanes; ++k) {
-        if (c + k >= ys.c) f[k] = 0.0f;
-      }
-      Store8(y, i * kLanes, FromFloat(f));
+      Store8Padded(y, i * kLanes, f, c, ys.c);
       return;
     }
   }
