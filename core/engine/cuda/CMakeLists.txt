@@ -3,6 +3,7 @@
 add_library(dog_core_engine_cuda
   cuda_backend.cc
   cuda_model.cc
+  cuda_conv_plan.cc
   cuda_session.cc
   frame_kernels.cu
   network_kernels.cu)
