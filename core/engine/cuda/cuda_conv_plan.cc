@@ -104,15 +104,15 @@ absl::Status CudaSession::FindAlgorithms(std::size_t i, const ConvPlan& c, void*
 
 absl::StatusOr<std::size_t> CudaSession::WorkspaceFor(std::size_t i, const ConvPlan& c) {
   std::size_t bytes = 0;
-  if (c.narrow) return bytes;
+  if (c.path.narrow) return bytes;
   if (model_.graph().nodes[i].op == OpType::kConv) {
     DOG_CUDNN_RETURN_IF_ERROR(cudnnGetConvolutionForwardWorkspaceSize(
         cudnn_.get(), c.x.get(), c.w.get(), c.conv.get(), c.y.get(),
-        static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), &bytes));
+        static_cast<cudnnConvolutionFwdAlgo_t>(c.path.algo), &bytes));
   } else {
     DOG_CUDNN_RETURN_IF_ERROR(cudnnGetConvolutionBackwardDataWorkspaceSize(
         cudnn_.get(), c.w.get(), c.x.get(), c.conv.get(), c.y.get(),
-        static_cast<cudnnConvolutionBwdDataAlgo_t>(c.algo), &bytes));
+        static_cast<cudnnConvolutionBwdDataAlgo_t>(c.path.algo), &bytes));
   }
   return bytes;
 }
@@ -130,8 +130,9 @@ absl::Status CudaSession::PlanConvs(void* find_ws, std::size_t find_bytes) {
   for (std::size_t i = 0; i < g.nodes.size(); ++i) {
     const Node& n = g.nodes[i];
     if (n.op != OpType::kConv && n.op != OpType::kConvTranspose) continue;
-    for (int b = 1; b <= max_batch; ++b)
+    for (int b = 1; b <= max_batch; ++b) {
       DOG_RETURN_IF_ERROR(DescribeConv(i, b, plans_[b - 1].convs[i]));
+    }
     // Algorithm: found by cuDNN at each probe, scored by the sum of its per-frame times.
     std::map<int, std::pair<double, std::size_t>> scores;  // algo -> (score, probes found at)
     std::vector<std::pair<int, double>> found;
@@ -151,21 +152,19 @@ absl::Status CudaSession::PlanConvs(void* find_ws, std::size_t find_bytes) {
         best = score.first;
       }
     }
-    if (choice.algo < 0 && !NarrowFits(i, 1)) {
+    if (choice.algo < 0 && !NarrowFits(i)) {
       return absl::UnimplementedError(
           absl::StrCat("cuDNN has no algorithm for ", OpTypeName(n.op), " node '", n.name, "'"));
     }
     DOG_RETURN_IF_ERROR(ChooseConvPath(i, probes, find_ws, find_bytes, choice));
     for (int b = 1; b <= max_batch; ++b) {
       ConvPlan& c = plans_[b - 1].convs[i];
-      c.algo = choice.algo;
-      c.fused = choice.fused;
-      c.narrow = choice.narrow;
+      c.path = choice;
       absl::StatusOr<std::size_t> bytes = WorkspaceFor(i, c);
       if (!bytes.ok()) {
         return absl::InternalError(
-            absl::StrCat("cuDNN algorithm ", c.algo, " of ", OpTypeName(n.op), " node '", n.name,
-                         "' fails at batch ", b, ": ", bytes.status().message()));
+            absl::StrCat("cuDNN algorithm ", c.path.algo, " of ", OpTypeName(n.op), " node '",
+                         n.name, "' fails at batch ", b, ": ", bytes.status().message()));
       }
       workspace_bytes_ = std::max(workspace_bytes_, *bytes);
     }
@@ -183,28 +182,28 @@ absl::Status CudaSession::EnqueueConv(std::size_t i, int batch, const ConvPlan& 
   const void* x = values_[n.inputs[0]].get();
   void* y = values_[n.output].get();
   const PackedWeights& w = model_.weights(static_cast<int>(i));
-  if (c.narrow) {
+  if (c.path.narrow) {
     DOG_CUDA_RETURN_IF_ERROR(LaunchNarrowDeconv(
         t, x, xs, w.filter.get(), w.bias.get(), y, ys, n.kernel[0], n.kernel[1], n.stride[0],
         n.stride[1], n.pads[0], n.pads[1], ActivationCode(n.activation), st));
     return absl::OkStatus();
   }
-  if (c.fused) {
+  if (c.path.fused) {
     DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBiasActivationForward(
         cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(), c.conv.get(),
-        static_cast<cudnnConvolutionFwdAlgo_t>(c.algo), workspace, workspace_bytes, &zero,
+        static_cast<cudnnConvolutionFwdAlgo_t>(c.path.algo), workspace, workspace_bytes, &zero,
         c.y.get(), y, c.bias.get(), w.bias.get(), c.relu.get(), c.y.get(), y));
     return absl::OkStatus();
   }
   if (n.op == OpType::kConv) {
     DOG_CUDNN_RETURN_IF_ERROR(
         cudnnConvolutionForward(cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(),
-                                c.conv.get(), static_cast<cudnnConvolutionFwdAlgo_t>(c.algo),
+                                c.conv.get(), static_cast<cudnnConvolutionFwdAlgo_t>(c.path.algo),
                                 workspace, workspace_bytes, &zero, c.y.get(), y));
   } else {
     DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBackwardData(
         cudnn_.get(), &one, c.w.get(), w.filter.get(), c.x.get(), x, c.conv.get(),
-        static_cast<cudnnConvolutionBwdDataAlgo_t>(c.algo), workspace, workspace_bytes, &zero,
+        static_cast<cudnnConvolutionBwdDataAlgo_t>(c.path.algo), workspace, workspace_bytes, &zero,
         c.y.get(), y));
   }
   DOG_CUDA_RETURN_IF_ERROR(
@@ -212,11 +211,10 @@ absl::Status CudaSession::EnqueueConv(std::size_t i, int batch, const ConvPlan& 
   return absl::OkStatus();
 }
 
-bool CudaSession::NarrowFits(std::size_t i, int batch) const {
+bool CudaSession::NarrowFits(std::size_t i) const {
   const Node& n = model_.graph().nodes[i];
   return n.op == OpType::kConvTranspose && n.dilation[0] == 1 && n.dilation[1] == 1 &&
-         Act(n.inputs[0], batch).c <= kMaxNarrowChannels &&
-         Act(n.output, batch).cp <= kMaxNarrowChannels;
+         Act(n.inputs[0], 1).c <= kMaxNarrowChannels && Act(n.output, 1).cp <= kMaxNarrowChannels;
 }
 
 absl::Status CudaSession::ChooseConvPath(std::size_t i, const std::vector<int>& probes,
@@ -229,9 +227,7 @@ absl::Status CudaSession::ChooseConvPath(std::size_t i, const std::vector<int>& 
     double total = 0;
     for (int b : probes) {
       ConvPlan& c = plans_[b - 1].convs[i];
-      c.algo = path.algo;
-      c.fused = path.fused;
-      c.narrow = path.narrow;
+      c.path = path;
       double ms = 0;
       const absl::Status timed =
           TimeRepeated([&] { return EnqueueConv(i, b, c, find_ws, find_bytes); }, 3, &ms);
@@ -251,7 +247,7 @@ absl::Status CudaSession::ChooseConvPath(std::size_t i, const std::vector<int>& 
     }
     candidates.push_back({choice.algo, false, false});
   }
-  if (NarrowFits(i, 1)) candidates.push_back({-1, false, /*narrow=*/true});
+  if (NarrowFits(i)) candidates.push_back({-1, false, /*narrow=*/true});
   std::optional<double> best;
   for (const ConvChoice& path : candidates) {
     const std::optional<double> t = score(path);

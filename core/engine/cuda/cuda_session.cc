@@ -330,7 +330,7 @@ absl::StatusOr<DeviceTimes> CudaSession::TimeOnDevice(int batch, int repeats) {
   for (std::size_t i = 0; i < g.nodes.size(); ++i) {
     DeviceTimes::Node node{g.nodes[i].name, OpTypeName(g.nodes[i].op), 0.0};
     if (g.nodes[i].op == OpType::kConv || g.nodes[i].op == OpType::kConvTranspose) {
-      const ConvPlan& c = plan.convs[i];
+      const ConvChoice& c = plan.convs[i].path;
       node.op += c.narrow  ? " (narrow kernel)"
                  : c.fused ? absl::StrCat(" (cudnn fused, algo ", c.algo, ")")
                            : absl::StrCat(" (cudnn algo ", c.algo, " + bias/act)");

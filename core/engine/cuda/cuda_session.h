@@ -25,20 +25,18 @@ class CudaSession final : public Session {
   absl::StatusOr<DeviceTimes> TimeOnDevice(int batch, int repeats) override;
 
  private:
+  // How one convolution node runs, the same at every batch size.
+  struct ConvChoice {
+    int algo = -1;        // cuDNN algorithm; -1: none (narrow only)
+    bool fused = false;   // ReLU conv through cudnnConvolutionBiasActivationForward
+    bool narrow = false;  // ConvTranspose through LaunchNarrowDeconv, not cuDNN
+  };
   struct ConvPlan {
     TensorDesc x, y, bias;
     FilterDesc w;
     ConvDesc conv;
     ActivationDesc relu;
-    int algo = 0;
-    bool fused = false;   // ReLU conv through cudnnConvolutionBiasActivationForward
-    bool narrow = false;  // ConvTranspose through LaunchNarrowDeconv, not cuDNN
-  };
-  // How one convolution node runs, the same at every batch size.
-  struct ConvChoice {
-    int algo = -1;  // cuDNN algorithm; -1: none (narrow only)
-    bool fused = false;
-    bool narrow = false;
+    ConvChoice path;
   };
   struct BatchPlan {
     std::vector<ConvPlan> convs;  // per node
@@ -58,7 +56,7 @@ class CudaSession final : public Session {
   // chosen by per-frame device time at batch 1 and max_batch; sizes workspace_bytes_.
   absl::Status PlanConvs(void* find_ws, std::size_t find_bytes);
   // Whether node i is a ConvTranspose that LaunchNarrowDeconv can run.
-  bool NarrowFits(std::size_t i, int batch) const;
+  bool NarrowFits(std::size_t i) const;
   // Times each way to run node i at the probe batch sizes (fused or unfused bias + ReLU with
   // choice.algo, the narrow deconvolution kernel) and leaves the fastest in `choice`.
   absl::Status ChooseConvPath(std::size_t i, const std::vector<int>& probes, void* find_ws,
