@@ -103,17 +103,20 @@ class Arrivals {
   std::size_t index_ = 0;
 };
 
-// Asynchronous unary calls on one completion queue.
+// Asynchronous unary calls on one completion queue. `next` numbers the calls (and picks their
+// request) across every driver of a step.
 class UnaryDriver {
  public:
   UnaryDriver(const client::DogClient& client, const std::vector<v1::InferenceRequest>& requests,
-              const LoadSettings& settings, SampleSink& sink, Slots& slots)
+              const LoadSettings& settings, SampleSink& sink, Slots& slots,
+              std::atomic<uint64_t>& next)
       : client_(client),
         stub_(client.channel()),
         requests_(requests),
         method_(MethodOf(settings.task)),
         sink_(sink),
-        slots_(slots) {
+        slots_(slots),
+        next_(next) {
     poller_ = std::thread([this] { Poll(); });
   }
   ~UnaryDriver() {
@@ -210,7 +213,7 @@ class UnaryDriver {
   grpc::CompletionQueue cq_;
   std::mutex mu_;
   std::unordered_map<Call*, std::unique_ptr<Call>> calls_;
-  std::atomic<uint64_t> next_{0};
+  std::atomic<uint64_t>& next_;
   std::thread poller_;
 };
 
@@ -224,9 +227,10 @@ absl::Status RunUnary(std::span<const client::DogClient> clients,
   std::condition_variable cv;
   int completed = 0;
   Slots slots(closed ? step.concurrency : step.max_outstanding);
+  std::atomic<uint64_t> next{0};
   std::vector<std::unique_ptr<UnaryDriver>> drivers;
   for (const client::DogClient& client : clients) {
-    drivers.push_back(std::make_unique<UnaryDriver>(client, requests, settings, sink, slots));
+    drivers.push_back(std::make_unique<UnaryDriver>(client, requests, settings, sink, slots, next));
   }
   std::size_t turn = 0;
   auto issue = [&](Clock::time_point due) { drivers[turn++ % drivers.size()]->Issue(due); };
