@@ -1,6 +1,8 @@
 #include "bench/engine/peers.h"
 
+#include <algorithm>
 #include <filesystem>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "opencv2/core.hpp"
@@ -45,7 +47,15 @@ std::vector<std::shared_ptr<Peer>> MakePeers(const std::string& onnx_path, int c
   }
   const auto script = std::filesystem::path(onnx_path).replace_filename("model.pt");
   if (std::filesystem::exists(script)) {
-    if (auto p = MakeLibTorchPeer(script.string(), c, h, w)) peers.push_back(p);
+    const int all = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    // LibTorch's default, read before any peer sets a thread count of its own.
+    static const int kLibTorchDefault = LibTorchDefaultThreads();
+    std::vector<int> thread_counts = {kLibTorchDefault, all};
+    if (thread_counts[0] == all) thread_counts.pop_back();
+    for (int threads : thread_counts) {
+      if (threads < 1) continue;
+      if (auto p = MakeLibTorchPeer(script.string(), threads, c, h, w)) peers.push_back(p);
+    }
   }
   return peers;
 }

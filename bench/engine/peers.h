@@ -1,5 +1,6 @@
 // Benchmark peers run on the same model in the same process: OpenCV DNN (the ONNX file) and,
-// when built with LibTorch, the TorchScript export of the same weights (model.pt beside it).
+// when built with LibTorch, the TorchScript export of the same weights (model.pt beside it) on
+// LibTorch's default intra-op thread count and on every hardware thread.
 #ifndef DOG_BENCH_ENGINE_PEERS_H_
 #define DOG_BENCH_ENGINE_PEERS_H_
 
@@ -21,8 +22,11 @@ class Peer {
 
 std::vector<std::shared_ptr<Peer>> MakePeers(const std::string& onnx_path, int c, int h, int w);
 
-// Defined in peer_libtorch.cc when LibTorch is available, else returns null.
-std::shared_ptr<Peer> MakeLibTorchPeer(const std::string& script_path, int c, int h, int w);
+// Defined in peer_libtorch.cc. When LibTorch is available: a peer on `threads` intra-op threads,
+// named libtorch-fp32-<threads>t, and LibTorch's default intra-op thread count; else null and 0.
+std::shared_ptr<Peer> MakeLibTorchPeer(const std::string& script_path, int threads, int c, int h,
+                                       int w);
+int LibTorchDefaultThreads();
 
 }  // namespace dog::engine::bench
 
