@@ -31,6 +31,9 @@ endfunction()
 set(_dog_dnnl_found FALSE)
 if(NOT DOG_WITH_ONEDNN STREQUAL "OFF")
   find_package(dnnl CONFIG QUIET)
+  # The cpu backend's own kernels run on oneDNN's OpenMP runtime (Debian builds oneDNN on it);
+  # without OpenMP they run on the calling thread alone.
+  find_package(OpenMP COMPONENTS CXX QUIET)
   if(dnnl_FOUND)
     set(_dog_dnnl_found TRUE)
   else()

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "core/engine/cpu/host_kernels.h"
 
 namespace dog::engine::cpu {
 namespace {
@@ -74,79 +75,26 @@ std::size_t PlanArena(const std::vector<memory::desc>& buffers, const std::vecto
   return arena;
 }
 
-// Softmax over two planar f32 channels of `batch` samples with `cells` cells each: with
-// d = x0 - x1 and e = exp(-|d|) <= 1, the larger class gets 1 / (1 + e) and the other e / (1 + e),
-// both accurate to float rounding and never overflowing.
-HostKernel TwoClassSoftmax(dnnl::memory::dim batch, dnnl::memory::dim cells) {
+HostKernel TwoClassSoftmaxStep(dnnl::memory::dim batch, dnnl::memory::dim cells) {
   return [batch, cells](const std::unordered_map<int, dnnl::memory>& args) {
-    const auto* x = static_cast<const float*>(args.at(DNNL_ARG_SRC).get_data_handle());
-    auto* y = static_cast<float*>(args.at(DNNL_ARG_DST).get_data_handle());
-    for (dnnl::memory::dim n = 0; n < batch; ++n) {
-      const float* x0 = x + n * 2 * cells;
-      const float* x1 = x0 + cells;
-      float* y0 = y + n * 2 * cells;
-      float* y1 = y0 + cells;
-      for (dnnl::memory::dim i = 0; i < cells; ++i) {
-        const float d = x0[i] - x1[i];
-        const float e = std::exp(-std::fabs(d));
-        const float big = 1.0f / (1.0f + e);
-        const float small = e * big;
-        y0[i] = d >= 0 ? big : small;
-        y1[i] = d >= 0 ? small : big;
-      }
-    }
+    TwoClassSoftmax(static_cast<const float*>(args.at(DNNL_ARG_SRC).get_data_handle()),
+                    static_cast<float*>(args.at(DNNL_ARG_DST).get_data_handle()), batch, cells);
   };
 }
 
-// ConvTranspose of a few planar f32 channels (group 1, no dilation): every input value scattered
-// through its kernel, rows contiguous. ONNX weights [cin][cout][kh][kw]. oneDNN's GEMM + col2im
-// path took 7-8 ms for the two-channel x32 upsampling of the FCN-32s heads on 2 cores.
+// oneDNN's GEMM + col2im path took 7-8 ms for the two-channel x32 upsampling of the FCN-32s
+// heads on 2 cores.
 struct NarrowDeconv {
-  dnnl::memory::dim batch, cin, ih, iw, cout, oh, ow;
-  int kh, kw, sh, sw, pt, pl;
+  NarrowDeconvShape shape;
   Activation activation;
   std::vector<float> weights, bias;
 };
 
-HostKernel NarrowDeconvolution(NarrowDeconv d) {
+HostKernel NarrowDeconvolutionStep(NarrowDeconv d) {
   return [d = std::move(d)](const std::unordered_map<int, dnnl::memory>& args) {
-    const auto* x = static_cast<const float*>(args.at(DNNL_ARG_SRC).get_data_handle());
-    auto* y = static_cast<float*>(args.at(DNNL_ARG_DST).get_data_handle());
-    const dnnl::memory::dim plane = d.oh * d.ow;
-    for (dnnl::memory::dim n = 0; n < d.batch; ++n) {
-      float* yn = y + n * d.cout * plane;
-      for (dnnl::memory::dim co = 0; co < d.cout; ++co) {
-        std::fill(yn + co * plane, yn + (co + 1) * plane, d.bias[co]);
-      }
-      for (dnnl::memory::dim ci = 0; ci < d.cin; ++ci) {
-        const float* xc = x + (n * d.cin + ci) * d.ih * d.iw;
-        for (dnnl::memory::dim iy = 0; iy < d.ih; ++iy) {
-          for (dnnl::memory::dim ix = 0; ix < d.iw; ++ix) {
-            const float v = xc[iy * d.iw + ix];
-            const dnnl::memory::dim ox0 = ix * d.sw - d.pl;
-            const int kx0 = static_cast<int>(std::max<dnnl::memory::dim>(0, -ox0));
-            const int kx1 = static_cast<int>(std::min<dnnl::memory::dim>(d.kw, d.ow - ox0));
-            for (dnnl::memory::dim co = 0; co < d.cout; ++co) {
-              const float* wk = d.weights.data() + (ci * d.cout + co) * d.kh * d.kw;
-              for (int ky = 0; ky < d.kh; ++ky) {
-                const dnnl::memory::dim oy = iy * d.sh - d.pt + ky;
-                if (oy < 0 || oy >= d.oh) continue;
-                float* row = yn + co * plane + oy * d.ow + ox0;
-                const float* wr = wk + ky * d.kw;
-                for (int kx = kx0; kx < kx1; ++kx) row[kx] += v * wr[kx];
-              }
-            }
-          }
-        }
-      }
-      if (d.activation == Activation::kNone) continue;
-      for (dnnl::memory::dim i = 0; i < d.cout * plane; ++i) {
-        const float v = yn[i];
-        yn[i] = d.activation == Activation::kRelu      ? std::max(v, 0.0f)
-                : d.activation == Activation::kSigmoid ? 1.0f / (1.0f + std::exp(-v))
-                                                       : std::tanh(v);
-      }
-    }
+    NarrowDeconvolution(d.shape, d.weights, d.bias, d.activation,
+                        static_cast<const float*>(args.at(DNNL_ARG_SRC).get_data_handle()),
+                        static_cast<float*>(args.at(DNNL_ARG_DST).get_data_handle()));
   };
 }
 
@@ -350,17 +298,17 @@ class DnnlPlan::Builder {
     step.name = n.name;
     if (transpose && n.group == 1 && n.dilation[0] == 1 && n.dilation[1] == 1 &&
         in.c <= kNarrowChannels && n.out_channels <= kNarrowChannels && in_dt == dt::f32) {
-      NarrowDeconv d{
-          batch_,         in.c,         in.h,        in.w,
-          n.out_channels, out.h,        out.w,       n.kernel[0],
-          n.kernel[1],    n.stride[0],  n.stride[1], n.pads[0],
-          n.pads[1],      n.activation, n.weights,   std::vector<float>(n.out_channels, 0.0f)};
+      NarrowDeconv d{{batch_, in.c, in.h, in.w, n.out_channels, out.h, out.w, n.kernel[0],
+                      n.kernel[1], n.stride[0], n.stride[1], n.pads[0], n.pads[1]},
+                     n.activation,
+                     n.weights,
+                     std::vector<float>(n.out_channels, 0.0f)};
       for (int k = 0; k < n.out_channels && !n.bias.empty(); ++k) d.bias[k] = n.bias[k];
       const memory::desc src_nchw(Dims(in), dt::f32, tag::nchw);
       const int src = Need(n.inputs[0], src_nchw);
       const int dst = NewBuffer(memory::desc(Dims(out), dt::f32, tag::nchw));
       value_buffer_[n.output] = dst;
-      step.host = NarrowDeconvolution(std::move(d));
+      step.host = NarrowDeconvolutionStep(std::move(d));
       step.impl = "narrow deconvolution (dogserve)";
       step.args = {{DNNL_ARG_SRC, BufferRef{src}}, {DNNL_ARG_DST, BufferRef{dst}}};
       plan_.steps_.push_back(std::move(step));
@@ -514,7 +462,7 @@ class DnnlPlan::Builder {
           // faster than oneDNN's softmax, whose kernels are built for wide channel axes.
           const memory::desc nchw(in_md.dims(), dt::f32, tag::nchw);
           const int dst = NewBuffer(nchw);
-          step.host = TwoClassSoftmax(in_md.dims()[0], in_md.dims()[2] * in_md.dims()[3]);
+          step.host = TwoClassSoftmaxStep(in_md.dims()[0], in_md.dims()[2] * in_md.dims()[3]);
           step.impl = "two-class softmax (dogserve)";
           step.args = {{DNNL_ARG_SRC, BufferRef{Need(in0, nchw)}}, {DNNL_ARG_DST, BufferRef{dst}}};
           value_buffer_[n.output] = dst;

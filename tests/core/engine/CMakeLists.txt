@@ -17,6 +17,8 @@ if(DOG_HAVE_ONEDNN)
   dog_test(engine_conformance_test SOURCES conformance_test.cc cpu_backend_test.cc
            LIBS dog_core_engine dog_engine_test_util opencv_core opencv_dnn LABELS conformance)
   target_compile_definitions(engine_conformance_test PRIVATE DOG_CONFORMANCE_BACKENDS="cpu")
+  dog_test(engine_cpu_host_kernels_test SOURCES host_kernels_test.cc
+           LIBS dog_core_engine_cpu LABELS unit)
 endif()
 if(TARGET dog_core_engine_cuda)
   dog_test(engine_conformance_gpu_test SOURCES conformance_test.cc
