@@ -19,6 +19,9 @@ target_include_directories(dog_core_engine_base PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dog_core_engine_base
   PUBLIC dog_core_grid absl::status absl::statusor
   PRIVATE onnx_proto absl::strings)
+# The frame path's selects vectorise only when comparisons may be assumed not to trap (the code
+# never reads the floating-point exception flags).
+set_source_files_properties(frame_path.cc PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
 
 if(DOG_HAVE_ONEDNN)
   add_subdirectory(cpu)

@@ -40,9 +40,42 @@ absl::Status EncodePadded(const Grid& grid, const InputEncoding& encoding, int p
   return absl::OkStatus();
 }
 
-float DecodeAngle(float s, float c) {
-  const float a = std::atan2(s, c);
-  return a <= -std::numbers::pi_v<float> ? std::numbers::pi_v<float> : a;
+namespace {
+
+// atan2 from Cephes' atanf: the ratio of the smaller to the larger magnitude (in [0, 1]) reduced
+// to |u| <= tan(pi / 8), a degree-9 odd polynomial, then the octant restored by selects.
+// Branch-free, so DecodeAngles' loop vectorises; NaN in gives NaN or a value in (-pi, pi].
+[[gnu::always_inline]] inline float DecodeAngleInline(float s, float c) {
+  constexpr float kPi = std::numbers::pi_v<float>;
+  const float ax = std::fabs(c), ay = std::fabs(s);
+  const float hi = ax > ay ? ax : ay, lo = ax > ay ? ay : ax;
+  const float t = hi > 0.0f ? lo / hi : 0.0f;
+  const bool reduce = t > 0.414213562f;  // tan(pi / 8)
+  const float u = reduce ? (t - 1.0f) / (t + 1.0f) : t;
+  const float z = u * u;
+  float r = (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z -
+             3.33329491539e-1f) *
+                z * u +
+            u;
+  r = reduce ? r + 0.25f * kPi : r;
+  r = ay > ax ? 0.5f * kPi - r : r;
+  r = c < 0.0f ? kPi - r : r;
+  r = s < 0.0f ? -r : r;
+  return r <= -kPi ? kPi : r;
+}
+
+}  // namespace
+
+float DecodeAngle(float s, float c) { return DecodeAngleInline(s, c); }
+
+// Compiled once per instruction set; the loader picks the clone for the running CPU.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void DecodeAngles(
+    std::span<const float> s, std::span<const float> c, std::span<float> out) {
+  const std::size_t n = std::min({s.size(), c.size(), out.size()});
+  const float* sp = s.data();
+  const float* cp = c.data();
+  float* op = out.data();
+  for (std::size_t i = 0; i < n; ++i) op[i] = DecodeAngleInline(sp[i], cp[i]);
 }
 
 void Postprocess(const NetworkPlanes& planes, const Grid& grid, const ModelDescription& desc,
@@ -86,10 +119,8 @@ void Postprocess(const NetworkPlanes& planes, const Grid& grid, const ModelDescr
           RefineCell(prob[c], betp, threshold, options.occupancy_threshold);
     }
     if (orient) {
-      for (int c = 0; c < cols; ++c) {
-        result.orientation[dst_row + c] =
-            DecodeAngle(planes.sin[src_row + c], planes.cos[src_row + c]);
-      }
+      DecodeAngles(planes.sin.subspan(src_row, cols), planes.cos.subspan(src_row, cols),
+                   std::span(result.orientation).subspan(dst_row, cols));
     }
   }
 }

@@ -44,8 +44,12 @@ inline CellLabel RefineCell(float p_dynamic, float betp_occupied, float decision
   if (betp_occupied < occupancy_threshold) return CellLabel::kFreeOrUnknown;
   return p_dynamic >= decision_threshold ? CellLabel::kDynamic : CellLabel::kStatic;
 }
-// atan2(s, c) mapped into (-pi, pi].
+// atan2(s, c) mapped into (-pi, pi], within 4e-7 rad of the exact angle (a polynomial, not the
+// C library: the frame path decodes every cell of every frame).
 float DecodeAngle(float s, float c);
+// DecodeAngle of every element: out[i] = DecodeAngle(s[i], c[i]) for i < the shortest size.
+// Vectorised (AVX-512, AVX2 or SSE2, whichever the CPU has).
+void DecodeAngles(std::span<const float> s, std::span<const float> c, std::span<float> out);
 
 }  // namespace dog::engine
 

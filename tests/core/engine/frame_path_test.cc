@@ -1,5 +1,6 @@
 #include "core/engine/frame_path.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -20,6 +21,47 @@ ModelDescription Desc(int rows, int cols) {
   d.decision_threshold = 0.6f;
   d.encoding = InputEncoding{1, 10.0f, true};
   return d;
+}
+
+TEST(FramePathTest, DecodeAngleMatchesAtan2EverywhereOnTheCircle) {
+  // Every direction at 1e-5 rad steps around the circle, at radii from tiny to large, plus the
+  // axes and signed zeros; (-pi, pi] with atan2's -pi reported as pi.
+  constexpr double kPi = std::numbers::pi;
+  double worst = 0;
+  std::vector<float> s, c;
+  for (int i = 0; i < 628'319; ++i) {
+    const double a = -kPi + 1e-5 * i;
+    for (double radius : {1e-3, 0.7, 1.0, 37.0}) {
+      s.push_back(static_cast<float>(radius * std::sin(a)));
+      c.push_back(static_cast<float>(radius * std::cos(a)));
+    }
+  }
+  for (float z : {0.0f, -0.0f, 1.0f, -1.0f, 1e-30f, -1e-30f}) {
+    for (float w : {0.0f, -0.0f, 1.0f, -1.0f, 1e-30f, -1e-30f}) {
+      s.push_back(z);
+      c.push_back(w);
+    }
+  }
+  std::vector<float> out(s.size());
+  DecodeAngles(s, c, out);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    double exact = std::atan2(static_cast<double>(s[i]), static_cast<double>(c[i]));
+    if (exact <= -kPi + 1e-7) exact = kPi;  // -pi and angles rounding to it in float
+    // The vector clones contract multiply-adds (FMA) where the scalar build may not.
+    ASSERT_NEAR(out[i], DecodeAngle(s[i], c[i]), 5e-7) << "s " << s[i] << " c " << c[i];
+    ASSERT_GT(out[i], -std::numbers::pi_v<float>) << "s " << s[i] << " c " << c[i];
+    ASSERT_LE(out[i], std::numbers::pi_v<float>) << "s " << s[i] << " c " << c[i];
+    double diff = std::fabs(out[i] - exact);
+    diff = std::min(diff, 2 * kPi - diff);
+    if (s[i] == 0 && c[i] == 0) continue;  // atan2(+-0, +-0): any angle is as good
+    worst = std::max(worst, diff);
+  }
+  EXPECT_LT(worst, 4e-7);
+  EXPECT_EQ(DecodeAngle(0.0f, -1.0f), std::numbers::pi_v<float>);
+  EXPECT_EQ(DecodeAngle(-0.0f, -1.0f), std::numbers::pi_v<float>);
+  EXPECT_EQ(DecodeAngle(0.0f, 1.0f), 0.0f);
+  EXPECT_FLOAT_EQ(DecodeAngle(1.0f, 0.0f), std::numbers::pi_v<float> / 2);
+  EXPECT_FLOAT_EQ(DecodeAngle(-1.0f, 0.0f), -std::numbers::pi_v<float> / 2);
 }
 
 TEST(FramePathTest, PaddingIsTheEncodingOfAnEmptyCell) {
