@@ -121,7 +121,7 @@ int RunBenchCommand(std::span<const std::string> args) {
   int64_t frames = 0, generated = 20, stability_windows = 3, max_windows = 10,
           max_outstanding = 4096, seed = 1, connections = 1;
   double warmup = 1.0, window_ms = 2000, stability = 10.0, miss_ms = 100.0;
-  bool stream = false, replay = false, omit_probability = false;
+  bool stream = false, replay = false, omit_probability = false, serialize_per_call = false;
   ClientFlags client_flags;
   FlagParser parser(
       "dogctl bench",
@@ -138,6 +138,10 @@ int RunBenchCommand(std::span<const std::string> args) {
   parser.AddString("model", "NAME", "Model (default: the server's default for the task)", &model);
   parser.AddBool("stream", "Send over one bidirectional Stream call instead of unary calls",
                  &stream);
+  parser.AddBool("serialize-per-call",
+                 "Serialise every unary call's request anew (counted in its latency) instead of "
+                 "once per step",
+                 &serialize_per_call);
   parser.AddInt("connections", "N",
                 "Unary calls rotate over N connections of their own (one HTTP/2 connection "
                 "carries every call otherwise; it can limit high-throughput runs)",
@@ -240,6 +244,7 @@ int RunBenchCommand(std::span<const std::string> args) {
               : task == "orient" ? v1::TASK_ORIENT
                                  : v1::TASK_BASELINE;
   load.stream = stream;
+  load.serialize_per_call = serialize_per_call;
   load.deadline = std::chrono::milliseconds(client_flags.deadline_ms);
   nlohmann::json report = {{"format", "dogctl-bench"},
                            {"version", 1},

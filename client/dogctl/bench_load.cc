@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "grpcpp/channel.h"
 #include "grpcpp/generic/generic_stub.h"
+#include "grpcpp/support/slice.h"
 
 namespace dog::dogctl {
 namespace {
@@ -107,12 +108,14 @@ class Arrivals {
 // request) across every driver of a step.
 class UnaryDriver {
  public:
+  // `payloads`: the requests serialised, or empty to serialise each call's request.
   UnaryDriver(const client::DogClient& client, const std::vector<v1::InferenceRequest>& requests,
-              const LoadSettings& settings, SampleSink& sink, Slots& slots,
-              std::atomic<uint64_t>& next)
+              std::span<const grpc::Slice> payloads, const LoadSettings& settings, SampleSink& sink,
+              Slots& slots, std::atomic<uint64_t>& next)
       : client_(client),
         stub_(client.channel()),
         requests_(requests),
+        payloads_(payloads),
         method_(MethodOf(settings.task)),
         sink_(sink),
         slots_(slots),
@@ -129,11 +132,11 @@ class UnaryDriver {
     auto call = std::make_unique<Call>();
     call->due = due;
     call->index = next_++;
-    const v1::InferenceRequest& request = requests_[call->index % requests_.size()];
+    const std::size_t which = call->index % requests_.size();
     const auto t0 = Clock::now();
-    std::string bytes = request.SerializeAsString();
-    grpc::Slice slice(std::move(bytes));
-    grpc::ByteBuffer buffer(&slice, 1);
+    grpc::Slice slice =
+        payloads_.empty() ? grpc::Slice(requests_[which].SerializeAsString()) : payloads_[which];
+    grpc::ByteBuffer buffer(&slice, 1);  // shares the slice's bytes (reference counted)
     call->send_us = MicrosBetween(t0, Clock::now());
     client_.PrepareContext(&call->context);
     Call* raw = call.get();
@@ -207,6 +210,7 @@ class UnaryDriver {
   const client::DogClient& client_;
   grpc::GenericStub stub_;
   const std::vector<v1::InferenceRequest>& requests_;
+  const std::span<const grpc::Slice> payloads_;
   std::string method_;
   SampleSink& sink_;
   Slots& slots_;
@@ -228,9 +232,15 @@ absl::Status RunUnary(std::span<const client::DogClient> clients,
   int completed = 0;
   Slots slots(closed ? step.concurrency : step.max_outstanding);
   std::atomic<uint64_t> next{0};
+  std::vector<grpc::Slice> payloads;
+  if (!settings.serialize_per_call) {
+    payloads.reserve(requests.size());
+    for (const v1::InferenceRequest& r : requests) payloads.emplace_back(r.SerializeAsString());
+  }
   std::vector<std::unique_ptr<UnaryDriver>> drivers;
   for (const client::DogClient& client : clients) {
-    drivers.push_back(std::make_unique<UnaryDriver>(client, requests, settings, sink, slots, next));
+    drivers.push_back(
+        std::make_unique<UnaryDriver>(client, requests, payloads, settings, sink, slots, next));
   }
   std::size_t turn = 0;
   auto issue = [&](Clock::time_point due) { drivers[turn++ % drivers.size()]->Issue(due); };

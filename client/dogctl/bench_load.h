@@ -5,7 +5,11 @@
 //     scheduled arrival (so a client that falls behind shows it, no coordinated omission);
 //   * schedule: requests at given offsets (replay at the recording's own timing).
 // Unary calls run asynchronously through gRPC's generic stub on one completion queue, so the
-// client measures its own serialisation (send) and parsing (receive) time per request. Stream mode
+// client measures its own serialisation (send) and parsing (receive) time per request. Unless
+// `serialize_per_call`, every request is serialised once per step, before it starts, and the calls
+// share those bytes (the requests' size once more in memory): a 600 x 600 frame is 2.5-10 MB, and
+// serialising it into fresh memory for every call cost the client 14 ms per UINT8 frame on a
+// 2-core VM, all of it in the measured latency, none of it the server's. Stream mode
 // sends all requests over one Stream call (frames in flight = concurrency in closed loop); there
 // send/receive time is not measured separately (gRPC serialises inside Write/Read).
 #ifndef DOG_CLIENT_DOGCTL_BENCH_LOAD_H_
@@ -49,6 +53,7 @@ struct StepSpec {
 struct LoadSettings {
   v1::Task task = v1::TASK_BASELINE;
   bool stream = false;
+  bool serialize_per_call = false;  // unary: serialise each call's request anew (the client's cost)
   std::chrono::milliseconds deadline{5000};  // per request (unary) / per frame budget (stream)
 };
 
