@@ -2,9 +2,9 @@
 // native bf16 instructions (AVX512_BF16 or AMX; checked through oneDNN's ISA query). The frame
 // path around the network is the host implementation of frame_path.h.
 //
-// Threads: a session's work (oneDNN's primitives and our host kernels) runs on the calling
-// thread's OpenMP team, i.e. omp_get_max_threads() of the thread that calls Run/RunFrames
-// (OMP_NUM_THREADS, else every core). Libraries that change that count on the caller's thread
+// Threads: oneDNN sizes a primitive's work for omp_get_max_threads() of the thread that creates
+// it (the model's plans) and our host kernels use the calling thread's OpenMP team
+// (OMP_NUM_THREADS, else every core). Libraries that change that count on those threads
 // (LibTorch does on its first forward pass) change this backend's speed.
 #ifndef DOG_CORE_ENGINE_CPU_DNNL_BACKEND_H_
 #define DOG_CORE_ENGINE_CPU_DNNL_BACKEND_H_
