@@ -72,6 +72,7 @@ DOG_VECTOR_CLONES void DeconvPlane(const NarrowDeconvShape& s, const float* weig
         const std::ptrdiff_t ox0 = ix * s.sw - s.pl;
         const int kx0 = static_cast<int>(std::max<std::ptrdiff_t>(0, -ox0));
         const int kx1 = static_cast<int>(std::min<std::ptrdiff_t>(s.kw, s.ow - ox0));
+        if (kx1 <= kx0) continue;  // every tap of this column falls outside the output
         for (int ky = ky0; ky < ky1; ++ky) {
           float* row = y + (oy0 + ky) * s.ow + ox0 + kx0;
           const float* wr = wk + ky * s.kw + kx0;

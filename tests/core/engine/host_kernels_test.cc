@@ -110,6 +110,7 @@ TEST(HostKernelsTest, NarrowDeconvolutionMatchesTheOnnxDefinition) {
       {2, 2, 5, 4, 2, 5 * 8, 4 * 8, 16, 16, 8, 8, 4, 4},        // x8, FCN-style crop padding
       {1, 3, 6, 7, 3, 2 * 6 + 1, 2 * 7 + 1, 4, 3, 2, 2, 1, 0},  // odd sizes, output padding
       {3, 1, 3, 3, 2, 9, 9, 3, 3, 3, 3, 0, 0},                  // stride = kernel: no overlap
+      {1, 2, 5, 5, 2, 6, 6, 4, 4, 2, 2, 0, 0},  // cropped output: the last inputs reach no cell
   };
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
