@@ -50,10 +50,10 @@ std::vector<std::shared_ptr<Peer>> MakePeers(const std::string& onnx_path, int c
     const int all = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     // LibTorch's default, read before any peer sets a thread count of its own.
     static const int kLibTorchDefault = LibTorchDefaultThreads();
-    std::vector<int> thread_counts = {kLibTorchDefault, all};
-    if (thread_counts[0] == all) thread_counts.pop_back();
+    std::vector<int> thread_counts;
+    if (kLibTorchDefault >= 1) thread_counts.push_back(kLibTorchDefault);
+    if (all != kLibTorchDefault) thread_counts.push_back(all);
     for (int threads : thread_counts) {
-      if (threads < 1) continue;
       if (auto p = MakeLibTorchPeer(script.string(), threads, c, h, w)) peers.push_back(p);
     }
   }

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "absl/strings/str_cat.h"
+#include "core/engine/vector_clones.h"
 #include "core/grid/derived.h"
 
 namespace dog::engine {
@@ -68,9 +69,8 @@ namespace {
 
 float DecodeAngle(float s, float c) { return DecodeAngleInline(s, c); }
 
-// Compiled once per instruction set; the loader picks the clone for the running CPU.
-__attribute__((target_clones("avx512f", "avx2", "default"))) void DecodeAngles(
-    std::span<const float> s, std::span<const float> c, std::span<float> out) {
+DOG_VECTOR_CLONES void DecodeAngles(std::span<const float> s, std::span<const float> c,
+                                    std::span<float> out) {
   const std::size_t n = std::min({s.size(), c.size(), out.size()});
   const float* sp = s.data();
   const float* cp = c.data();

@@ -5,11 +5,10 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/engine/vector_clones.h"
+
 namespace dog::engine::cpu {
 namespace {
-
-// Loops compiled once per instruction set; the loader picks the clone for the running CPU.
-#define DOG_VECTOR_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 
 // Cephes' expf: n = round(x / ln 2), r = x - n ln 2 in two parts, a degree-6 polynomial for e^r,
 // then 2^n applied as two factors of at least 2^-75 each so that results in the subnormal range
