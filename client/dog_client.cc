@@ -80,9 +80,13 @@ absl::StatusOr<DogClient> DogClient::Connect(const std::string& target, ClientOp
   if (!options.lb_policy.empty()) {
     // The channel argument ("grpc.lb_policy_name") and the default service config name the same
     // policy, so it applies whether or not the resolver returns a service config of its own.
+    // Client-side health checking (grpc.health.v1 Watch of the server's "" name; round_robin
+    // uses it, pick_first ignores it): a server going NOT_SERVING on SIGTERM stops getting new
+    // calls during its shutdown-grace-s, before it refuses them. A server without the health
+    // service counts as healthy.
     args.SetLoadBalancingPolicyName(options.lb_policy);
-    args.SetServiceConfigJSON(
-        absl::StrCat(R"({"loadBalancingConfig":[{")", options.lb_policy, R"(":{}}]})"));
+    args.SetServiceConfigJSON(absl::StrCat(R"({"loadBalancingConfig":[{")", options.lb_policy,
+                                           R"(":{}}],"healthCheckConfig":{"serviceName":""}})"));
   }
   if (options.own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   auto channel = grpc::CreateCustomChannel(target, *credentials, args);

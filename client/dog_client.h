@@ -28,7 +28,10 @@ struct ClientOptions {
   std::string root_certs_path;
   std::string client_cert_path;
   std::string client_key_path;
-  // gRPC load-balancing policy when the target resolves to several addresses.
+  // gRPC load-balancing policy when the target resolves to several addresses; "" = gRPC's
+  // default (pick_first). With a policy set the channel also watches each server's health
+  // (grpc.health.v1, service ""): a server that went NOT_SERVING (shutting down) gets no new
+  // calls; when none is left, calls fail UNAVAILABLE "backend unhealthy" (retryable).
   std::string lb_policy = "round_robin";
   // A connection of this client's own: gRPC otherwise lets channels to the same target with the
   // same arguments share one connection (load generators open several to spread the transport).

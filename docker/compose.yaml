@@ -15,7 +15,8 @@ services:
       - "9464:9464"
     volumes:
       - ../configs/dogserve.yaml:/etc/dogserve/dogserve.yaml:ro
-    # SIGTERM drains for up to drain-timeout-s (10 s); compose waits this long before SIGKILL.
+    # SIGTERM: shutdown-grace-s (1 s) then a drain of up to drain-timeout-s (10 s); compose waits
+    # this long before SIGKILL.
     stop_signal: SIGTERM
     stop_grace_period: 15s
     read_only: true

@@ -35,7 +35,26 @@ Batcher::Batcher(const Options& options, std::vector<DeviceSessions> devices,
 
 Batcher::~Batcher() { Shutdown(); }
 
+ExpectedFrame Batcher::Expect() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++expected_;
+  }
+  return ExpectedFrame([this] { EndExpectation(); });
+}
+
+void Batcher::EndExpectation() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    --expected_;
+  }
+  cv_.notify_all();  // an idle model's lone frame may leave now
+}
+
 absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
+  // Released after the frame is queued (or refused): a session thread that looks in between
+  // sees this frame and its announcement, and waits for the release's notification.
+  ExpectedFrame expected = std::move(job->expected);
   absl::Status refused;
   const SteadyTime now = std::chrono::steady_clock::now();
   {
@@ -60,6 +79,7 @@ absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
       if (observer_ != nullptr) observer_->OnQueueDepth(queue_.size());
     }
   }
+  expected.Release();
   if (!refused.ok()) {
     std::move(job->done)(refused, engine::FrameResult{}, BatchTiming{});
     return refused;
@@ -123,7 +143,9 @@ std::vector<std::unique_ptr<BatchJob>> Batcher::TakeBatchLocked(SteadyTime now, 
   }
   const SteadyTime fill_deadline =
       first.enqueued + std::chrono::microseconds(options_.max_queue_delay_us);
-  if (matching < options_.max_batch && now < fill_deadline && !stopping_) {
+  bool model_busy = options_.wait_when_idle || expected_ > 0;
+  for (const DeviceState& d : devices_) model_busy = model_busy || d.load.in_flight > 0;
+  if (matching < options_.max_batch && now < fill_deadline && model_busy && !stopping_) {
     *wake = fill_deadline;
     return batch;
   }

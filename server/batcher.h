@@ -2,7 +2,11 @@
 // set of engine sessions, one thread per session. A session thread takes the oldest frame and
 // waits until `max_batch` frames with the same frame options are queued or the oldest has waited
 // `max_queue_delay_us`, then runs them as one engine call (Session::RunFrames). Frames with other
-// options (thresholds) stay queued for a later batch, in order.
+// options (thresholds) stay queued for a later batch, in order. Unless `wait_when_idle`, an idle
+// model does not wait for its batch to fill: when no frame of the model is in flight on any
+// device and none is expected (Expect(): a request resolved to the model and still being
+// decoded), the oldest frame's batch leaves at once, so a lone caller pays no
+// max_queue_delay_us.
 //
 // Devices: the sessions are grouped by the device they run on (a model placed on several GPUs).
 // The queue is shared, and a ready batch goes to the device with the fewest frames in flight
@@ -34,6 +38,7 @@
 #include "absl/status/status.h"
 #include "core/engine/backend.h"
 #include "core/grid/grid.h"
+#include "server/expected_frame.h"
 #include "server/stage_clock.h"
 
 namespace dog::server {
@@ -54,7 +59,8 @@ struct BatchJob {
   // Called exactly once, on a session thread (or in Submit()/Shutdown() for refusals):
   // the engine's result for this frame, or why there is none.
   absl::AnyInvocable<void(absl::Status, engine::FrameResult, BatchTiming) &&> done;
-  SteadyTime enqueued;  // set by Submit()
+  ExpectedFrame expected;  // this frame's announcement (Expect()), if any; Submit() releases it
+  SteadyTime enqueued;     // set by Submit()
 };
 
 // Counts what happened to frames (metrics); every method is called on a session thread, without
@@ -96,6 +102,9 @@ class Batcher {
     // frame is refused while the oldest queued frame has waited longer, and a frame that waited
     // longer when its batch starts is answered UNAVAILABLE without device work.
     int max_queue_wait_us = 0;
+    // A lone frame of an idle model waits max_queue_delay_us too (Triton's rule); false: it
+    // leaves at once (see the header comment).
+    bool wait_when_idle = false;
   };
 
   // One thread per session; `devices` non-empty, each with at least one session; `observer` may
@@ -111,6 +120,11 @@ class Batcher {
   // ("server busy: the model queue is full ...", "... has waited ..." or "... being
   // unloaded ...") and returns that status.
   absl::Status Submit(std::unique_ptr<BatchJob> job);
+
+  // Announces a frame that will be submitted (or abandoned) soon; until the returned object is
+  // released, an idle model's queued frames wait for it up to max_queue_delay_us. Must be
+  // released before the Batcher is destroyed.
+  ExpectedFrame Expect();
 
   // Stops accepting, runs (or drops, when cancelled or expired) every queued frame, joins the
   // session threads. Idempotent. Must not be called from a callback.
@@ -130,6 +144,7 @@ class Batcher {
   // True when a frame that has waited `waited_us` is beyond the wait bound (max-queue-wait-ms on
   // top of the batch fill delay); never without a bound.
   bool WaitedTooLong(double waited_us) const;
+  void EndExpectation();
   void SessionLoop(std::size_t device, engine::Session* session);
   // With mu_ held: the device that should take the next batch (see the header comment).
   std::size_t PreferredDeviceLocked() const;
@@ -149,6 +164,7 @@ class Batcher {
   std::deque<std::unique_ptr<BatchJob>> queue_;
   std::vector<DeviceState> devices_;  // parallel to sessions_
   uint64_t take_count_ = 0;
+  int expected_ = 0;  // announced frames not yet submitted or abandoned
   bool stopping_ = false;
   std::vector<std::thread> threads_;
 };

@@ -98,6 +98,7 @@ v1::ModelInfo CnnModelInfo(const std::string& name, const std::string& version,
   p["max_batch"] = absl::StrCat(settings.max_batch);
   p["sessions"] = absl::StrCat(settings.sessions);  // per device
   p["max_queue_delay_us"] = absl::StrCat(settings.max_queue_delay_us);
+  p["wait_when_idle"] = settings.wait_when_idle ? "true" : "false";
   p["queue_size"] = absl::StrCat(settings.queue_size);
   p["macs_per_frame"] = absl::StrCat(engine_info.macs_per_sample);
   p["producer"] = model.producer;
@@ -179,8 +180,9 @@ absl::StatusOr<std::unique_ptr<CnnServable>> LoadCnnServable(const CnnLoadReques
       EstimateModelBytes(*imported, options.precision, settings.max_batch, settings.sessions) *
       static_cast<int64_t>(instances.size());
   parts.devices = std::move(instances);
-  parts.batching = Batcher::Options{settings.max_batch, settings.max_queue_delay_us,
-                                    settings.queue_size, request.max_queue_wait_ms * 1000};
+  parts.batching =
+      Batcher::Options{settings.max_batch, settings.max_queue_delay_us, settings.queue_size,
+                       request.max_queue_wait_ms * 1000, settings.wait_when_idle};
   parts.baseline_defaults = request.baseline_defaults;
   parts.clustering_defaults = request.clustering_defaults;
   parts.executor = request.executor;

@@ -147,6 +147,7 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
   job->deadline = work.deadline;
   job->is_cancelled = work.is_cancelled;
   job->is_superseded = work.is_superseded;
+  job->expected = std::move(work.expected);
   const double preprocess_us = clock.LapUs();
   // The batcher calls this on a session thread; `this` outlives it (the caller of Submit holds
   // the servable until `done` has run, and the destructor drains the batcher). `done` itself

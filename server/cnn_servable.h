@@ -62,6 +62,7 @@ class CnnServable final : public Servable {
   absl::StatusOr<FrameResult> Run(v1::Task task, const v1::InferenceRequest& request,
                                   const Grid& grid, ServableTiming* timing) const override;
   void Submit(FrameWork work, FrameDone done) const override;
+  ExpectedFrame ExpectFrame() const override { return batcher_->Expect(); }
   int64_t memory_bytes() const override { return memory_bytes_; }
   void Drain() const override { batcher_->Shutdown(); }
 

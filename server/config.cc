@@ -100,6 +100,11 @@ const std::vector<Key>& Keys() {
        IntKey("max-queue-wait-ms", [](ServerConfig* c) -> int& { return c->max_queue_wait_ms; })},
       {"max-receive-mib", "largest request message in MiB (1..2047)",
        IntKey("max-receive-mib", [](ServerConfig* c) -> int& { return c->max_receive_mib; })},
+      {"shutdown-grace-s",
+       "on SIGTERM/SIGINT, keep serving this long while NOT_SERVING so that health-checking "
+       "clients move away (0..600 s)",
+       FloatKey("shutdown-grace-s",
+                [](ServerConfig* c) -> double& { return c->shutdown_grace_s; })},
       {"drain-timeout-s", "on SIGTERM/SIGINT, longest wait for in-flight work (0..3600 s)",
        FloatKey("drain-timeout-s", [](ServerConfig* c) -> double& { return c->drain_timeout_s; })},
       {"stream-window", "frames of one stream in flight at once (1..1024)",
@@ -133,6 +138,9 @@ const std::vector<Key>& Keys() {
        ModelDefaultKey("model-defaults.max-batch")},
       {"model-defaults.max-queue-delay-us", "longest wait for a batch to fill (0..1000000 us)",
        ModelDefaultKey("model-defaults.max-queue-delay-us")},
+      {"model-defaults.wait-when-idle",
+       "a frame of an idle model also waits max-queue-delay-us for a batch (true/false)",
+       ModelDefaultKey("model-defaults.wait-when-idle")},
       {"model-defaults.queue-size", "frames waiting per model before UNAVAILABLE (1..100000)",
        ModelDefaultKey("model-defaults.queue-size")},
       {"model-defaults.devices",
@@ -276,6 +284,7 @@ absl::Status CheckConfig(const ServerConfig& c) {
   if (s.ok()) s = CheckRange("queue-size", c.queue_size, 1, 100000);
   if (s.ok()) s = CheckRange("max-queue-wait-ms", c.max_queue_wait_ms, 0, 60000);
   if (s.ok()) s = CheckRange("max-receive-mib", c.max_receive_mib, 1, 2047);
+  if (s.ok()) s = CheckRange("shutdown-grace-s", c.shutdown_grace_s, 0, 600);
   if (s.ok()) s = CheckRange("drain-timeout-s", c.drain_timeout_s, 0, 3600);
   if (s.ok()) s = CheckRange("stream-window", c.stream_window, 1, 1024);
   if (s.ok()) s = CheckBaselineParams(c.baseline);

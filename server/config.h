@@ -8,6 +8,7 @@
 //   queue-size: 64                  --queue-size
 //   max-queue-wait-ms: 0            --max-queue-wait-ms (0: queues bounded in count only)
 //   max-receive-mib: 64             --max-receive-mib
+//   shutdown-grace-s: 0             --shutdown-grace-s
 //   drain-timeout-s: 10             --drain-timeout-s
 //   stream-window: 8                --stream-window
 //   baseline:                       (file only)
@@ -56,7 +57,11 @@ struct ServerConfig {
   // Longest wait in the worker queue and in each model queue (beyond max-queue-delay-us) before
   // a frame is answered UNAVAILABLE, 0..60000 ms; 0: the queues are bounded in count only.
   int max_queue_wait_ms = 0;
-  int max_receive_mib = 64;     // largest accepted request message, 1..2047 MiB
+  int max_receive_mib = 64;  // largest accepted request message, 1..2047 MiB
+  // SIGTERM: how long the server keeps serving after health goes NOT_SERVING, so that
+  // health-checking clients and load balancers move away before new calls are refused (gRPC
+  // cancels calls that arrive once it shuts down), 0..600 s.
+  double shutdown_grace_s = 0;
   double drain_timeout_s = 10;  // SIGTERM: longest wait for in-flight work, 0..3600 s
   int stream_window = 8;        // frames of one stream in flight at once, 1..1024
   BaselineParams baseline;      // defaults for requests that leave thresholds unset

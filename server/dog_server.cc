@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include "absl/memory/memory.h"
@@ -195,6 +196,11 @@ void DogServer::Shutdown() {
     if (server_ != nullptr) {
       if (grpc::HealthCheckServiceInterface* health = server_->GetHealthCheckService()) {
         health->Shutdown();  // every service name NOT_SERVING, frozen
+      }
+      // Still serving: clients that watch health (the C++ client with round_robin does) stop
+      // picking this server; a call that arrived after server_->Shutdown would be cancelled.
+      if (config_.shutdown_grace_s > 0) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(config_.shutdown_grace_s));
       }
       const auto drain = std::chrono::duration_cast<std::chrono::system_clock::duration>(
           std::chrono::duration<double>(config_.drain_timeout_s));

@@ -101,6 +101,9 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
                     static_cast<int>(request.probability_dtype()))),
                 RejectReason::kInvalidParameters);
   }
+  // From here until Submit, the model's batcher knows this frame is coming (a lone frame of an
+  // idle model does not wait for company; one that has company coming does).
+  ExpectedFrame expected = (*servable)->ExpectFrame();
   if (!request.has_grid()) {
     return fail(absl::InvalidArgumentError("grid: required field is missing"),
                 RejectReason::kInvalidGrid);
@@ -116,6 +119,7 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
   work.deadline = call.deadline;
   work.is_cancelled = std::move(call.is_cancelled);
   work.is_superseded = std::move(call.is_superseded);
+  work.expected = std::move(expected);
   std::shared_ptr<const Servable> held = *servable;
   const Servable& target = *held;
   // `held` keeps the servable alive until the frame is answered, even when it is unloaded.

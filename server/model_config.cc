@@ -122,9 +122,9 @@ absl::StatusOr<std::vector<int>> ResolveDevices(const DevicePlacement& placement
 }
 
 const std::vector<std::string>& ModelSettingKeys() {
-  static const std::vector<std::string> keys = {"backend",   "precision",          "sessions",
-                                                "max-batch", "max-queue-delay-us", "queue-size",
-                                                "devices"};
+  static const std::vector<std::string> keys = {
+      "backend",        "precision",  "sessions", "max-batch", "max-queue-delay-us",
+      "wait-when-idle", "queue-size", "devices"};
   return keys;
 }
 
@@ -135,6 +135,7 @@ ModelSettings EffectiveSettings(const ModelSettings& defaults, const ModelSpec& 
   if (spec.sessions) s.sessions = *spec.sessions;
   if (spec.max_batch) s.max_batch = *spec.max_batch;
   if (spec.max_queue_delay_us) s.max_queue_delay_us = *spec.max_queue_delay_us;
+  if (spec.wait_when_idle) s.wait_when_idle = *spec.wait_when_idle;
   if (spec.queue_size) s.queue_size = *spec.queue_size;
   if (spec.devices) s.devices = *spec.devices;
   return s;
@@ -199,6 +200,12 @@ absl::Status SetModelSetting(absl::string_view key, absl::string_view value,
     s->precision = std::string(value);
     return absl::OkStatus();
   }
+  if (key == "wait-when-idle") {
+    absl::StatusOr<bool> b = ParseBool(full_key, value);
+    if (!b.ok()) return b.status();
+    s->wait_when_idle = *b;
+    return absl::OkStatus();
+  }
   if (key == "devices") {
     absl::StatusOr<DevicePlacement> placement = ParseDevicePlacement(full_key, value);
     if (!placement.ok()) return placement.status();
@@ -252,6 +259,7 @@ absl::StatusOr<ModelSpec> ParseModelSpec(
       if (key == "sessions") spec.sessions = scratch.sessions;
       if (key == "max-batch") spec.max_batch = scratch.max_batch;
       if (key == "max-queue-delay-us") spec.max_queue_delay_us = scratch.max_queue_delay_us;
+      if (key == "wait-when-idle") spec.wait_when_idle = scratch.wait_when_idle;
       if (key == "queue-size") spec.queue_size = scratch.queue_size;
       if (key == "devices") spec.devices = scratch.devices;
     }

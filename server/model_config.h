@@ -47,8 +47,11 @@ struct ModelSettings {
   int sessions = 1;               // concurrent engine sessions (one thread each), 1..64
   int max_batch = 4;              // frames per engine call, 1..256
   int max_queue_delay_us = 1000;  // longest wait for a batch to fill, 0..1000000 us
-  int queue_size = 64;            // frames waiting for a session; beyond: UNAVAILABLE, 1..100000
-  DevicePlacement devices;        // `sessions` sessions on each of these devices
+  // A frame that finds its model idle (nothing computing, no other frame arriving) also waits
+  // max_queue_delay_us for company; false: it runs at once (batcher.h).
+  bool wait_when_idle = false;
+  int queue_size = 64;      // frames waiting for a session; beyond: UNAVAILABLE, 1..100000
+  DevicePlacement devices;  // `sessions` sessions on each of these devices
 
   bool operator==(const ModelSettings&) const = default;
 };
@@ -66,6 +69,7 @@ struct ModelSpec {
   std::optional<int> sessions;
   std::optional<int> max_batch;
   std::optional<int> max_queue_delay_us;
+  std::optional<bool> wait_when_idle;
   std::optional<int> queue_size;
   std::optional<DevicePlacement> devices;
 
@@ -94,8 +98,8 @@ absl::StatusOr<ModelSpec> ParseModelSpec(
     int index, const std::vector<std::pair<std::string, std::string>>& entries);
 
 // Setter of a `model-defaults.KEY` value (KEY one of backend, precision, sessions, max-batch,
-// max-queue-delay-us, queue-size, devices). NOT_FOUND for another KEY, INVALID_ARGUMENT for a bad
-// value.
+// max-queue-delay-us, wait-when-idle, queue-size, devices). NOT_FOUND for another KEY,
+// INVALID_ARGUMENT for a bad value.
 absl::Status SetModelSetting(absl::string_view key, absl::string_view value,
                              absl::string_view full_key, ModelSettings* settings);
 

@@ -21,6 +21,7 @@
 #include "core/objects/objects.h"
 #include "dog/v1/inference.pb.h"
 #include "server/baseline_comparison.h"
+#include "server/expected_frame.h"
 
 namespace dog::server {
 
@@ -53,6 +54,7 @@ struct FrameWork {
   std::chrono::system_clock::time_point deadline = std::chrono::system_clock::time_point::max();
   std::function<bool()> is_cancelled;   // thread-safe; null = never
   std::function<bool()> is_superseded;  // thread-safe; null = never (stream latest_wins)
+  ExpectedFrame expected;               // this frame's ExpectFrame(), released once it is queued
 };
 // Called exactly once with the result (or why there is none) and the servable's stage times.
 using FrameDone = absl::AnyInvocable<void(absl::StatusOr<FrameResult>, ServableTiming) &&>;
@@ -71,6 +73,11 @@ class Servable {
   // Computes one validated frame for `task` (one of info().tasks()). Thread-safe.
   virtual absl::StatusOr<FrameResult> Run(v1::Task task, const v1::InferenceRequest& request,
                                           const Grid& grid, ServableTiming* timing) const = 0;
+
+  // Announces a frame for this servable that is being decoded and will be submitted (with the
+  // result in FrameWork::expected) or abandoned (the result destroyed). Batching servables use it
+  // to tell an idle model from one whose next frame is on its way; the default announces nothing.
+  virtual ExpectedFrame ExpectFrame() const { return {}; }
 
   // Asynchronous form. The default runs Run() on the calling thread and calls `done` before
   // returning; batching servables queue the frame and call `done` later on another thread

@@ -46,8 +46,11 @@ int Serve(const dog::server::ServerConfig& config, const sigset_t& signals) {
     // Errors are logged by the server; it keeps serving with the running configuration.
     (void)(*server)->ReloadConfig();
   }
-  std::printf("dogserve: received %s, draining (up to %g s)\n",
-              signal_number == SIGTERM ? "SIGTERM" : "SIGINT", config.drain_timeout_s);
+  std::printf(
+      "dogserve: received %s, draining (NOT_SERVING; new calls still served for %g s, then "
+      "in-flight work for up to %g s)\n",
+      signal_number == SIGTERM ? "SIGTERM" : "SIGINT", config.shutdown_grace_s,
+      config.drain_timeout_s);
   std::fflush(stdout);
   (*server)->Shutdown();
   std::printf("dogserve: stopped\n");

@@ -171,7 +171,8 @@ def check_compose(patterns):
     du.check(dash["providers"][0]["options"]["path"] in mounts,
              "Grafana dashboard provider path is not mounted in compose")
     du.check(services["dogserve"].get("stop_grace_period") == "15s"
-             and float(config["drain-timeout-s"]) < 15, "compose stop_grace_period vs drain")
+             and float(config.get("shutdown-grace-s", 0)) + float(config["drain-timeout-s"]) < 15,
+             "compose stop_grace_period vs shutdown grace + drain")
     print(f"docker/compose.yaml: services {sorted(services)}: OK")
 
 

@@ -98,13 +98,14 @@ def check_server(docs, variant, tag):
     du.check(c["readinessProbe"]["grpc"].get("service") == "dog.v1.DogInference",
              f"{variant}: readiness must follow the inference service (NOT_SERVING on SIGTERM)")
 
-    # Graceful termination: preStop sleep + drain must fit in the grace period.
+    # Graceful termination: preStop sleep + shutdown grace + drain must fit in the grace period.
     pre = c["lifecycle"]["preStop"]["exec"]["command"]
     du.check(pre[0] == "sleep", f"{variant}: preStop {pre}")
-    needed = float(pre[1]) + float(config["drain-timeout-s"])
+    needed = (float(pre[1]) + float(config.get("shutdown-grace-s", 0))
+              + float(config["drain-timeout-s"]))
     grace = pod["terminationGracePeriodSeconds"]
     du.check(needed < grace <= needed + 30,
-             f"{variant}: terminationGracePeriodSeconds {grace} vs preStop+drain {needed}")
+             f"{variant}: terminationGracePeriodSeconds {grace} vs preStop+grace+drain {needed}")
 
     res = c["resources"]
     gpus = res.get("limits", {}).get("nvidia.com/gpu")

@@ -3,7 +3,9 @@
 
 dogctl replay sends Baseline frames, paced in real time, through one channel whose target lists
 all three servers (ipv4:127.0.0.1:A,127.0.0.1:B,127.0.0.1:C) with gRPC's round_robin policy.
-Once every server has answered frames, one is stopped with SIGTERM (graceful drain). Checks:
+Once every server has answered frames, one is stopped with SIGTERM (graceful drain: health
+NOT_SERVING, 0.5 s of shutdown grace in which the client's health watch moves it off that server,
+then gRPC shutdown; without the grace a call racing the shutdown came back CANCELLED). Checks:
 each server's dog_requests_total shows a share of the load before the stop; the two others keep
 answering after it; the stopped one exits 0; the replay ends with every frame OK (exit 0).
 
@@ -43,7 +45,8 @@ def main():
         dog_e2e.run([a.make_recording, "--out", recording, "--frames", str(FRAMES), "--rows",
                      "48", "--cols", "48", "--seed", "11", "--period-ms", str(PERIOD_MS)])
         with dog_e2e.DogServe(a.dogserve) as s1, dog_e2e.DogServe(a.dogserve) as s2, \
-                dog_e2e.DogServe(a.dogserve, ["--drain-timeout-s", "5"]) as s3:
+                dog_e2e.DogServe(a.dogserve, ["--drain-timeout-s", "5",
+                                                "--shutdown-grace-s", "0.5"]) as s3:
             servers = [s1, s2, s3]
             target = "ipv4:" + ",".join(s.address for s in servers)
             cmd = [a.dogctl, "replay", recording, "--task", "baseline", "--server", target,

@@ -26,6 +26,7 @@ using ::testing::HasSubstr;
 constexpr char kOrientFixture[] = "alex_fcn4s_orient";
 
 struct SharedBatchServer {
+  absl::Status start_status;  // why the suite's server did not start
   ModelRepo repo;
   std::unique_ptr<DogServer> server;
   std::optional<client::DogClient> client;
@@ -42,16 +43,26 @@ class BatchingTest : public ::testing::Test {
         Spec("single", /*max_batch=*/1),     Spec("batched", 4, 1'000'000),
         Spec("mixed", 4, 300'000),           Spec("slowfill", 4, 1'000'000),
         Spec("tinyqueue", 2, 500'000, 1, 1), Spec("twosessions", 1, 0, /*sessions=*/2)};
+    ModelSpec idle = Spec("idle", 4, 1'000'000);
+    idle.wait_when_idle = false;
+    specs.push_back(idle);
     for (ModelSpec& spec : specs) spec.optional = true;
     auto started = DogServer::Start(CnnConfig(shared_->repo, specs), [](const std::string&) {});
-    ASSERT_TRUE(started.ok()) << started.status();
+    // Not asserted here: GoogleTest would report the suite's tests as skipped, not failed.
+    if (!started.ok()) {
+      shared_->start_status = started.status();
+      return;
+    }
     shared_->server = *std::move(started);
     client::ClientOptions options;
     options.deadline = std::chrono::milliseconds(30000);
     shared_->client.emplace(*client::DogClient::Connect(shared_->server->address(), options));
   }
   static void TearDownTestSuite() { shared_.reset(); }
-  void SetUp() override { ASSERT_NE(shared_->server, nullptr); }
+  void SetUp() override {
+    ASSERT_TRUE(shared_->start_status.ok()) << "server start: " << shared_->start_status;
+    ASSERT_NE(shared_->server, nullptr);
+  }
 
   // Loads `names` (the orientation fixture) unless loaded.
   void Need(const std::vector<std::string>& names) {
@@ -122,6 +133,19 @@ TEST_F(BatchingTest, ConcurrentFramesBatchAndMatchUnbatchedBitForBit) {
   EXPECT_THAT(text, HasSubstr("dog_batch_size_sum{model=\"batched\"} 4"));
   EXPECT_THAT(text, HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"batched\"} 4"));
   EXPECT_THAT(text, HasSubstr("dog_device_frames_total{device=\"cpu\",model=\"single\"} 4"));
+}
+
+TEST_F(BatchingTest, ALoneFrameOfAnIdleModelDoesNotWaitOutTheQueueDelay) {
+  Need({"idle", "batched"});
+  // max-queue-delay-us 1 s, wait-when-idle false: nothing else is coming, so the frame runs.
+  for (uint64_t seed : {5, 6}) {
+    const absl::StatusOr<v1::InferenceResponse> r = client().Segment(Request("idle", seed));
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_EQ(r->timing().batch_size(), 1u);
+    EXPECT_LT(r->timing().queue_us(), 500'000) << "the frame waited out the queue delay";
+  }
+  EXPECT_EQ(client().GetModelInfo("idle")->parameters().at("wait_when_idle"), "false");
+  EXPECT_EQ(client().GetModelInfo("batched")->parameters().at("wait_when_idle"), "true");
 }
 
 TEST_F(BatchingTest, FramesWithOtherOptionsRunInTheirOwnBatch) {

@@ -33,6 +33,7 @@ std::vector<float> DecodeProbability(const v1::InferenceResponse& r) {
 
 // One server for the whole suite (loading and warming up models takes a while on 2 cores).
 struct SharedCnnServer {
+  absl::Status start_status;  // why the suite's server did not start
   ModelRepo repo;
   std::unique_ptr<DogServer> server;
   std::optional<client::DogClient> client;
@@ -47,7 +48,11 @@ class CnnRpcTest : public ::testing::Test {
     ServerConfig config = CnnConfig(shared_->repo, {seg, orient});
     config.default_model = "seg";
     auto started = DogServer::Start(config, [](const std::string&) {});
-    ASSERT_TRUE(started.ok()) << started.status();
+    // Not asserted here: GoogleTest would report the suite's tests as skipped, not failed.
+    if (!started.ok()) {
+      shared_->start_status = started.status();
+      return;
+    }
     shared_->server = *std::move(started);
     client::ClientOptions options;
     options.deadline = std::chrono::milliseconds(20000);
@@ -56,7 +61,10 @@ class CnnRpcTest : public ::testing::Test {
   static void TearDownTestSuite() { shared_.reset(); }
   // Every test loads the models it uses (CTest runs each test in its own process; loading is the
   // slow part): seg = vgg_fcn32s (no heads), orient = alex_fcn4s_orient (version 3).
-  void SetUp() override { ASSERT_NE(shared_->server, nullptr); }
+  void SetUp() override {
+    ASSERT_TRUE(shared_->start_status.ok()) << "server start: " << shared_->start_status;
+    ASSERT_NE(shared_->server, nullptr);
+  }
   void Need(const std::vector<std::string>& names) {
     for (const std::string& name : names) {
       const bool is_seg = name == "seg";

@@ -36,7 +36,8 @@ TEST(ConfigTest, DefaultsMatchTheDesign) {
 TEST(ConfigTest, FlagsInBothSpellings) {
   const absl::StatusOr<CommandLine> c =
       Parse({"--listen", "127.0.0.1:1", "--metrics-listen=127.0.0.1:2", "--workers", "5",
-             "--queue-size=7", "--max-receive-mib", "128", "--drain-timeout-s", "2.5"});
+             "--queue-size=7", "--max-receive-mib", "128", "--drain-timeout-s", "2.5",
+             "--shutdown-grace-s=0.25"});
   ASSERT_TRUE(c.ok()) << c.status();
   EXPECT_EQ(c->config.listen, "127.0.0.1:1");
   EXPECT_EQ(c->config.metrics_listen, "127.0.0.1:2");
@@ -44,6 +45,7 @@ TEST(ConfigTest, FlagsInBothSpellings) {
   EXPECT_EQ(c->config.queue_size, 7);
   EXPECT_EQ(c->config.max_receive_mib, 128);
   EXPECT_DOUBLE_EQ(c->config.drain_timeout_s, 2.5);
+  EXPECT_DOUBLE_EQ(c->config.shutdown_grace_s, 0.25);
 }
 
 TEST(ConfigTest, HelpIsRecognised) {
@@ -90,6 +92,7 @@ TEST(ConfigTest, ErrorsNameTheKey) {
       {{"positional"}, "", "unexpected argument"},
       {{"--max-receive-mib", "4096"}, "", "max-receive-mib"},
       {{"--drain-timeout-s", "nan"}, "", "drain-timeout-s"},
+      {{"--shutdown-grace-s", "601"}, "", "shutdown-grace-s: expected 0..600"},
       {{}, "workerz: 2\n", "unknown config key \"workerz\""},
       {{}, "baseline:\n  occupancy: 0.5\n", "unknown config key \"baseline.occupancy\""},
       {{}, "queue-size: [1, 2]\n", "queue-size: expected a single value"},

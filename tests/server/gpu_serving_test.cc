@@ -32,6 +32,7 @@ std::vector<float> Probability(const v1::InferenceResponse& r) {
 }
 
 struct SharedGpuServer {
+  absl::Status start_status;  // why the suite's server did not start
   ModelRepo repo;
   std::unique_ptr<DogServer> server;
   std::optional<client::DogClient> client;
@@ -52,7 +53,11 @@ class GpuServingTest : public ::testing::Test {
     }
     auto started = DogServer::Start(CnnConfig(shared_->repo, {on_cpu, single, batched}),
                                     [](const std::string&) {});
-    ASSERT_TRUE(started.ok()) << started.status();
+    // Not asserted here: GoogleTest would report the suite's tests as skipped, not failed.
+    if (!started.ok()) {
+      shared_->start_status = started.status();
+      return;
+    }
     shared_->server = *std::move(started);
     client::ClientOptions options;
     options.deadline = std::chrono::milliseconds(30000);
@@ -61,6 +66,7 @@ class GpuServingTest : public ::testing::Test {
   static void TearDownTestSuite() { shared_.reset(); }
   void SetUp() override {
     if (!engine::cuda::CudaDeviceVisible()) GTEST_SKIP() << "no CUDA device visible";
+    ASSERT_TRUE(shared_->start_status.ok()) << "server start: " << shared_->start_status;
     ASSERT_NE(shared_->server, nullptr);
   }
   client::DogClient& client() { return *shared_->client; }

@@ -35,6 +35,7 @@ models:
   - name: vgg
     versions: [1, "2"]
     max-batch: 2
+    wait-when-idle: true
   - name: alex
     versions: all
     optional: true
@@ -61,7 +62,9 @@ models:
   EXPECT_EQ(vgg.max_batch, 2);
   EXPECT_EQ(vgg.max_queue_delay_us, 500);
   EXPECT_EQ(vgg.sessions, 2);
+  EXPECT_TRUE(vgg.wait_when_idle);
   const ModelSettings alex = EffectiveSettings(c->model_defaults, c->models[1]);
+  EXPECT_FALSE(alex.wait_when_idle);  // the default: lone frames of an idle model run at once
   EXPECT_EQ(alex.max_batch, 8);
   EXPECT_EQ(alex.precision, "bf16");
   EXPECT_EQ(alex.queue_size, 7);
@@ -83,6 +86,10 @@ TEST(ModelConfigTest, BadModelEntriesNameTheKey) {
       {"models: vgg\n", "models: expected a list"},
       {"models:\n  - a\n", "models[0]: expected a mapping"},
       {"model-defaults:\n  max-queue-delay-us: -1\n", "model-defaults.max-queue-delay-us"},
+      {"model-defaults:\n  wait-when-idle: often\n",
+       "model-defaults.wait-when-idle: expected true or false"},
+      {"models:\n  - name: a\n    wait-when-idle: 2\n",
+       "models[0].wait-when-idle: expected true or false"},
       {"model-defaults:\n  wat: 1\n", "unknown config key \"model-defaults.wat\""},
       {"backend: gpu\n", "backend: expected auto, cpu or cuda"},
       {"model-scan: sometimes\n", "model-scan: expected true or false"},

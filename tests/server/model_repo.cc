@@ -70,6 +70,7 @@ ModelSpec Spec(const std::string& name, int max_batch, int max_queue_delay_us, i
   spec.name = name;
   spec.max_batch = max_batch;
   spec.max_queue_delay_us = max_queue_delay_us;
+  if (max_queue_delay_us > 0) spec.wait_when_idle = true;
   spec.sessions = sessions;
   spec.queue_size = queue_size;
   return spec;

@@ -39,7 +39,9 @@ class ModelRepo {
   std::string dir_;
 };
 
-// A models: entry with overrides.
+// A models: entry with overrides. A test that gives a queue delay means the queue to wait it out
+// (it tests batching or what happens in the queue), so such an entry also sets wait-when-idle;
+// reset it to test the idle rule.
 ModelSpec Spec(const std::string& name, int max_batch = 4, int max_queue_delay_us = 0,
                int sessions = 1, int queue_size = 64);
 

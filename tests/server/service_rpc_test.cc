@@ -1,5 +1,8 @@
-// ListModels / GetModelInfo, Segment / Orient without a CNN, health, reflection and metrics.
+// ListModels / GetModelInfo, Segment / Orient without a CNN, health, reflection and metrics; the
+// shutdown grace (NOT_SERVING while new calls are still served).
+#include <chrono>
 #include <string>
+#include <thread>
 
 #include "absl/strings/match.h"
 #include "gmock/gmock.h"
@@ -99,6 +102,50 @@ TEST_F(ServiceRpcTest, HealthIsServingPerServiceName) {
   }
   const absl::StatusOr<int> unknown = HealthCheck(channel, "no.such.Service");
   EXPECT_EQ(unknown.status().code(), absl::StatusCode::kNotFound);
+}
+
+class ShutdownGraceTest : public ServerTest {
+ protected:
+  static constexpr double kGraceS = 2.0;
+  void SetUp() override {
+    ServerConfig config = TestConfig();
+    config.shutdown_grace_s = kGraceS;
+    StartServer(config);
+  }
+};
+
+TEST_F(ShutdownGraceTest, NewCallsAreServedWhileNotServingDuringTheGrace) {
+  auto channel = grpc::CreateChannel(server().address(), grpc::InsecureChannelCredentials());
+  const auto start = std::chrono::steady_clock::now();
+  std::thread stopper([this] { server().Shutdown(); });
+  bool not_serving = false;
+  for (int i = 0; i < 300 && !not_serving; ++i) {
+    const absl::StatusOr<int> status = HealthCheck(channel, "");
+    not_serving = status.ok() && *status == 2;
+    if (!not_serving) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_TRUE(not_serving) << "health never went NOT_SERVING after Shutdown()";
+  // A client that does not watch health (pick_first) is still answered, not CANCELLED ...
+  client::ClientOptions plain;
+  plain.lb_policy = "";
+  absl::StatusOr<client::DogClient> unwatched =
+      client::DogClient::Connect(server().address(), plain);
+  ASSERT_TRUE(unwatched.ok()) << unwatched.status();
+  const v1::InferenceRequest request = RequestFor(dog::testing::MakeDemoGrid(32, 32, 1));
+  const absl::StatusOr<v1::InferenceResponse> r = unwatched->Baseline(request);
+  EXPECT_TRUE(r.ok()) << r.status();
+  // ... while the health-watching default client moves off this server (none is left) as soon
+  // as its health watch delivers NOT_SERVING.
+  absl::Status moved;
+  for (int i = 0; i < 100 && !absl::IsUnavailable(moved); ++i) {
+    moved = client().Baseline(request).status();
+    if (!absl::IsUnavailable(moved)) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_TRUE(absl::IsUnavailable(moved)) << moved;
+  EXPECT_THAT(std::string(moved.message()), HasSubstr("unhealthy"));
+  stopper.join();
+  EXPECT_GE(std::chrono::steady_clock::now() - start,
+            std::chrono::duration<double>(kGraceS * 0.95));
 }
 
 TEST_F(ServiceRpcTest, ReflectionListsTheServices) {

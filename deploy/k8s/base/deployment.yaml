@@ -23,9 +23,10 @@ spec:
         app.kubernetes.io/name: dogserve
         app.kubernetes.io/component: server
     spec:
-      # preStop sleep (5 s: endpoints and clients' DNS see the pod go) + drain-timeout-s (10 s in
-      # dogserve.yaml) + 5 s margin. Keep in step with drain-timeout-s; a test checks it.
-      terminationGracePeriodSeconds: 20
+      # preStop sleep (5 s: endpoints and clients' DNS see the pod go) + shutdown-grace-s (1 s:
+      # NOT_SERVING, health-watching clients move away) + drain-timeout-s (10 s in dogserve.yaml)
+      # + 5 s margin. Keep in step with the two settings; a test checks it.
+      terminationGracePeriodSeconds: 21
       automountServiceAccountToken: false
       enableServiceLinks: false
       securityContext:

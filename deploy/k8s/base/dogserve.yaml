@@ -5,7 +5,8 @@ metrics-listen: 0.0.0.0:9464     # Prometheus text format at /metrics; "" disabl
 workers: 2                       # threads computing frames
 queue-size: 64                   # frames waiting for a worker; beyond: UNAVAILABLE (retry hint)
 max-receive-mib: 64              # largest request; beyond: RESOURCE_EXHAUSTED
-drain-timeout-s: 10              # SIGTERM/SIGINT: longest wait for in-flight work
+shutdown-grace-s: 1              # SIGTERM/SIGINT: NOT_SERVING, new calls still served this long
+drain-timeout-s: 10              # SIGTERM/SIGINT: then the longest wait for in-flight work
 stream-window: 8                 # frames of one Stream in flight at once
 
 # Model "nuss_baseline" (Nuss et al., thesis §4.1.2): defaults for requests that leave them unset.
@@ -28,7 +29,8 @@ model-defaults:
   precision: ""                  # "" = the backend's default (cpu fp32, cuda per device)
   sessions: 1                    # engine sessions per model, each with its own thread
   max-batch: 4                   # frames per engine call
-  max-queue-delay-us: 1000       # longest wait for a batch to fill
+  max-queue-delay-us: 1000       # longest wait for a batch to fill (while the model is busy)
+  wait-when-idle: false          # true: a lone frame of an idle model waits the delay too
   queue-size: 64                 # frames waiting per model; beyond: UNAVAILABLE (retry hint)
 models:
   - name: vgg_fcn32s             # the shipped VGG model, when present
