@@ -1,5 +1,6 @@
 """DogClient: a channel to dogserve and typed calls returning InferenceArrays."""
 
+import json
 from typing import Optional, Sequence, Tuple
 
 import grpc
@@ -9,13 +10,28 @@ from dog.v1 import inference_pb2, inference_pb2_grpc
 from .results import InferenceArrays, response_to_arrays
 
 
+def channel_options(lb_policy: str) -> list:
+    """gRPC channel options balancing over every address `lb_policy` ("" = gRPC's pick_first)
+    and watching each server's health (grpc.health.v1, service ""), so that a server going
+    NOT_SERVING on SIGTERM gets no new calls during its shutdown grace."""
+    if not lb_policy:
+        return []
+    config = {"loadBalancingConfig": [{lb_policy: {}}], "healthCheckConfig": {"serviceName": ""}}
+    return [("grpc.lb_policy_name", lb_policy), ("grpc.service_config", json.dumps(config))]
+
+
 class DogClient:
-    """Insecure (or given-credentials) channel to `address`; use as a context manager."""
+    """Insecure (or given-credentials) channel to `address`; use as a context manager.
+
+    `address` may list several servers ("ipv4:127.0.0.1:50061,127.0.0.1:50062", or a DNS name
+    with several records): calls rotate over the healthy ones with `lb_policy` (round_robin, as
+    the C++ client and dogctl)."""
 
     def __init__(self, address: str, credentials: Optional[grpc.ChannelCredentials] = None,
-                 token: str = "", timeout_s: float = 10.0):
-        self._channel = (grpc.secure_channel(address, credentials) if credentials
-                         else grpc.insecure_channel(address))
+                 token: str = "", timeout_s: float = 10.0, lb_policy: str = "round_robin"):
+        options = channel_options(lb_policy)
+        self._channel = (grpc.secure_channel(address, credentials, options=options) if credentials
+                         else grpc.insecure_channel(address, options=options))
         self.stub = inference_pb2_grpc.DogInferenceStub(self._channel)
         self.timeout_s = timeout_s
         self._metadata: Sequence[Tuple[str, str]] = (

@@ -5,13 +5,16 @@ Environment (set by CTest): DOG_PY_GEN (generated dog.v1 modules), DOGSERVE (bin
 unless DOGSERVE_ADDRESS names a running server), DOG_MAKE_RECORDING (dog_make_recording).
 Checks the plane codecs (FLOAT32/FLOAT16 exact, UINT8 within half a step), Baseline labels for
 grids sent in all three dtypes against the Nuss decision computed here with NumPy, the response
-decoding (labels, objects), the .dogrec reader, and the error for a malformed grid.
+decoding (labels, objects), the .dogrec reader, the error for a malformed grid, and balancing
+over two servers (calls spread over both; none fails while one of them shuts down gracefully).
 """
 
 import os
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 import unittest
 
 import numpy as np
@@ -156,6 +159,45 @@ class ServerTest(unittest.TestCase):
             np.testing.assert_array_equal(result.labels, nuss_labels(sent))
             dynamic += int((result.labels == 2).sum())
         self.assertGreater(dynamic, 0)
+
+
+def answered(server):
+    """OK Baseline requests a server reports on /metrics."""
+    total = 0.0
+    for line in dog_e2e.http_get(server.metrics_url).splitlines():
+        if line.startswith("dog_requests_total{") and 'rpc="Baseline"' in line \
+                and 'code="OK"' in line:
+            total += float(line.rsplit(None, 1)[1])
+    return int(total)
+
+
+class BalancingTest(unittest.TestCase):
+    def test_calls_rotate_over_servers_and_survive_a_graceful_stop(self):
+        binary = dog_e2e.env_path("DOGSERVE")
+        grid = dogclient.grid_from_arrays(scene(), dtype=U8)
+        with dog_e2e.DogServe(binary) as kept, \
+                dog_e2e.DogServe(binary, ["--shutdown-grace-s", "1"]) as stopped:
+            with DogClient(f"ipv4:{kept.address},{stopped.address}") as client:
+                client.wait_ready(30)
+                for _ in range(20):
+                    client.baseline(grid)
+                shares = dog_e2e.wait_until(
+                    lambda: (lambda c: c if sum(c) == 20 else None)(
+                        [answered(kept), answered(stopped)]), 5, "both servers to count 20 calls")
+                # Round robin (the first calls may all go to whichever server connected first).
+                self.assertGreaterEqual(min(shares), 6, shares)
+                stopper = threading.Thread(target=stopped.stop)
+                stopper.start()
+                end = time.monotonic() + 1.5  # past the stopped server's grace
+                calls = 0
+                while time.monotonic() < end:
+                    client.baseline(grid)  # raises on any failed call
+                    calls += 1
+                stopper.join(30)
+                self.assertFalse(stopper.is_alive())
+                self.assertEqual(stopped.proc.returncode, 0)
+                self.assertGreater(answered(kept), shares[0])
+                self.assertGreater(calls, 0)
 
 
 if __name__ == "__main__":
