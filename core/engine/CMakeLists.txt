@@ -22,6 +22,11 @@ target_link_libraries(dog_core_engine_base
 # The frame path's selects vectorise only when comparisons may be assumed not to trap (the code
 # never reads the floating-point exception flags).
 set_source_files_properties(frame_path.cc PROPERTIES COMPILE_OPTIONS "-fno-trapping-math")
+# The frame path's row loops run on the calling thread's OpenMP team when OpenMP is there
+# (found with oneDNN, whose cpu backend calls them); otherwise on the calling thread.
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(dog_core_engine_base PRIVATE OpenMP::OpenMP_CXX)
+endif()
 
 if(DOG_HAVE_ONEDNN)
   add_subdirectory(cpu)

@@ -5,8 +5,8 @@
 #include <numbers>
 
 #include "absl/strings/str_cat.h"
-#include "core/engine/vector_clones.h"
 #include "core/grid/derived.h"
+#include "core/grid/vector_clones.h"
 
 namespace dog::engine {
 
@@ -17,26 +17,35 @@ std::array<float, kEncodedChannels> PaddingValue(const InputEncoding& encoding) 
 }
 
 absl::Status EncodePadded(const Grid& grid, const InputEncoding& encoding, int padded_rows,
-                          int padded_cols, std::span<float> out, std::vector<float>& scratch) {
+                          int padded_cols, std::span<float> out) {
   const int rows = grid.rows(), cols = grid.cols();
   const std::size_t plane = static_cast<std::size_t>(padded_rows) * padded_cols;
   if (rows > padded_rows || cols > padded_cols || out.size() != kEncodedChannels * plane) {
     return absl::InvalidArgumentError(absl::StrCat("cannot pad a ", rows, " x ", cols,
                                                    " grid into ", padded_rows, " x ", padded_cols));
   }
-  scratch.resize(kEncodedChannels * grid.cell_count());
-  if (absl::Status s = EncodeInput(grid, encoding, scratch); !s.ok()) return s;
+  if (absl::Status s = CheckEncoding(encoding); !s.ok()) return s;
   const auto pad = PaddingValue(encoding);
-  for (int ch = 0; ch < kEncodedChannels; ++ch) {
-    float* dst = out.data() + ch * plane;
-    const float* src = scratch.data() + ch * grid.cell_count();
-    for (int r = 0; r < rows; ++r) {
-      std::copy_n(src + static_cast<std::size_t>(r) * cols, cols,
-                  dst + static_cast<std::size_t>(r) * padded_cols);
-      std::fill(dst + static_cast<std::size_t>(r) * padded_cols + cols,
-                dst + static_cast<std::size_t>(r + 1) * padded_cols, pad[ch]);
+  const std::size_t stride = static_cast<std::size_t>(padded_cols);
+  // Blocks of rows over the calling thread's OpenMP team (the one oneDNN runs on): each encodes
+  // its grid rows straight into place and pads them and any rows below the grid.
+  constexpr int kBlock = 16;
+  const int blocks = (padded_rows + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static)
+  for (int block = 0; block < blocks; ++block) {
+    const int first = block * kBlock, last = std::min(padded_rows, first + kBlock);
+    const int grid_last = std::min(last, rows);
+    if (first < grid_last) {
+      // Cannot fail: the encoding, the rows and the strides were checked above.
+      EncodeInputRows(grid, encoding, first, grid_last, stride, plane, out).IgnoreError();
     }
-    std::fill(dst + static_cast<std::size_t>(rows) * padded_cols, dst + plane, pad[ch]);
+    for (int ch = 0; ch < kEncodedChannels; ++ch) {
+      float* dst = out.data() + ch * plane;
+      for (int r = first; r < last; ++r) {
+        const int from = r < rows ? cols : 0;
+        std::fill(dst + r * stride + from, dst + (r + 1) * stride, pad[ch]);
+      }
+    }
   }
   return absl::OkStatus();
 }
@@ -93,6 +102,8 @@ void Postprocess(const NetworkPlanes& planes, const Grid& grid, const ModelDescr
   const auto occ = grid.plane(Channel::kOccMass);
   const auto free = grid.plane(Channel::kFreeMass);
   const int dyn = desc.dynamic_class;
+  // Rows are independent: spread over the calling thread's OpenMP team.
+#pragma omp parallel for schedule(static)
   for (int r = 0; r < rows; ++r) {
     const std::size_t src_row = static_cast<std::size_t>(r) * planes.width;
     const std::size_t dst_row = static_cast<std::size_t>(r) * cols;

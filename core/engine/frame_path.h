@@ -19,9 +19,9 @@ namespace dog::engine {
 std::array<float, kEncodedChannels> PaddingValue(const InputEncoding& encoding);
 
 // Encodes `grid` with `encoding` into the planar 3 x padded_rows x padded_cols buffer `out`
-// (grid at the top-left, the rest PaddingValue). `scratch` is reused between calls.
+// (grid at the top-left, the rest PaddingValue). Runs on the calling thread's OpenMP team.
 absl::Status EncodePadded(const Grid& grid, const InputEncoding& encoding, int padded_rows,
-                          int padded_cols, std::span<float> out, std::vector<float>& scratch);
+                          int padded_cols, std::span<float> out);
 
 // Everything after the network for one frame. `scores` is classes x H x W (probabilities or
 // logits, per `are_probabilities`); sin/cos are 1 x H x W or empty. H, W are the padded sizes;
@@ -35,6 +35,7 @@ struct NetworkPlanes {
   int height = 0;
   int width = 0;
 };
+// Runs on the calling thread's OpenMP team (rows in parallel).
 void Postprocess(const NetworkPlanes& planes, const Grid& grid, const ModelDescription& desc,
                  const FrameOptions& options, FrameResult& result);
 

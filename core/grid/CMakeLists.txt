@@ -10,6 +10,8 @@ target_include_directories(dog_core_grid PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dog_core_grid PUBLIC absl::status absl::statusor PRIVATE absl::strings)
 # Lets the per-plane loops (half conversion, encodings, Mahalanobis) vectorise. Neither flag
 # changes a computed value: nothing here reads errno or the floating-point exception flags.
-# The code relies on the default rounding mode and no flush-to-zero (no -ffast-math).
+# The code relies on the default rounding mode and no flush-to-zero (no -ffast-math). No fused
+# multiply-add contraction: the AVX2/AVX-512 clones of the encoding (vector_clones.h) must give
+# the same bits as the scalar EncodeCell that every other implementation follows.
 target_compile_options(dog_core_grid PRIVATE
-  $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno -fno-trapping-math>)
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno -fno-trapping-math -ffp-contract=off>)

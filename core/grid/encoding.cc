@@ -6,6 +6,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
 #include "core/grid/internal/cell_math.h"
+#include "core/grid/vector_clones.h"
 
 namespace dog {
 namespace {
@@ -66,28 +67,51 @@ template <int kCombination, bool kDiscretize>
   out_r = r;
 }
 
-// The plane loop, with __restrict parameters: the output never aliases the grid's planes
+// The row loop, with __restrict parameters: the output never aliases the grid's planes
 // (distinct allocations), which lets the compiler vectorise without 21 runtime alias checks.
+// Forced inline into EncodeSpan, which is compiled once per instruction set.
 template <int kCombination, bool kDiscretize>
-void EncodeLoop(std::size_t n, float t, const float* __restrict occ,
-                const float* __restrict free_mass, const float* __restrict vx,
-                const float* __restrict vy, const float* __restrict var_x,
-                const float* __restrict var_y, const float* __restrict cov, float* __restrict b,
-                float* __restrict g, float* __restrict r) {
+[[gnu::always_inline]] inline void EncodeLoop(
+    std::size_t n, float t, const float* __restrict occ, const float* __restrict free_mass,
+    const float* __restrict vx, const float* __restrict vy, const float* __restrict var_x,
+    const float* __restrict var_y, const float* __restrict cov, float* __restrict b,
+    float* __restrict g, float* __restrict r) {
   for (std::size_t i = 0; i < n; ++i) {
     EncodeCellImpl<kCombination, kDiscretize>(occ[i], free_mass[i], vx[i], vy[i], var_x[i],
                                               var_y[i], cov[i], t, b[i], g[i], r[i]);
   }
 }
 
-template <int kCombination, bool kDiscretize>
-void EncodePlanes(const Grid& grid, float t, std::span<float> out) {
-  const std::size_t n = grid.cell_count();
-  EncodeLoop<kCombination, kDiscretize>(
-      n, t, grid.plane(Channel::kOccMass).data(), grid.plane(Channel::kFreeMass).data(),
-      grid.plane(Channel::kVelX).data(), grid.plane(Channel::kVelY).data(),
-      grid.plane(Channel::kVarVx).data(), grid.plane(Channel::kVarVy).data(),
-      grid.plane(Channel::kCovVxy).data(), out.data(), out.data() + n, out.data() + 2 * n);
+// The 7 input channels of n consecutive cells, in Channel order.
+struct CellSpan {
+  const float* in[kNumChannels];
+  std::size_t n;
+};
+
+// Encodes `cells` into b, g, r for a checked encoding.
+DOG_VECTOR_CLONES void EncodeSpan(const InputEncoding& e, const CellSpan& cells, float* b, float* g,
+                                  float* r) {
+  const float t = e.range_t;
+  const float* const* in = cells.in;
+  const std::size_t n = cells.n;
+#define DOG_ENCODE_CASE(k)                                                                  \
+  case k:                                                                                   \
+    if (e.discretize_8bit) {                                                                \
+      EncodeLoop<k, true>(n, t, in[0], in[1], in[2], in[3], in[4], in[5], in[6], b, g, r);  \
+    } else {                                                                                \
+      EncodeLoop<k, false>(n, t, in[0], in[1], in[2], in[3], in[4], in[5], in[6], b, g, r); \
+    }                                                                                       \
+    return;
+  switch (e.combination) {
+    DOG_ENCODE_CASE(1)
+    DOG_ENCODE_CASE(2)
+    DOG_ENCODE_CASE(3)
+    DOG_ENCODE_CASE(4)
+    DOG_ENCODE_CASE(5)
+    default:
+      return;
+  }
+#undef DOG_ENCODE_CASE
 }
 
 template <int kCombination, bool kDiscretize>
@@ -97,16 +121,8 @@ void EncodeOneCell(float occ, float free_mass, float vx, float vy, float var_vx,
                                             out[1], out[2]);
 }
 
-// Dispatch tables indexed [combination - 1][discretize_8bit] (constant, not mutable state).
-using PlaneFn = void (*)(const Grid&, float, std::span<float>);
+// Dispatch table indexed [combination - 1][discretize_8bit] (constant, not mutable state).
 using CellFn = void (*)(float, float, float, float, float, float, float, float, float*);
-constexpr PlaneFn kPlaneFns[5][2] = {
-    {&EncodePlanes<1, false>, &EncodePlanes<1, true>},
-    {&EncodePlanes<2, false>, &EncodePlanes<2, true>},
-    {&EncodePlanes<3, false>, &EncodePlanes<3, true>},
-    {&EncodePlanes<4, false>, &EncodePlanes<4, true>},
-    {&EncodePlanes<5, false>, &EncodePlanes<5, true>},
-};
 constexpr CellFn kCellFns[5][2] = {
     {&EncodeOneCell<1, false>, &EncodeOneCell<1, true>},
     {&EncodeOneCell<2, false>, &EncodeOneCell<2, true>},
@@ -130,15 +146,51 @@ absl::Status CheckEncoding(const InputEncoding& encoding) {
 }
 
 absl::Status EncodeInput(const Grid& grid, const InputEncoding& encoding, std::span<float> out) {
-  if (absl::Status status = CheckEncoding(encoding); !status.ok()) return status;
   const std::size_t expected = kEncodedChannels * grid.cell_count();
-  if (out.size() != expected) {
+  if (CheckEncoding(encoding).ok() && out.size() != expected) {
     return absl::InvalidArgumentError(absl::StrCat("encoded input: expected ", expected,
                                                    " floats (3 x ", grid.rows(), " x ", grid.cols(),
                                                    "), got ", out.size()));
   }
-  kPlaneFns[encoding.combination - 1][encoding.discretize_8bit ? 1 : 0](grid, encoding.range_t,
-                                                                        out);
+  // The planes are contiguous: one span of all cells per channel.
+  return EncodeInputRows(grid, encoding, 0, grid.rows(), grid.cols(), grid.cell_count(), out);
+}
+
+absl::Status EncodeInputRows(const Grid& grid, const InputEncoding& encoding, int row_begin,
+                             int row_end, std::size_t row_stride, std::size_t plane_stride,
+                             std::span<float> out) {
+  if (absl::Status status = CheckEncoding(encoding); !status.ok()) return status;
+  const std::size_t cols = static_cast<std::size_t>(grid.cols());
+  if (row_begin < 0 || row_end > grid.rows() || row_begin > row_end || row_stride < cols ||
+      plane_stride < static_cast<std::size_t>(row_end) * row_stride) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("encoded rows: rows [", row_begin, ", ", row_end, ") with row stride ",
+                     row_stride, " and plane stride ", plane_stride, " do not fit a ", grid.rows(),
+                     " x ", grid.cols(), " grid"));
+  }
+  if (row_begin == row_end) return absl::OkStatus();
+  const std::size_t needed = (kEncodedChannels - 1) * plane_stride +
+                             static_cast<std::size_t>(row_end - 1) * row_stride + cols;
+  if (out.size() < needed) {
+    return absl::InvalidArgumentError(absl::StrCat("encoded rows: output of ", out.size(),
+                                                   " floats, expected at least ", needed));
+  }
+  auto encode = [&](std::size_t first_cell, std::size_t n, std::size_t at) {
+    CellSpan cells{{}, n};
+    for (int ch = 0; ch < kNumChannels; ++ch) {
+      cells.in[ch] = grid.plane(static_cast<Channel>(ch)).data() + first_cell;
+    }
+    EncodeSpan(encoding, cells, out.data() + at, out.data() + plane_stride + at,
+               out.data() + 2 * plane_stride + at);
+  };
+  if (row_stride == cols) {  // the rows are contiguous in the output too: one span
+    const std::size_t first = static_cast<std::size_t>(row_begin) * cols;
+    encode(first, static_cast<std::size_t>(row_end - row_begin) * cols, first);
+    return absl::OkStatus();
+  }
+  for (int r = row_begin; r < row_end; ++r) {
+    encode(static_cast<std::size_t>(r) * cols, cols, static_cast<std::size_t>(r) * row_stride);
+  }
   return absl::OkStatus();
 }
 

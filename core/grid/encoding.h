@@ -22,6 +22,7 @@
 #ifndef DOG_CORE_GRID_ENCODING_H_
 #define DOG_CORE_GRID_ENCODING_H_
 
+#include <cstddef>
 #include <span>
 
 #include "absl/status/status.h"
@@ -42,6 +43,15 @@ absl::Status CheckEncoding(const InputEncoding& encoding);
 // Writes the encoding as planar CHW float32: out[ch * cells + i], ch = 0 (B), 1 (G), 2 (R).
 // `out` must have kEncodedChannels * grid.cell_count() elements.
 absl::Status EncodeInput(const Grid& grid, const InputEncoding& encoding, std::span<float> out);
+
+// EncodeInput of the rows [row_begin, row_end) into a strided planar buffer (a padded network
+// input, or one thread's share of it): cell (r, c) goes to
+// out[ch * plane_stride + r * row_stride + c]; nothing else is written. INVALID_ARGUMENT for a bad
+// encoding, a row range outside the grid, row_stride < cols, plane_stride < row_end * row_stride
+// or an `out` too small. Vectorised (AVX-512, AVX2 or SSE2); thread-safe for disjoint rows.
+absl::Status EncodeInputRows(const Grid& grid, const InputEncoding& encoding, int row_begin,
+                             int row_end, std::size_t row_stride, std::size_t plane_stride,
+                             std::span<float> out);
 
 // Single-cell form of EncodeInput, shared by every implementation of the encoding (CPU, CUDA
 // reference checks, tests). Writes 3 values (B, G, R); all 0 when CheckEncoding would fail.

@@ -89,7 +89,6 @@ class DnnlSession final : public Session {
   AlignedBytes scratchpad_;
   std::vector<Bound> bound_;  // index batch - 1
   std::vector<float> frame_input_;
-  std::vector<float> encode_scratch_;
   std::vector<Tensor> frame_outputs_;
 };
 
@@ -222,9 +221,8 @@ absl::Status DnnlSession::RunFrames(std::span<const Grid* const> grids, const Fr
   const std::size_t per = static_cast<std::size_t>(info.input.elements());
   frame_input_.resize(batch * per);
   for (int b = 0; b < batch; ++b) {
-    if (absl::Status s =
-            EncodePadded(*grids[b], info.description.encoding, info.input.h, info.input.w,
-                         std::span(frame_input_).subspan(b * per, per), encode_scratch_);
+    if (absl::Status s = EncodePadded(*grids[b], info.description.encoding, info.input.h,
+                                      info.input.w, std::span(frame_input_).subspan(b * per, per));
         !s.ok()) {
       return s;
     }

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "core/engine/vector_clones.h"
+#include "core/grid/vector_clones.h"
 
 namespace dog::engine::cpu {
 namespace {

@@ -3,8 +3,9 @@
 //
 // Every function runs on the calling thread's OpenMP team (the same team oneDNN uses: its thread
 // count is the calling thread's omp_get_max_threads()) and uses the widest vector instruction set
-// the CPU has (AVX-512, AVX2, else SSE2; chosen when the program starts, vector_clones.h). Planar f32 tensors, no aliasing between
-// inputs and outputs. Thread-safe: they touch only their arguments.
+// the CPU has (AVX-512, AVX2, else SSE2; chosen when the program starts,
+// core/grid/vector_clones.h). Planar f32 tensors, no aliasing between inputs and outputs.
+// Thread-safe: they touch only their arguments.
 #ifndef DOG_CORE_ENGINE_CPU_HOST_KERNELS_H_
 #define DOG_CORE_ENGINE_CPU_HOST_KERNELS_H_
 

@@ -11,7 +11,7 @@ target_link_libraries(dog_engine_test_util PUBLIC absl::statusor PRIVATE absl::s
 dog_test(engine_onnx_import_test SOURCES onnx_import_test.cc model_description_test.cc graph_test.cc
          LIBS dog_core_engine dog_engine_test_util onnx_proto LABELS unit)
 dog_test(engine_frame_path_test SOURCES frame_path_test.cc
-         LIBS dog_core_engine LABELS unit)
+         LIBS dog_core_engine dog_test_util LABELS unit)
 
 if(DOG_HAVE_ONEDNN)
   dog_test(engine_conformance_test SOURCES conformance_test.cc cpu_backend_test.cc

@@ -226,11 +226,10 @@ TEST_P(ConformanceTest, FramePathMatchesHostFramePathOnOpenCv) {
 
   const int h = info.input.h, w = info.input.w;
   const std::size_t per = static_cast<std::size_t>(info.input.elements());
-  std::vector<float> input(2 * per), scratch;
+  std::vector<float> input(2 * per);
   for (int b = 0; b < 2; ++b) {
     ASSERT_TRUE(
-        EncodePadded(*grids[b], d.encoding, h, w, std::span(input).subspan(b * per, per), scratch)
-            .ok());
+        EncodePadded(*grids[b], d.encoding, h, w, std::span(input).subspan(b * per, per)).ok());
   }
   std::vector<std::vector<float>> cv_out;
   const std::string cv_error = RunOpenCv(path_, input, 2, h, w, info.output_names, cv_out);

@@ -7,6 +7,7 @@
 
 #include "core/grid/derived.h"
 #include "gtest/gtest.h"
+#include "tests/util/grid_builder.h"
 
 namespace dog::engine {
 namespace {
@@ -76,8 +77,8 @@ TEST(FramePathTest, EncodePaddedPlacesTheGridTopLeft) {
   g.at(Channel::kOccMass, 2, 4) = 1.0f;
   g.at(Channel::kVelX, 0, 1) = 10.0f;
   const InputEncoding enc{1, 10.0f, false};
-  std::vector<float> out(3 * 4 * 8), scratch;
-  ASSERT_TRUE(EncodePadded(g, enc, 4, 8, out, scratch).ok());
+  std::vector<float> out(3 * 4 * 8);
+  ASSERT_TRUE(EncodePadded(g, enc, 4, 8, out).ok());
   std::vector<float> direct(3 * 15);
   ASSERT_TRUE(EncodeInput(g, enc, direct).ok());
   const auto pad = PaddingValue(enc);
@@ -95,7 +96,28 @@ TEST(FramePathTest, EncodePaddedPlacesTheGridTopLeft) {
   }
   EXPECT_EQ(out[(0 * 4 + 2) * 8 + 4], 1.0f);
   EXPECT_EQ(out[(1 * 4 + 0) * 8 + 1], 1.0f);
-  EXPECT_FALSE(EncodePadded(g, enc, 2, 8, out, scratch).ok());
+  EXPECT_FALSE(EncodePadded(g, enc, 2, 8, out).ok());
+}
+
+// Several row blocks (the encode is spread over threads by blocks of rows) and padding on both
+// sides: every cell is the direct encoding or the padding value, nothing left unwritten.
+TEST(FramePathTest, EncodePaddedOfALargerGridMatchesTheDirectEncoding) {
+  const Grid g = dog::testing::MakeDemoGrid(37, 50, 4);
+  const InputEncoding enc{2, 20.0f, true};
+  constexpr int kRows = 64, kCols = 56;
+  std::vector<float> out(3 * kRows * kCols, std::nanf(""));
+  ASSERT_TRUE(EncodePadded(g, enc, kRows, kCols, out).ok());
+  std::vector<float> direct(3 * g.cell_count());
+  ASSERT_TRUE(EncodeInput(g, enc, direct).ok());
+  const auto pad = PaddingValue(enc);
+  for (int ch = 0; ch < 3; ++ch) {
+    for (int r = 0; r < kRows; ++r) {
+      for (int c = 0; c < kCols; ++c) {
+        const float want = r < 37 && c < 50 ? direct[(ch * 37 + r) * 50 + c] : pad[ch];
+        ASSERT_EQ(out[(ch * kRows + r) * kCols + c], want) << ch << " " << r << " " << c;
+      }
+    }
+  }
 }
 
 TEST(FramePathTest, RefinesWithOccupancyAndDecodesAngles) {

@@ -192,6 +192,39 @@ TEST(EncodeInput, PlanarChwMatchesEncodeCell) {
   }
 }
 
+TEST(EncodeInput, RowsGoToTheirStridedPlaceAndNothingElseIsWritten) {
+  const Grid grid = testing::MakeDemoGrid(7, 9, 3);
+  const InputEncoding encoding{.combination = 5, .range_t = 15.0f, .discretize_8bit = true};
+  std::vector<float> direct(kEncodedChannels * grid.cell_count());
+  ASSERT_TRUE(EncodeInput(grid, encoding, direct).ok());
+  constexpr std::size_t kRowStride = 12, kPlaneStride = 8 * kRowStride;
+  constexpr float kUntouched = -7.0f;
+  std::vector<float> out(kEncodedChannels * kPlaneStride, kUntouched);
+  ASSERT_TRUE(EncodeInputRows(grid, encoding, 2, 5, kRowStride, kPlaneStride, out).ok());
+  for (int ch = 0; ch < kEncodedChannels; ++ch) {
+    for (std::size_t r = 0; r < 8; ++r) {
+      for (std::size_t c = 0; c < kRowStride; ++c) {
+        const float got = out[ch * kPlaneStride + r * kRowStride + c];
+        if (r >= 2 && r < 5 && c < 9) {
+          ASSERT_EQ(got, direct[ch * grid.cell_count() + r * 9 + c]) << ch << " " << r << " " << c;
+        } else {
+          ASSERT_EQ(got, kUntouched) << ch << " " << r << " " << c;
+        }
+      }
+    }
+  }
+  // Rows outside the grid, a stride narrower than a row, an output too small.
+  EXPECT_EQ(EncodeInputRows(grid, encoding, 5, 8, kRowStride, kPlaneStride, out).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(EncodeInputRows(grid, encoding, 0, 7, 8, kPlaneStride, out).code(),
+            absl::StatusCode::kInvalidArgument);
+  std::vector<float> small(2 * kPlaneStride + 4 * kRowStride);
+  const absl::Status too_small =
+      EncodeInputRows(grid, encoding, 0, 7, kRowStride, kPlaneStride, small);
+  EXPECT_EQ(too_small.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(too_small.message()), HasSubstr("expected at least"));
+}
+
 TEST(EncodeInput, RejectsBadEncodingAndWrongSize) {
   const Grid grid = *Grid::Create(GridGeometry{.rows = 2, .cols = 3});
   std::vector<float> out(18);
