@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "absl/strings/str_cat.h"
+#include "core/grid/vector_clones.h"
 
 namespace dog {
 namespace {
@@ -73,16 +74,18 @@ void DecodeFloat32(const unsigned char* src, std::span<float> out) {
   }
 }
 
-void DecodeFloat16(const unsigned char* __restrict src, std::size_t n, float* __restrict out) {
+DOG_VECTOR_CLONES void DecodeFloat16(const unsigned char* __restrict src, std::size_t n,
+                                     float* __restrict out) {
   for (std::size_t i = 0; i < n; ++i) out[i] = HalfToFloatImpl(LoadLe16(src + 2 * i));
 }
 
-void DecodeUint8(const unsigned char* __restrict src, std::size_t n, float scale, float offset,
-                 float* __restrict out) {
+DOG_VECTOR_CLONES void DecodeUint8(const unsigned char* __restrict src, std::size_t n, float scale,
+                                   float offset, float* __restrict out) {
   for (std::size_t i = 0; i < n; ++i) out[i] = offset + scale * static_cast<float>(src[i]);
 }
 
-void EncodeFloat16(const float* __restrict values, std::size_t n, unsigned char* __restrict dst) {
+DOG_VECTOR_CLONES void EncodeFloat16(const float* __restrict values, std::size_t n,
+                                     unsigned char* __restrict dst) {
   for (std::size_t i = 0; i < n; ++i) {
     const uint16_t h = FloatToHalfImpl(values[i]);
     dst[2 * i] = static_cast<unsigned char>(h);
@@ -90,8 +93,8 @@ void EncodeFloat16(const float* __restrict values, std::size_t n, unsigned char*
   }
 }
 
-void EncodeUint8(const float* __restrict values, std::size_t n, float scale, float offset,
-                 unsigned char* __restrict dst) {
+DOG_VECTOR_CLONES void EncodeUint8(const float* __restrict values, std::size_t n, float scale,
+                                   float offset, unsigned char* __restrict dst) {
   for (std::size_t i = 0; i < n; ++i) {
     // Clamp to [0, 255] as compare-selects (vectorisable, unlike std::fmin/fmax); NaN -> 0.
     // The clamp also keeps the rounding trick below in its range.

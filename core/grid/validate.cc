@@ -11,6 +11,7 @@
 #include <string>
 
 #include "absl/strings/str_cat.h"
+#include "core/grid/vector_clones.h"
 
 namespace dog {
 namespace {
@@ -21,7 +22,8 @@ absl::string_view Sv(std::string_view s) { return absl::string_view(s.data(), s.
 // Index of the first value outside [lo, hi] (NaN counts as outside), or nullopt. A branch-free
 // OR-reduction (which the compiler vectorises) decides whether there is one at all, so a valid
 // plane costs one streaming pass; only a failing plane is searched a second time.
-std::optional<std::size_t> FirstOutside(std::span<const float> plane, float lo, float hi) {
+DOG_VECTOR_CLONES std::optional<std::size_t> FirstOutside(std::span<const float> plane, float lo,
+                                                          float hi) {
   const float* p = plane.data();
   const std::size_t n = plane.size();
   int bad = 0;
@@ -36,8 +38,8 @@ std::optional<std::size_t> FirstOutside(std::span<const float> plane, float lo, 
 }
 
 // Index of the first cell with a[i] + b[i] > hi (float sum), or nullopt. Same scheme.
-std::optional<std::size_t> FirstSumAbove(std::span<const float> a, std::span<const float> b,
-                                         float hi) {
+DOG_VECTOR_CLONES std::optional<std::size_t> FirstSumAbove(std::span<const float> a,
+                                                           std::span<const float> b, float hi) {
   const float* pa = a.data();
   const float* pb = b.data();
   const std::size_t n = a.size();
