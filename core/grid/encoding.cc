@@ -146,8 +146,9 @@ absl::Status CheckEncoding(const InputEncoding& encoding) {
 }
 
 absl::Status EncodeInput(const Grid& grid, const InputEncoding& encoding, std::span<float> out) {
+  if (absl::Status status = CheckEncoding(encoding); !status.ok()) return status;
   const std::size_t expected = kEncodedChannels * grid.cell_count();
-  if (CheckEncoding(encoding).ok() && out.size() != expected) {
+  if (out.size() != expected) {
     return absl::InvalidArgumentError(absl::StrCat("encoded input: expected ", expected,
                                                    " floats (3 x ", grid.rows(), " x ", grid.cols(),
                                                    "), got ", out.size()));
