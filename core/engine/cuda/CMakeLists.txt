@@ -1,6 +1,7 @@
 # dog_core_engine_cuda: cuDNN backend and frame-path kernels. frame_kernels.cu is compiled with
 # --fmad=false so that its encoding is bit-identical to core/grid/encoding.cc.
 add_library(dog_core_engine_cuda
+  algorithm_ranking.cc
   cuda_backend.cc
   cuda_model.cc
   cuda_conv_plan.cc

@@ -1,12 +1,12 @@
 // CudaSession's convolutions: cuDNN descriptors, the algorithm search, the choice of path per
 // node (docs/decisions.md D9) and the enqueueing of one convolution.
 #include <algorithm>
-#include <map>
 #include <optional>
 #include <utility>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "core/engine/cuda/algorithm_ranking.h"
 #include "core/engine/cuda/cuda_check.h"
 #include "core/engine/cuda/cuda_session.h"
 
@@ -38,13 +38,17 @@ absl::Status SetTensor(TensorDesc& d, cudnnDataType_t t, const ActShape& s) {
 // algorithms for exact fp32.
 template <typename Perf>
 void CollectAlgorithms(const Perf* perf, int returned, Precision precision,
-                       std::vector<std::pair<int, double>>& out) {
+                       std::vector<FoundAlgorithm>& out) {
   for (int k = 0; k < returned; ++k) {
     if (perf[k].status != CUDNN_STATUS_SUCCESS || perf[k].time < 0) continue;
     if (precision == Precision::kFp32 && perf[k].mathType == CUDNN_TENSOR_OP_MATH) continue;
-    out.emplace_back(static_cast<int>(perf[k].algo), static_cast<double>(perf[k].time));
+    out.push_back({static_cast<int>(perf[k].algo), static_cast<double>(perf[k].time)});
   }
 }
+
+// How many of cuDNN's best-ranked algorithms are timed by us: Find's own times come from single
+// runs, some including first-call set-up, and may rank a slow algorithm first.
+constexpr std::size_t kTimedAlgorithms = 3;
 
 }  // namespace
 
@@ -78,7 +82,7 @@ absl::Status CudaSession::DescribeConv(std::size_t i, int batch, ConvPlan& c) {
 
 absl::Status CudaSession::FindAlgorithms(std::size_t i, const ConvPlan& c, void* find_ws,
                                          std::size_t find_bytes,
-                                         std::vector<std::pair<int, double>>& out) {
+                                         std::vector<FoundAlgorithm>& out) {
   const Node& n = model_.graph().nodes[i];
   const Precision precision = model_.info().precision;
   void* x = values_[n.inputs[0]].get();
@@ -133,30 +137,21 @@ absl::Status CudaSession::PlanConvs(void* find_ws, std::size_t find_bytes) {
     for (int b = 1; b <= max_batch; ++b) {
       DOG_RETURN_IF_ERROR(DescribeConv(i, b, plans_[b - 1].convs[i]));
     }
-    // Algorithm: found by cuDNN at each probe, scored by the sum of its per-frame times.
-    std::map<int, std::pair<double, std::size_t>> scores;  // algo -> (score, probes found at)
-    std::vector<std::pair<int, double>> found;
-    for (int b : probes) {
-      DOG_RETURN_IF_ERROR(FindAlgorithms(i, plans_[b - 1].convs[i], find_ws, find_bytes, found));
-      for (const auto& [algo, ms] : found) {
-        scores[algo].first += ms / b;
-        ++scores[algo].second;
-      }
+    // Algorithms: those cuDNN found at every probe, by the sum of their per-frame times.
+    std::vector<AlgorithmProbe> found(probes.size());
+    for (std::size_t p = 0; p < probes.size(); ++p) {
+      found[p].batch = probes[p];
+      DOG_RETURN_IF_ERROR(
+          FindAlgorithms(i, plans_[probes[p] - 1].convs[i], find_ws, find_bytes, found[p].found));
     }
-    ConvChoice choice;
-    double best = 0;
-    for (const auto& [algo, score] : scores) {
-      if (score.second != probes.size()) continue;
-      if (choice.algo < 0 || score.first < best) {
-        choice.algo = algo;
-        best = score.first;
-      }
-    }
-    if (choice.algo < 0 && !NarrowFits(i)) {
+    std::vector<int> ranked = RankAlgorithms(found);
+    if (ranked.size() > kTimedAlgorithms) ranked.resize(kTimedAlgorithms);
+    if (ranked.empty() && !NarrowFits(i)) {
       return absl::UnimplementedError(
           absl::StrCat("cuDNN has no algorithm for ", OpTypeName(n.op), " node '", n.name, "'"));
     }
-    DOG_RETURN_IF_ERROR(ChooseConvPath(i, probes, find_ws, find_bytes, choice));
+    ConvChoice choice;
+    DOG_RETURN_IF_ERROR(ChooseConvPath(i, probes, ranked, find_ws, find_bytes, choice));
     for (int b = 1; b <= max_batch; ++b) {
       ConvPlan& c = plans_[b - 1].convs[i];
       c.path = choice;
@@ -218,8 +213,8 @@ bool CudaSession::NarrowFits(std::size_t i) const {
 }
 
 absl::Status CudaSession::ChooseConvPath(std::size_t i, const std::vector<int>& probes,
-                                         void* find_ws, std::size_t find_bytes,
-                                         ConvChoice& choice) {
+                                         const std::vector<int>& algorithms, void* find_ws,
+                                         std::size_t find_bytes, ConvChoice& choice) {
   const Node& n = model_.graph().nodes[i];
   // Per-frame device time of one path summed over the probe batch sizes; nullopt when the path
   // cannot run (cuDNN refuses the fused call for this algorithm, say).
@@ -240,12 +235,12 @@ absl::Status CudaSession::ChooseConvPath(std::size_t i, const std::vector<int>& 
     return total;
   };
   std::vector<ConvChoice> candidates;
-  if (choice.algo >= 0) {
+  for (const int algo : algorithms) {
     // cuDNN may run its fused call as three kernels; our bias + activation pass may win.
     if (n.op == OpType::kConv && n.activation == Activation::kRelu) {
-      candidates.push_back({choice.algo, /*fused=*/true, false});
+      candidates.push_back({algo, /*fused=*/true, false});
     }
-    candidates.push_back({choice.algo, false, false});
+    candidates.push_back({algo, false, false});
   }
   if (NarrowFits(i)) candidates.push_back({-1, false, /*narrow=*/true});
   std::optional<double> best;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/engine/backend.h"
+#include "core/engine/cuda/algorithm_ranking.h"
 #include "core/engine/cuda/cuda_model.h"
 #include "core/engine/cuda/cuda_resources.h"
 
@@ -47,9 +48,9 @@ class CudaSession final : public Session {
   ActShape Act(int value, int batch) const;
   // Descriptors of conv node i at this batch size.
   absl::Status DescribeConv(std::size_t i, int batch, ConvPlan& c);
-  // (algorithm, ms) of every algorithm cuDNN can run node i with at c's batch size.
+  // Every algorithm cuDNN can run node i with at c's batch size, with Find's time.
   absl::Status FindAlgorithms(std::size_t i, const ConvPlan& c, void* find_ws,
-                              std::size_t find_bytes, std::vector<std::pair<int, double>>& out);
+                              std::size_t find_bytes, std::vector<FoundAlgorithm>& out);
   // Workspace bytes c's algorithm needs at c's batch size (0 for the narrow kernel).
   absl::StatusOr<std::size_t> WorkspaceFor(std::size_t i, const ConvPlan& c);
   // Fills every batch plan's convolutions: per node one algorithm and path (ChooseConvPath),
@@ -57,9 +58,10 @@ class CudaSession final : public Session {
   absl::Status PlanConvs(void* find_ws, std::size_t find_bytes);
   // Whether node i is a ConvTranspose that LaunchNarrowDeconv can run.
   bool NarrowFits(std::size_t i) const;
-  // Times each way to run node i at the probe batch sizes (fused or unfused bias + ReLU with
-  // choice.algo, the narrow deconvolution kernel) and leaves the fastest in `choice`.
-  absl::Status ChooseConvPath(std::size_t i, const std::vector<int>& probes, void* find_ws,
+  // Times each way to run node i at the probe batch sizes (each of `algorithms` with fused or
+  // unfused bias + ReLU, the narrow deconvolution kernel) and leaves the fastest in `choice`.
+  absl::Status ChooseConvPath(std::size_t i, const std::vector<int>& probes,
+                              const std::vector<int>& algorithms, void* find_ws,
                               std::size_t find_bytes, ConvChoice& choice);
   absl::Status EnqueueConv(std::size_t i, int batch, const ConvPlan& c, void* workspace,
                            std::size_t workspace_bytes);

@@ -26,4 +26,7 @@ if(TARGET dog_core_engine_cuda)
   target_compile_definitions(engine_conformance_gpu_test PRIVATE DOG_CONFORMANCE_BACKENDS="cuda")
   dog_test(engine_cuda_kernels_test SOURCES cuda_kernels_test.cc
            LIBS dog_core_engine dog_core_engine_cuda dog_engine_test_util LABELS gpu)
+  # Host code of the cuda backend: runs without a device.
+  dog_test(engine_cuda_algorithm_ranking_test SOURCES algorithm_ranking_test.cc
+           LIBS dog_core_engine_cuda LABELS unit)
 endif()
