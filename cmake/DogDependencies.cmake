@@ -72,7 +72,7 @@ if(DOG_HAVE_CUDA)
   endif()
   add_library(dog_cudnn INTERFACE)
   target_include_directories(dog_cudnn INTERFACE ${DOG_CUDNN_INCLUDE})
-  target_link_libraries(dog_cudnn INTERFACE ${DOG_CUDNN_LIBRARY} CUDA::cudart CUDA::cublas)
+  target_link_libraries(dog_cudnn INTERFACE ${DOG_CUDNN_LIBRARY} CUDA::cudart)
 endif()
 
 if(DOG_BUILD_TESTS)

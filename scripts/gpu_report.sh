@@ -17,7 +17,8 @@ Usage: scripts/gpu_report.sh [--bin DIR] [--tests DIR] [--bench DIR] [--out DIR]
 
 Build first with `cmake --preset cuda-release && cmake --build build/cuda-release`. The engine
 part needs Python with PyTorch (CUDA) and onnx for the bench models and the PyTorch peer.
-Serving settings: SERVE_ARGS (default: 12 workers, 2 sessions and max-batch 16 per model).
+Serving settings: SERVE_ARGS (default: 12 workers, 2 sessions and max-batch 16 per model);
+GRPC_PORT and METRICS_PORT (default 50071 and 9471).
 EOF
 }
 
@@ -78,8 +79,8 @@ if [[ ,$parts, == *,serve,* ]]; then
   step "dogserve (shipped models)"
   serve_args=${SERVE_ARGS:---workers 12 --model-defaults.sessions 2 --model-defaults.max-batch 16 --model-defaults.max-queue-delay-us 500}
   # shellcheck disable=SC2086  # SERVE_ARGS is a list of flags
-  "$bin/dogserve" --config configs/dogserve.yaml --listen 127.0.0.1:50071 \
-    --metrics-listen 127.0.0.1:9471 $serve_args >"$out/dogserve.log" 2>&1 &
+  "$bin/dogserve" --config configs/dogserve.yaml --listen 127.0.0.1:${GRPC_PORT:-50071} \
+    --metrics-listen 127.0.0.1:${METRICS_PORT:-9471} $serve_args >"$out/dogserve.log" 2>&1 &
   server=$!
   for _ in $(seq 300); do
     grep -q "dogserve: serving gRPC on" "$out/dogserve.log" && break
@@ -91,7 +92,7 @@ if [[ ,$parts, == *,serve,* ]]; then
   else
     load() {
       local tag=$1; shift
-      timeout 90 "$bin/dogctl" bench --server 127.0.0.1:50071 --warmup-s 1 --window-ms 2000 \
+      timeout 90 "$bin/dogctl" bench --server 127.0.0.1:${GRPC_PORT:-50071} --warmup-s 1 --window-ms 2000 \
         --stability-windows 2 --max-windows 3 --json "$out/serve_$tag.json" "$@" \
         >"$out/serve_$tag.txt" 2>&1 || failed=1
       echo "$tag: $(grep -E '^conc' "$out/serve_$tag.txt" | head -1)"
@@ -105,7 +106,7 @@ if [[ ,$parts, == *,serve,* ]]; then
     load alex_uint8_c1 --task segment --model alex_fcn32s --plane-dtype uint8 --concurrency 1
     load alex_uint8_c16 --task segment --model alex_fcn32s --plane-dtype uint8 --concurrency 16 \
       --connections 4
-    curl -s 127.0.0.1:9471/metrics >"$out/metrics.txt" || true
+    curl -s 127.0.0.1:${METRICS_PORT:-9471}/metrics >"$out/metrics.txt" || true
   fi
   kill -TERM $server 2>/dev/null
   wait $server 2>/dev/null

@@ -3,7 +3,6 @@
 #ifndef DOG_CORE_ENGINE_CUDA_CUDA_CHECK_H_
 #define DOG_CORE_ENGINE_CUDA_CUDA_CHECK_H_
 
-#include <cublas_v2.h>
 #include <cuda_runtime.h>
 #include <cudnn.h>
 
@@ -25,12 +24,6 @@ inline absl::Status CudnnStatus(cudnnStatus_t e, const char* what, const char* f
   return absl::InternalError(
       absl::StrCat(what, " failed: ", cudnnGetErrorString(e), " at ", file, ":", line));
 }
-inline absl::Status CublasStatus(cublasStatus_t e, const char* what, const char* file, int line) {
-  if (e == CUBLAS_STATUS_SUCCESS) return absl::OkStatus();
-  return absl::InternalError(
-      absl::StrCat(what, " failed: ", cublasGetStatusString(e), " at ", file, ":", line));
-}
-
 }  // namespace dog::engine::cuda
 
 #define DOG_STATUS_RETURN_IF_ERROR_(expr)       \
@@ -43,8 +36,6 @@ inline absl::Status CublasStatus(cublasStatus_t e, const char* what, const char*
   DOG_STATUS_RETURN_IF_ERROR_(::dog::engine::cuda::CudaStatus((call), #call, __FILE__, __LINE__))
 #define DOG_CUDNN_RETURN_IF_ERROR(call) \
   DOG_STATUS_RETURN_IF_ERROR_(::dog::engine::cuda::CudnnStatus((call), #call, __FILE__, __LINE__))
-#define DOG_CUBLAS_RETURN_IF_ERROR(call) \
-  DOG_STATUS_RETURN_IF_ERROR_(::dog::engine::cuda::CublasStatus((call), #call, __FILE__, __LINE__))
 #define DOG_RETURN_IF_ERROR(expr) DOG_STATUS_RETURN_IF_ERROR_(expr)
 
 #endif  // DOG_CORE_ENGINE_CUDA_CUDA_CHECK_H_

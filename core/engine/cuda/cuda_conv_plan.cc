@@ -108,7 +108,7 @@ absl::Status CudaSession::FindAlgorithms(std::size_t i, const ConvPlan& c, void*
 
 absl::StatusOr<std::size_t> CudaSession::WorkspaceFor(std::size_t i, const ConvPlan& c) {
   std::size_t bytes = 0;
-  if (c.path.narrow) return bytes;
+  if (c.path.narrow || c.path.gemm) return bytes;
   if (model_.graph().nodes[i].op == OpType::kConv) {
     DOG_CUDNN_RETURN_IF_ERROR(cudnnGetConvolutionForwardWorkspaceSize(
         cudnn_.get(), c.x.get(), c.w.get(), c.conv.get(), c.y.get(),
@@ -146,7 +146,7 @@ absl::Status CudaSession::PlanConvs(void* find_ws, std::size_t find_bytes) {
     }
     std::vector<int> ranked = RankAlgorithms(found);
     if (ranked.size() > kTimedAlgorithms) ranked.resize(kTimedAlgorithms);
-    if (ranked.empty() && !NarrowFits(i)) {
+    if (ranked.empty() && !NarrowFits(i) && !GemmFits(i)) {
       return absl::UnimplementedError(
           absl::StrCat("cuDNN has no algorithm for ", OpTypeName(n.op), " node '", n.name, "'"));
     }
@@ -183,6 +183,12 @@ absl::Status CudaSession::EnqueueConv(std::size_t i, int batch, const ConvPlan& 
         n.stride[1], n.pads[0], n.pads[1], ActivationCode(n.activation), st));
     return absl::OkStatus();
   }
+  if (c.path.gemm) {
+    DOG_RETURN_IF_ERROR(EnqueueGemm(i, batch, x, w.filter.get(), y));
+    DOG_CUDA_RETURN_IF_ERROR(
+        LaunchBiasActivation(t, y, w.bias.get(), ys, ActivationCode(n.activation), st));
+    return absl::OkStatus();
+  }
   if (c.path.fused) {
     DOG_CUDNN_RETURN_IF_ERROR(cudnnConvolutionBiasActivationForward(
         cudnn_.get(), &one, c.x.get(), x, c.w.get(), w.filter.get(), c.conv.get(),
@@ -204,6 +210,30 @@ absl::Status CudaSession::EnqueueConv(std::size_t i, int batch, const ConvPlan& 
   DOG_CUDA_RETURN_IF_ERROR(
       LaunchBiasActivation(t, y, w.bias.get(), ys, ActivationCode(n.activation), st));
   return absl::OkStatus();
+}
+
+bool CudaSession::GemmFits(std::size_t i) const {
+  const Node& n = model_.graph().nodes[i];
+  return cublas_ != nullptr && n.op == OpType::kConv && n.group == 1 && n.kernel[0] == 1 && n.kernel[1] == 1 &&
+         n.stride[0] == 1 && n.stride[1] == 1 && n.dilation[0] == 1 && n.dilation[1] == 1 &&
+         n.pads[0] == 0 && n.pads[1] == 0 && n.pads[2] == 0 && n.pads[3] == 0;
+}
+
+absl::Status CudaSession::EnqueueGemm(std::size_t i, int batch, const void* x, const void* filter,
+                                      void* y) {
+  const Node& n = model_.graph().nodes[i];
+  const ActShape xs = Act(n.inputs[0], batch), ys = Act(n.output, batch);
+  // Row-major x[rows][Cp], filter[Kp][Cp], y[rows][Kp] are column-major Cp x rows, Cp x Kp and
+  // Kp x rows: y = filter^T * x in cuBLAS' terms. fp16 accumulates in fp32 as cuDNN does.
+  const int rows = xs.n * xs.h * xs.w;
+  const bool half = model_.type() == DevType::kF16;
+  const cudaDataType_t dt = half ? CUDA_R_16F : CUDA_R_32F;
+  const Precision precision = model_.info().precision;
+  const cublasComputeType_t compute = precision == Precision::kTf32
+                                          ? CUBLAS_COMPUTE_32F_FAST_TF32
+                                          : CUBLAS_COMPUTE_32F;
+  return cublas_->Gemm(CUBLAS_OP_T, CUBLAS_OP_N, ys.cp, rows, xs.cp, filter, xs.cp, x, xs.cp, y,
+                       ys.cp, dt, compute);
 }
 
 bool CudaSession::NarrowFits(std::size_t i) const {
@@ -243,6 +273,7 @@ absl::Status CudaSession::ChooseConvPath(std::size_t i, const std::vector<int>& 
     candidates.push_back({algo, false, false});
   }
   if (NarrowFits(i)) candidates.push_back({-1, false, /*narrow=*/true});
+  if (GemmFits(i)) candidates.push_back({-1, false, false, /*gemm=*/true});
   std::optional<double> best;
   for (const ConvChoice& path : candidates) {
     const std::optional<double> t = score(path);

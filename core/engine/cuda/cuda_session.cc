@@ -12,6 +12,8 @@ namespace dog::engine::cuda {
 namespace {
 
 constexpr std::size_t kFindWorkspaceBytes = std::size_t{512} << 20;
+// cuBLAS' recommended workspace on Hopper (32 MiB).
+constexpr std::size_t kCublasWorkspaceBytes = std::size_t{32} << 20;
 constexpr std::size_t kThresholdBytes = 4 * sizeof(float);
 
 }  // namespace
@@ -169,6 +171,12 @@ absl::Status CudaSession::Init() {
   DOG_CUDA_RETURN_IF_ERROR(cudaStreamCreateWithFlags(stream_.out(), cudaStreamNonBlocking));
   DOG_CUDNN_RETURN_IF_ERROR(cudnnCreate(cudnn_.out()));
   DOG_CUDNN_RETURN_IF_ERROR(cudnnSetStream(cudnn_.get(), stream_.get()));
+  DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(kCublasWorkspaceBytes, cublas_workspace_));
+  if (absl::StatusOr<std::unique_ptr<CublasGemm>> gemm = CublasGemm::Create(
+          stream_.get(), cublas_workspace_.get(), cublas_workspace_.bytes());
+      gemm.ok()) {
+    cublas_ = *std::move(gemm);
+  }
   values_.resize(g.values.size());
   for (std::size_t v = 0; v < g.values.size(); ++v) {
     const ActShape s = Act(static_cast<int>(v), max_batch);
@@ -332,6 +340,7 @@ absl::StatusOr<DeviceTimes> CudaSession::TimeOnDevice(int batch, int repeats) {
     if (g.nodes[i].op == OpType::kConv || g.nodes[i].op == OpType::kConvTranspose) {
       const ConvChoice& c = plan.convs[i].path;
       node.op += c.narrow  ? " (narrow kernel)"
+                 : c.gemm  ? " (cublas gemm + bias/act)"
                  : c.fused ? absl::StrCat(" (cudnn fused, algo ", c.algo, ")")
                            : absl::StrCat(" (cudnn algo ", c.algo, " + bias/act)");
     }

@@ -5,11 +5,13 @@
 #define DOG_CORE_ENGINE_CUDA_CUDA_SESSION_H_
 
 #include <functional>
+#include <memory>
 #include <utility>
 #include <vector>
 
 #include "core/engine/backend.h"
 #include "core/engine/cuda/algorithm_ranking.h"
+#include "core/engine/cuda/cublas_library.h"
 #include "core/engine/cuda/cuda_model.h"
 #include "core/engine/cuda/cuda_resources.h"
 
@@ -31,6 +33,7 @@ class CudaSession final : public Session {
     int algo = -1;        // cuDNN algorithm; -1: none (narrow only)
     bool fused = false;   // ReLU conv through cudnnConvolutionBiasActivationForward
     bool narrow = false;  // ConvTranspose through LaunchNarrowDeconv, not cuDNN
+    bool gemm = false;    // 1 x 1 Conv as one cuBLAS GEMM over the NHWC rows, then bias/act
   };
   struct ConvPlan {
     TensorDesc x, y, bias;
@@ -58,6 +61,11 @@ class CudaSession final : public Session {
   absl::Status PlanConvs(void* find_ws, std::size_t find_bytes);
   // Whether node i is a ConvTranspose that LaunchNarrowDeconv can run.
   bool NarrowFits(std::size_t i) const;
+  // Whether node i is a 1 x 1 Conv (stride 1, no padding or dilation, one group): in NHWC its
+  // output rows are its input rows times the filter, one GEMM.
+  bool GemmFits(std::size_t i) const;
+  // y[rows][K] = x[rows][C] * filter[K][C]^T of 1 x 1 conv node i at this batch size.
+  absl::Status EnqueueGemm(std::size_t i, int batch, const void* x, const void* filter, void* y);
   // Times each way to run node i at the probe batch sizes (each of `algorithms` with fused or
   // unfused bias + ReLU, the narrow deconvolution kernel) and leaves the fastest in `choice`.
   absl::Status ChooseConvPath(std::size_t i, const std::vector<int>& probes,
@@ -78,6 +86,8 @@ class CudaSession final : public Session {
   const CudaModel& model_;
   Stream stream_;
   CudnnHandle cudnn_;
+  DeviceBuffer cublas_workspace_;  // given to cuBLAS so that it allocates nothing while captured
+  std::unique_ptr<CublasGemm> cublas_;  // null when libcublas cannot be opened: no gemm path
   std::vector<DeviceBuffer> values_;  // per graph value, sized for max_batch
   DeviceBuffer workspace_;
   DeviceBuffer engine_in_;
