@@ -26,7 +26,7 @@ absl::StatusOr<std::unique_ptr<CublasGemm>> CublasGemm::Create(cudaStream_t stre
                                                                 void* workspace,
                                                                 std::size_t workspace_bytes) {
   const std::string soname = absl::StrCat("libcublas.so.", CUBLAS_VER_MAJOR);
-  std::unique_ptr<CublasGemm> out(new CublasGemm());  // private constructor: no make_unique
+  auto out = std::make_unique<CublasGemm>(Key{});
   out->library_ = dlopen(soname.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (out->library_ == nullptr) {
     return absl::UnavailableError(absl::StrCat("cannot open ", soname, ": ", dlerror()));
@@ -52,6 +52,8 @@ absl::StatusOr<std::unique_ptr<CublasGemm>> CublasGemm::Create(cudaStream_t stre
   }
   return out;
 }
+
+CublasGemm::CublasGemm(Key) {}
 
 CublasGemm::~CublasGemm() {
   if (handle_ != nullptr) (void)destroy_(handle_);

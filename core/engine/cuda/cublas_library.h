@@ -17,11 +17,14 @@ namespace dog::engine::cuda {
 // A cuBLAS handle bound to one stream and one caller-owned workspace (so that cuBLAS allocates
 // nothing while a CUDA graph is captured). Not thread-safe: used by its session only.
 class CublasGemm {
+  struct Key {};  // private: only Create can name it
+
  public:
   // Opens libcublas, creates the handle on `stream` with `workspace` (bytes, device memory that
   // outlives this object). Unavailable when the library or one of its functions is missing.
   static absl::StatusOr<std::unique_ptr<CublasGemm>> Create(cudaStream_t stream, void* workspace,
                                                             std::size_t workspace_bytes);
+  explicit CublasGemm(Key);  // public for make_unique; callers use Create
   ~CublasGemm();
   CublasGemm(const CublasGemm&) = delete;
   CublasGemm& operator=(const CublasGemm&) = delete;
@@ -32,8 +35,6 @@ class CublasGemm {
                     cudaDataType_t type, cublasComputeType_t compute) const;
 
  private:
-  CublasGemm() = default;
-
   void* library_ = nullptr;  // dlopen handle
   cublasHandle_t handle_ = nullptr;
   decltype(&cublasDestroy_v2) destroy_ = nullptr;
