@@ -145,35 +145,46 @@ def kill_server_under_replay(server, rec, mode):
 def check_client_killed(tmp):
     rec = os.path.join(tmp, "client.dogrec")
     make_recording(rec, 60, 96, 128)
+    # The killed clients replay a longer recording: at --rate max a 60-frame replay can finish
+    # between "3 frames answered" and the kill on a loaded machine, and then nothing was tested.
+    long_rec = os.path.join(tmp, "client_long.dogrec")
+    make_recording(long_rec, 240, 96, 128)
     lines = []
     with dog_e2e.DogServe(A.dogserve, ["--workers", "1", "--stream-window", "8"]) as server:
         # paced: the stream is open (server state) between frames; max: frames in flight;
         # frozen: the server is stopped (SIGSTOP) while the client sends, the client is killed,
         # and the server resumes to find frames of a client that is gone.
         for variant in ("paced", "max", "frozen"):
-            before = metrics_value(server, "dog_requests_total", rpc="Stream") or 0
-            client = subprocess.Popen(
-                [A.dogctl, "replay", rec, "--task", "baseline", "--stream", "--server",
-                 server.address] + (["--rate", "realtime"] if variant == "paced" else []),
-                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            dog_e2e.wait_until(lambda: (metrics_value(server, "dog_requests_total", rpc="Stream")
-                                        or 0) >= before + 3, 20, "3 stream frames answered")
-            if variant == "frozen":
-                server.proc.send_signal(signal.SIGSTOP)
-                time.sleep(0.5)
-                client.kill()
-                client.wait(10)
-                server.proc.send_signal(signal.SIGCONT)
-                state = "killed while the server was stopped"
-            else:
-                active = metrics_value(server, "dog_stream_active")
-                inflight = metrics_value(server, "dog_inflight_requests")
-                client.kill()
-                client.wait(10)
-                state = f"killed with {active:.0f} stream open, {inflight:.0f} frames in flight"
-            assert client.returncode == -signal.SIGKILL, client.returncode
-            start = time.monotonic()
-            wait_idle(server)
+            for attempt in range(3):
+                before = metrics_value(server, "dog_requests_total", rpc="Stream") or 0
+                client = subprocess.Popen(
+                    [A.dogctl, "replay", long_rec, "--task", "baseline", "--stream", "--server",
+                     server.address] + (["--rate", "realtime"] if variant == "paced" else []),
+                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                dog_e2e.wait_until(lambda: (metrics_value(server, "dog_requests_total",
+                                                          rpc="Stream") or 0) >= before + 3,
+                                   20, "3 stream frames answered")
+                if variant == "frozen":
+                    server.proc.send_signal(signal.SIGSTOP)
+                    time.sleep(0.5)
+                    client.kill()
+                    client.wait(10)
+                    server.proc.send_signal(signal.SIGCONT)
+                    state = "killed while the server was stopped"
+                else:
+                    active = metrics_value(server, "dog_stream_active")
+                    inflight = metrics_value(server, "dog_inflight_requests")
+                    client.kill()
+                    client.wait(10)
+                    state = f"killed with {active:.0f} stream open, {inflight:.0f} frames in flight"
+                start = time.monotonic()
+                wait_idle(server)
+                if client.returncode == -signal.SIGKILL:
+                    break
+                # The replay ended on its own before the kill: try again (a fresh stream).
+                assert client.returncode == 0, (variant, client.returncode)
+            assert client.returncode == -signal.SIGKILL, (
+                f"{variant}: the replay finished before the kill in 3 attempts")
             lines.append(f"{variant}: {state}; gauges back to 0 after "
                          f"{time.monotonic() - start:.2f} s")
         proc = dog_e2e.run([A.dogctl, "replay", rec, "--task", "baseline", "--stream",
