@@ -149,7 +149,8 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   geometry.cell_size_m = msg.cell_size_m();
   geometry.origin_x_m = msg.origin().x_m();
   geometry.origin_y_m = msg.origin().y_m();
-  absl::StatusOr<Grid> grid = Grid::Create(geometry);
+  // Every plane is decoded in full below (CheckPlane checked each one's presence and size).
+  absl::StatusOr<Grid> grid = Grid::CreateForOverwrite(geometry);
   if (!grid.ok()) return grid.status();
 
   for (int c = 0; c < kNumChannels; ++c) {

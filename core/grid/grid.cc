@@ -27,7 +27,9 @@ std::string_view ChannelName(Channel channel) {
   return "unknown_channel";
 }
 
-absl::StatusOr<Grid> Grid::Create(const GridGeometry& geometry) {
+namespace {
+
+absl::Status CheckGeometry(const GridGeometry& geometry) {
   if (geometry.rows < 1 || geometry.rows > kMaxGridDim) {
     return absl::InvalidArgumentError(
         absl::StrCat("rows: expected 1..", kMaxGridDim, ", got ", geometry.rows));
@@ -48,11 +50,29 @@ absl::StatusOr<Grid> Grid::Create(const GridGeometry& geometry) {
     return absl::InvalidArgumentError(
         absl::StrCat("origin.y_m: expected a finite value (metres), got ", geometry.origin_y_m));
   }
-  return Grid(geometry);
+  return absl::OkStatus();
 }
 
-Grid::Grid(const GridGeometry& geometry) : geometry_(geometry) {
-  for (auto& plane : planes_) plane.assign(geometry_.cell_count(), 0.0f);
+}  // namespace
+
+absl::StatusOr<Grid> Grid::Create(const GridGeometry& geometry) {
+  if (absl::Status s = CheckGeometry(geometry); !s.ok()) return s;
+  return Grid(geometry, /*zero=*/true);
+}
+
+absl::StatusOr<Grid> Grid::CreateForOverwrite(const GridGeometry& geometry) {
+  if (absl::Status s = CheckGeometry(geometry); !s.ok()) return s;
+  return Grid(geometry, /*zero=*/false);
+}
+
+Grid::Grid(const GridGeometry& geometry, bool zero) : geometry_(geometry) {
+  for (auto& plane : planes_) {
+    if (zero) {
+      plane.assign(geometry_.cell_count(), 0.0f);
+    } else {
+      plane.resize(geometry_.cell_count());
+    }
+  }
 }
 
 }  // namespace dog

@@ -10,9 +10,12 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
+#include <new>
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -63,6 +66,9 @@ class Grid {
   // INVALID_ARGUMENT when rows/cols are outside 1..kMaxGridDim, cell_size_m is not finite and
   // > 0, or an origin coordinate is not finite; the message names the field and the range.
   static absl::StatusOr<Grid> Create(const GridGeometry& geometry);
+  // As Create, but the planes hold unspecified values: for decoders that write every cell of
+  // every plane before the grid is read (it saves zeroing 28 bytes per cell, 10 MB at 600 x 600).
+  static absl::StatusOr<Grid> CreateForOverwrite(const GridGeometry& geometry);
 
   const GridGeometry& geometry() const { return geometry_; }
   int rows() const { return geometry_.rows; }
@@ -91,10 +97,31 @@ class Grid {
   }
 
  private:
-  explicit Grid(const GridGeometry& geometry);
+  // Value-initialises (zeroes) the planes when `zero`, else default-initialises them.
+  Grid(const GridGeometry& geometry, bool zero);
+
+  // An allocator whose default construction leaves a float uninitialised, so that resize()
+  // without a value does not write the memory.
+  template <typename T>
+  struct DefaultInitAllocator : std::allocator<T> {
+    template <typename U>
+    struct rebind {
+      using other = DefaultInitAllocator<U>;
+    };
+    using std::allocator<T>::allocator;
+    template <typename U>
+    void construct(U* p) noexcept {
+      ::new (static_cast<void*>(p)) U;
+    }
+    template <typename U, typename... Args>
+    void construct(U* p, Args&&... args) {
+      std::allocator_traits<std::allocator<T>>::construct(static_cast<std::allocator<T>&>(*this),
+                                                          p, std::forward<Args>(args)...);
+    }
+  };
 
   GridGeometry geometry_;
-  std::array<std::vector<float>, kNumChannels> planes_;
+  std::array<std::vector<float, DefaultInitAllocator<float>>, kNumChannels> planes_;
 };
 
 // Per-cell classes, numerically identical to dog.v1.CellClass.

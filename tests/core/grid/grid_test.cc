@@ -79,6 +79,24 @@ TEST(GridCreate, RejectsNonFiniteOrigin) {
   EXPECT_THAT(Message(Grid::Create(g).status()), HasSubstr("origin.y_m"));
 }
 
+// CreateForOverwrite checks the geometry exactly as Create does; only the zeroing is skipped.
+TEST(GridCreateForOverwrite, PlanesOfTheRightSizeAndTheSameGeometryChecks) {
+  absl::StatusOr<Grid> grid = Grid::CreateForOverwrite(Geometry(3, 5));
+  ASSERT_TRUE(grid.ok()) << grid.status();
+  for (int c = 0; c < kNumChannels; ++c) {
+    EXPECT_EQ(grid->plane(static_cast<Channel>(c)).size(), 15u);
+  }
+  for (const GridGeometry& bad :
+       {Geometry(0, 5), Geometry(3, kMaxGridDim + 1), Geometry(3, 5, 0.0f),
+        GridGeometry{.rows = 3, .cols = 5, .cell_size_m = 0.15f,
+                     .origin_x_m = std::numeric_limits<double>::quiet_NaN()}}) {
+    const absl::StatusOr<Grid> created = Grid::Create(bad);
+    const absl::StatusOr<Grid> overwrite = Grid::CreateForOverwrite(bad);
+    ASSERT_FALSE(created.ok());
+    EXPECT_EQ(overwrite.status(), created.status());
+  }
+}
+
 TEST(GridGeometry, CellCentres) {
   GridGeometry g = Geometry(600, 600);
   g.origin_x_m = -45.0;
