@@ -115,8 +115,8 @@ class Grid {
     }
     template <typename U, typename... Args>
     void construct(U* p, Args&&... args) {
-      std::allocator_traits<std::allocator<T>>::construct(static_cast<std::allocator<T>&>(*this),
-                                                          p, std::forward<Args>(args)...);
+      std::allocator_traits<std::allocator<T>>::construct(static_cast<std::allocator<T>&>(*this), p,
+                                                          std::forward<Args>(args)...);
     }
   };
 

@@ -22,9 +22,8 @@ bool Resolve(void* library, const char* name, F& out) {
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<CublasGemm>> CublasGemm::Create(cudaStream_t stream,
-                                                                void* workspace,
-                                                                std::size_t workspace_bytes) {
+absl::StatusOr<std::unique_ptr<CublasGemm>> CublasGemm::Create(cudaStream_t stream, void* workspace,
+                                                               std::size_t workspace_bytes) {
   const std::string soname = absl::StrCat("libcublas.so.", CUBLAS_VER_MAJOR);
   auto out = std::make_unique<CublasGemm>(Key{});
   out->library_ = dlopen(soname.c_str(), RTLD_NOW | RTLD_LOCAL);
@@ -64,8 +63,8 @@ absl::Status CublasGemm::Gemm(cublasOperation_t op_a, cublasOperation_t op_b, in
                               const void* a, int lda, const void* b, int ldb, void* c, int ldc,
                               cudaDataType_t type, cublasComputeType_t compute) const {
   const float one = 1.0f, zero = 0.0f;
-  return CublasError(gemm_(handle_, op_a, op_b, m, n, k, &one, a, type, lda, b, type, ldb, &zero,
-                           c, type, ldc, compute, CUBLAS_GEMM_DEFAULT),
+  return CublasError(gemm_(handle_, op_a, op_b, m, n, k, &one, a, type, lda, b, type, ldb, &zero, c,
+                           type, ldc, compute, CUBLAS_GEMM_DEFAULT),
                      "cublasGemmEx");
 }
 

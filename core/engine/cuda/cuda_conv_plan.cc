@@ -81,8 +81,7 @@ absl::Status CudaSession::DescribeConv(std::size_t i, int batch, ConvPlan& c) {
 }
 
 absl::Status CudaSession::FindAlgorithms(std::size_t i, const ConvPlan& c, void* find_ws,
-                                         std::size_t find_bytes,
-                                         std::vector<FoundAlgorithm>& out) {
+                                         std::size_t find_bytes, std::vector<FoundAlgorithm>& out) {
   const Node& n = model_.graph().nodes[i];
   const Precision precision = model_.info().precision;
   void* x = values_[n.inputs[0]].get();
@@ -214,9 +213,9 @@ absl::Status CudaSession::EnqueueConv(std::size_t i, int batch, const ConvPlan& 
 
 bool CudaSession::GemmFits(std::size_t i) const {
   const Node& n = model_.graph().nodes[i];
-  return cublas_ != nullptr && n.op == OpType::kConv && n.group == 1 && n.kernel[0] == 1 && n.kernel[1] == 1 &&
-         n.stride[0] == 1 && n.stride[1] == 1 && n.dilation[0] == 1 && n.dilation[1] == 1 &&
-         n.pads[0] == 0 && n.pads[1] == 0 && n.pads[2] == 0 && n.pads[3] == 0;
+  return cublas_ != nullptr && n.op == OpType::kConv && n.group == 1 && n.kernel[0] == 1 &&
+         n.kernel[1] == 1 && n.stride[0] == 1 && n.stride[1] == 1 && n.dilation[0] == 1 &&
+         n.dilation[1] == 1 && n.pads[0] == 0 && n.pads[1] == 0 && n.pads[2] == 0 && n.pads[3] == 0;
 }
 
 absl::Status CudaSession::EnqueueGemm(std::size_t i, int batch, const void* x, const void* filter,
@@ -229,9 +228,8 @@ absl::Status CudaSession::EnqueueGemm(std::size_t i, int batch, const void* x, c
   const bool half = model_.type() == DevType::kF16;
   const cudaDataType_t dt = half ? CUDA_R_16F : CUDA_R_32F;
   const Precision precision = model_.info().precision;
-  const cublasComputeType_t compute = precision == Precision::kTf32
-                                          ? CUBLAS_COMPUTE_32F_FAST_TF32
-                                          : CUBLAS_COMPUTE_32F;
+  const cublasComputeType_t compute =
+      precision == Precision::kTf32 ? CUBLAS_COMPUTE_32F_FAST_TF32 : CUBLAS_COMPUTE_32F;
   return cublas_->Gemm(CUBLAS_OP_T, CUBLAS_OP_N, ys.cp, rows, xs.cp, filter, xs.cp, x, xs.cp, y,
                        ys.cp, dt, compute);
 }

@@ -172,8 +172,8 @@ absl::Status CudaSession::Init() {
   DOG_CUDNN_RETURN_IF_ERROR(cudnnCreate(cudnn_.out()));
   DOG_CUDNN_RETURN_IF_ERROR(cudnnSetStream(cudnn_.get(), stream_.get()));
   DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(kCublasWorkspaceBytes, cublas_workspace_));
-  if (absl::StatusOr<std::unique_ptr<CublasGemm>> gemm = CublasGemm::Create(
-          stream_.get(), cublas_workspace_.get(), cublas_workspace_.bytes());
+  if (absl::StatusOr<std::unique_ptr<CublasGemm>> gemm =
+          CublasGemm::Create(stream_.get(), cublas_workspace_.get(), cublas_workspace_.bytes());
       gemm.ok()) {
     cublas_ = *std::move(gemm);
   }

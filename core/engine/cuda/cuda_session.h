@@ -54,7 +54,7 @@ class CudaSession final : public Session {
   // Every algorithm cuDNN can run node i with at c's batch size, with Find's time.
   absl::Status FindAlgorithms(std::size_t i, const ConvPlan& c, void* find_ws,
                               std::size_t find_bytes, std::vector<FoundAlgorithm>& out);
-  // Workspace bytes c's algorithm needs at c's batch size (0 for the narrow kernel).
+  // Workspace bytes c's algorithm needs at c's batch size (0 for the narrow kernel and the GEMM).
   absl::StatusOr<std::size_t> WorkspaceFor(std::size_t i, const ConvPlan& c);
   // Fills every batch plan's convolutions: per node one algorithm and path (ChooseConvPath),
   // chosen by per-frame device time at batch 1 and max_batch; sizes workspace_bytes_.
@@ -88,7 +88,7 @@ class CudaSession final : public Session {
   CudnnHandle cudnn_;
   DeviceBuffer cublas_workspace_;  // given to cuBLAS so that it allocates nothing while captured
   std::unique_ptr<CublasGemm> cublas_;  // null when libcublas cannot be opened: no gemm path
-  std::vector<DeviceBuffer> values_;  // per graph value, sized for max_batch
+  std::vector<DeviceBuffer> values_;    // per graph value, sized for max_batch
   DeviceBuffer workspace_;
   DeviceBuffer engine_in_;
   std::vector<DeviceBuffer> engine_out_;

@@ -88,8 +88,10 @@ TEST(GridCreateForOverwrite, PlanesOfTheRightSizeAndTheSameGeometryChecks) {
   }
   for (const GridGeometry& bad :
        {Geometry(0, 5), Geometry(3, kMaxGridDim + 1), Geometry(3, 5, 0.0f),
-        GridGeometry{.rows = 3, .cols = 5, .cell_size_m = 0.15f,
-                     .origin_x_m = std::numeric_limits<double>::quiet_NaN()}}) {
+        GridGeometry{.rows = 3,
+        .cols = 5,
+        .cell_size_m = 0.15f,
+        .origin_x_m = std::numeric_limits<double>::quiet_NaN()}}) {
     const absl::StatusOr<Grid> created = Grid::Create(bad);
     const absl::StatusOr<Grid> overwrite = Grid::CreateForOverwrite(bad);
     ASSERT_FALSE(created.ok());
