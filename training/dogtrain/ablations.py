@@ -7,17 +7,22 @@ markdown report with a ROC figure per comparison.
         --budget-s 60 --parallel 3 --device cuda [--only base,enc1]
 
 Each run trains with `dogtrain.train` and evaluates with `dogtrain.evaluate` in a subprocess (logs
-in DIR/<run>.log), so several share one GPU. The report (OUT/training-report.md + PNGs) states
-for each comparison the thesis' finding and the ranking measured here; the interpretation is
-left to the reader of the numbers.
+in DIR/<run>.log), so several share one GPU; the runs start in the order given (--only sets it).
+The report (OUT/training-report.md + PNGs + ablations.json) states for each comparison the
+thesis' finding and the ranking measured here; the interpretation is left to the reader of the
+numbers. It is rewritten after every finished run, and once more on SIGTERM/SIGINT (e.g. from
+`timeout`): the running trainings are stopped and the runs that did not finish are listed as such,
+so a job cut short still leaves the tables and figures of what finished.
 """
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 
 from . import plots
 
@@ -65,8 +70,43 @@ def run_config(name):
     return cfg
 
 
+# Set by a SIGTERM/SIGINT: no further run starts, the running ones are terminated.
+_stop = threading.Event()
+_procs = set()
+_procs_lock = threading.Lock()
+UNFINISHED = "unfinished"  # train_and_evaluate's result for a run that the stop cut short
+
+
+def _run_logged(cmd, log):
+    """Runs cmd with its output in log; returns its exit code (None if stopped before start)."""
+    with _procs_lock:
+        if _stop.is_set():
+            return None
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
+        _procs.add(proc)
+    try:
+        return proc.wait()
+    finally:
+        with _procs_lock:
+            _procs.discard(proc)
+
+
+def request_stop(signum=None, frame=None):
+    """Stops the driver: no run starts any more, the running trainings/evaluations end."""
+    _stop.set()
+    with _procs_lock:
+        for proc in _procs:
+            if proc.poll() is None:
+                proc.terminate()
+    if signum is not None:
+        print(f"signal {signum}: stopping; the report lists the unfinished runs", flush=True)
+
+
 def train_and_evaluate(name, args):
-    """Trains and evaluates one configuration in subprocesses; returns its report or None."""
+    """Trains and evaluates one configuration in subprocesses; returns its report, None if it
+    failed, or UNFINISHED if the driver was stopped before it ended."""
+    if _stop.is_set():
+        return UNFINISHED
     cfg = run_config(name)
     run_dir = os.path.join(args.work, name)
     log_path = os.path.join(args.work, f"{name}.log")
@@ -89,7 +129,13 @@ def train_and_evaluate(name, args):
     start = time.time()
     with open(log_path, "w", encoding="utf-8") as log:
         for cmd in (train, evaluate):
-            if subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT).returncode != 0:
+            code = _run_logged(cmd, log)
+            if code != 0:  # killed by the same signal as the driver? let its handler run first
+                _stop.wait(2.0)
+            if _stop.is_set():
+                print(f"{name}: not finished (stopped)", flush=True)
+                return UNFINISHED
+            if code != 0:
                 print(f"{name}: failed, see {log_path}", flush=True)
                 return None
     with open(os.path.join(run_dir, "eval", "report.json"), encoding="utf-8") as f:
@@ -106,16 +152,23 @@ def pct(x):
     return f"{100 * x:.2f} %"
 
 
-def comparison_section(index, title, thesis, members, reports, out_dir):
+def comparison_section(index, title, thesis, members, reports, out_dir, pending=()):
+    """reports: run -> report, None (failed) or UNFINISHED; pending: selected runs that have
+    no result yet (still running, or not started)."""
     rows = [(run, label, reports.get(run)) for run, label in members]
     lines = [f"## {title}", "", f"**Thesis:** {thesis}.", ""]
     failed = [run for run, _, rep in rows if run in reports and rep is None]
-    skipped = [run for run, _, _ in rows if run not in reports]
+    unfinished = [run for run, _, rep in rows
+                  if run in pending or (run in reports and rep == UNFINISHED)]
+    skipped = [run for run, _, _ in rows if run not in reports and run not in pending]
     if failed:
         lines += [f"Failed (training or evaluation; see the run logs): {', '.join(failed)}.", ""]
+    if unfinished:
+        lines += [f"Not finished (the driver stopped, or is still running, before these ended): "
+                  f"{', '.join(unfinished)}.", ""]
     if skipped:
         lines += [f"Not run this time (`--only`): {', '.join(skipped)}.", ""]
-    rows = [r for r in rows if r[2] is not None]
+    rows = [r for r in rows if isinstance(r[2], dict)]
     if not rows:
         return lines
     curves = []
@@ -151,7 +204,8 @@ def comparison_section(index, title, thesis, members, reports, out_dir):
     return lines
 
 
-def write_report(reports, args):
+def write_report(reports, args, pending=()):
+    """Writes the report from the runs in reports; pending: selected runs without a result yet."""
     os.makedirs(args.report_dir, exist_ok=True)
     lines = ["# Training report: the thesis' comparisons on simulator data", "",
              f"Every configuration: `{BASE['arch']}` unless stated, encoding {BASE['encoding']}, "
@@ -161,15 +215,25 @@ def write_report(reports, args):
              f"seed {args.seed}), evaluated on the test split's occupied cells at the threshold "
              f"chosen on validation. Generated by `python3 -m dogtrain.ablations`.", ""]
     for index, (title, thesis, members) in enumerate(COMPARISONS, start=1):
-        lines += comparison_section(index, title, thesis, members, reports, args.report_dir)
+        lines += comparison_section(index, title, thesis, members, reports, args.report_dir,
+                                    pending)
     path = os.path.join(args.report_dir, "training-report.md")
-    with open(path, "w", encoding="utf-8") as f:
-        f.write("\n".join(lines))
-    with open(os.path.join(args.report_dir, "ablations.json"), "w", encoding="utf-8") as f:
-        json.dump({k: {"overall": v["overall"], "config": v["config"],
-                       "rotation": v.get("rotation")} for k, v in reports.items() if v}, f,
-                  indent=1)
-    print(f"wrote {path}")
+    _write_atomic(path, "\n".join(lines))
+    finished = {k: {"overall": v["overall"], "config": v["config"], "rotation": v.get("rotation")}
+                for k, v in reports.items() if isinstance(v, dict)}
+    status = {k: ("finished" if isinstance(v, dict) else "failed" if v is None else UNFINISHED)
+              for k, v in reports.items()}
+    status.update({k: UNFINISHED for k in pending})
+    _write_atomic(os.path.join(args.report_dir, "ablations.json"),
+                  json.dumps({"runs": finished, "status": status}, indent=1))
+    print(f"wrote {path} ({len(finished)} of {len(status)} runs finished)", flush=True)
+
+
+def _write_atomic(path, text):
+    tmp = path + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+    os.replace(tmp, path)
 
 
 def main(argv=None):
@@ -197,9 +261,32 @@ def main(argv=None):
     if unknown:
         p.error(f"--only: unknown run(s) {', '.join(unknown)}; expected some of {', '.join(RUNS)}")
     os.makedirs(args.work, exist_ok=True)
-    with ThreadPoolExecutor(max_workers=args.parallel) as pool:
-        results = dict(zip(names, pool.map(lambda n: train_and_evaluate(n, args), names)))
+    _stop.clear()
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread:
+        previous = {sig: signal.signal(sig, request_stop) for sig in (signal.SIGTERM,
+                                                                      signal.SIGINT)}
+    results = {}
+    try:
+        with ThreadPoolExecutor(max_workers=args.parallel) as pool:
+            futures = {pool.submit(train_and_evaluate, n, args): n for n in names}
+            for future in as_completed(futures):
+                name = futures[future]
+                try:
+                    results[name] = future.result()
+                except Exception as e:  # e.g. an evaluation that wrote no report.json
+                    print(f"{name}: failed ({type(e).__name__}: {e})", flush=True)
+                    results[name] = None
+                if not _stop.is_set():  # a partial report after every finished run
+                    write_report(results, args, [n for n in names if n not in results])
+    finally:
+        if main_thread:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+    results = {n: results.get(n, UNFINISHED) for n in names}
     write_report(results, args)
+    if _stop.is_set():
+        sys.exit(3)
     return results
 
 
