@@ -31,3 +31,7 @@ target_link_libraries(dog_server
   PRIVATE gRPC::grpc++_reflection yaml-cpp absl::strings absl::str_format)
 
 add_subdirectory(bin)
+
+if(DOG_BUILD_BENCHMARKS AND TARGET dog_sim)
+  add_subdirectory(${CMAKE_SOURCE_DIR}/bench/serving ${CMAKE_BINARY_DIR}/bench/serving)
+endif()

@@ -1,5 +1,7 @@
 #include "server/memory_trimmer.h"
 
+#include <cstdlib>
+#include <cstring>
 #include <utility>
 
 #if defined(__GLIBC__)
@@ -7,6 +9,19 @@
 #endif
 
 namespace dog::server {
+
+bool KeepFreedFrameMemory() {
+#if defined(__GLIBC__)
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  if (tunables != nullptr && std::strstr(tunables, "glibc.malloc.") != nullptr) return false;
+  constexpr int kMmapThreshold = 32 << 20;
+  constexpr int kTrimThreshold = 128 << 20;
+  return mallopt(M_MMAP_THRESHOLD, kMmapThreshold) == 1 &&
+         mallopt(M_TRIM_THRESHOLD, kTrimThreshold) == 1;
+#else
+  return false;
+#endif
+}
 
 MemoryTrimmer::MemoryTrimmer(std::chrono::milliseconds period, std::function<bool()> idle)
     : period_(period), idle_(std::move(idle)), thread_([this] { Loop(); }) {}

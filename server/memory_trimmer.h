@@ -14,6 +14,17 @@
 
 namespace dog::server {
 
+// Makes glibc keep memory freed between frames for reuse: a fixed mmap threshold of 32 MiB (the
+// largest glibc allows) and a trim threshold of 128 MiB instead of the adaptive defaults. With
+// the defaults, the planes of a 600 x 600 frame (seven 1.4 MB buffers, 10 MB as float32) were
+// returned to the kernel after every frame and faulted in — and zeroed by the kernel — again by
+// the next one: 2 500 page faults and about 3.5 ms per frame in the wire decoder alone. The
+// MemoryTrimmer still hands the memory back once the server is idle. Process-wide, so only the
+// dogserve binary (and benchmarks) call it, once at start-up before any threads; it leaves the
+// allocator alone when GLIBC_TUNABLES sets glibc.malloc.* (the operator's choice wins). Returns
+// whether the thresholds were set (false on other C libraries).
+bool KeepFreedFrameMemory();
+
 class MemoryTrimmer {
  public:
   MemoryTrimmer(std::chrono::milliseconds period, std::function<bool()> idle);

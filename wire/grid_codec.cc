@@ -153,13 +153,14 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   absl::StatusOr<Grid> grid = Grid::CreateForOverwrite(geometry);
   if (!grid.ok()) return grid.status();
 
+  // A UINT8 plane's values lie within its map's range, which validation then need not rescan.
+  KnownBounds known;
   for (int c = 0; c < kNumChannels; ++c) {
     const auto channel = static_cast<Channel>(c);
     const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
-    if (absl::Status s = DecodePlane(ViewOf(*PlaneOf(msg, channel)), field, grid->plane(channel));
-        !s.ok()) {
-      return s;
-    }
+    const WirePlaneView view = ViewOf(*PlaneOf(msg, channel));
+    if (absl::Status s = DecodePlane(view, field, grid->plane(channel)); !s.ok()) return s;
+    if (view.dtype == PlaneDtype::kUint8) known[c] = Uint8DecodedBounds(view.scale, view.offset);
   }
   grid->timestamp_us = msg.timestamp_us();
   grid->frame_index = msg.frame_index();
@@ -167,7 +168,7 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   grid->ego.x_m = msg.ego_pose().x_m();
   grid->ego.y_m = msg.ego_pose().y_m();
   grid->ego.yaw_rad = msg.ego_pose().yaw_rad();
-  if (absl::Status s = ValidateGrid(*grid, validation, "grid."); !s.ok()) return s;
+  if (absl::Status s = ValidateGrid(*grid, validation, "grid.", known); !s.ok()) return s;
   return grid;
 }
 

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "core/grid/vector_clones.h"
@@ -152,6 +153,17 @@ AffineMap Uint8RangeFor(float lo, float hi) {
   const float scale = (hi - lo) / 255.0f;
   if (!std::isfinite(scale) || !(scale > 0.0f)) return AffineMap{1.0f, lo};
   return AffineMap{scale, lo};
+}
+
+ValueBounds Uint8DecodedBounds(float scale, float offset) {
+  // q = 0 decodes to offset exactly either way, and decoding is monotonic in q. At q = 255 a
+  // float decoder errs by at most half an ulp of the product plus half an ulp of the sum; the
+  // margin (computed in double, where the exact value is held to 1e-16) is several of each.
+  const double product = static_cast<double>(scale) * 255.0;
+  const double exact = static_cast<double>(offset) + product;
+  const double margin = 0x1p-21 * (std::abs(product) + std::abs(exact));
+  const float inf = std::numeric_limits<float>::infinity();
+  return ValueBounds{.lo = offset, .hi = std::nextafter(static_cast<float>(exact + margin), inf)};
 }
 
 absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, std::span<float> out) {

@@ -63,6 +63,17 @@ struct AffineMap {
 };
 AffineMap Uint8RangeFor(float lo, float hi);
 
+// A closed interval of float values.
+struct ValueBounds {
+  float lo = 0.0f;
+  float hi = 0.0f;
+};
+// An interval holding every value DecodePlane writes for a UINT8 plane with this map: offset
+// (q = 0) up to offset + 255 * scale, the upper end widened by a few float roundings so that it
+// holds however the decoder rounds (fused or separate multiply-add). Requires a valid map
+// (finite offset, finite scale > 0); hi is +inf when the range overflows.
+ValueBounds Uint8DecodedBounds(float scale, float offset);
+
 // IEEE 754 binary16 <-> binary32 (round to nearest even; NaN stays NaN).
 uint16_t FloatToHalf(float value);
 float HalfToFloat(uint16_t half);

@@ -68,9 +68,52 @@ std::string FieldName(std::string_view prefix, Channel channel) {
   return absl::StrCat(Sv(prefix), Sv(ChannelName(channel)));
 }
 
-}  // namespace
+// The interval a channel's values must lie in: finite everywhere, masses within tolerance of
+// [0, 1], variances not below -tolerance.
+ValueBounds AllowedBounds(Channel channel, const ValidationOptions& options) {
+  switch (channel) {
+    case Channel::kOccMass:
+    case Channel::kFreeMass:
+      return ValueBounds{.lo = -options.mass_tolerance, .hi = 1.0f + options.mass_tolerance};
+    case Channel::kVarVx:
+    case Channel::kVarVy:
+      return ValueBounds{.lo = -options.variance_tolerance, .hi = FLT_MAX};
+    default:
+      return ValueBounds{.lo = -FLT_MAX, .hi = FLT_MAX};
+  }
+}
 
-absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
+// Whether every channel lies in its allowed interval: one pass per channel (none where `known`
+// proves it), instead of the separate finiteness and range passes that name the error.
+bool AllChannelsInside(const Grid& grid, const ValidationOptions& options,
+                       const KnownBounds& known) {
+  for (int c = 0; c < kNumChannels; ++c) {
+    const Channel channel = static_cast<Channel>(c);
+    const ValueBounds allowed = AllowedBounds(channel, options);
+    if (known[c] && known[c]->lo >= allowed.lo && known[c]->hi <= allowed.hi) continue;
+    if (FirstOutside(grid.plane(channel), allowed.lo, allowed.hi)) return false;
+  }
+  return true;
+}
+
+absl::Status CheckMassSum(const Grid& grid, const ValidationOptions& options,
+                          std::string_view field_prefix) {
+  const std::span<const float> occ = grid.plane(Channel::kOccMass);
+  const std::span<const float> free_mass = grid.plane(Channel::kFreeMass);
+  if (auto i = FirstSumAbove(occ, free_mass, 1.0f + options.mass_tolerance)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(FieldName(field_prefix, Channel::kOccMass), " + ",
+                     FieldName(field_prefix, Channel::kFreeMass), ": ", CellName(grid, *i),
+                     " sums to ", FormatValue(occ[*i] + free_mass[*i]), " (", FormatValue(occ[*i]),
+                     " + ", FormatValue(free_mass[*i]), "); expected m(O) + m(F) <= 1 (tolerance ",
+                     FormatValue(options.mass_tolerance), ")"));
+  }
+  return absl::OkStatus();
+}
+
+// Every check in the documented order (finiteness of all channels first), naming the first
+// offending cell. Only run on grids that fail AllChannelsInside.
+absl::Status NameTheError(const Grid& grid, const ValidationOptions& options,
                           std::string_view field_prefix) {
   for (int c = 0; c < kNumChannels; ++c) {
     const Channel channel = static_cast<Channel>(c);
@@ -94,16 +137,7 @@ absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
     }
   }
 
-  const std::span<const float> occ = grid.plane(Channel::kOccMass);
-  const std::span<const float> free_mass = grid.plane(Channel::kFreeMass);
-  if (auto i = FirstSumAbove(occ, free_mass, mass_hi)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(FieldName(field_prefix, Channel::kOccMass), " + ",
-                     FieldName(field_prefix, Channel::kFreeMass), ": ", CellName(grid, *i),
-                     " sums to ", FormatValue(occ[*i] + free_mass[*i]), " (", FormatValue(occ[*i]),
-                     " + ", FormatValue(free_mass[*i]), "); expected m(O) + m(F) <= 1 (tolerance ",
-                     FormatValue(options.mass_tolerance), ")"));
-  }
+  if (absl::Status s = CheckMassSum(grid, options, field_prefix); !s.ok()) return s;
 
   const float var_lo = -options.variance_tolerance;
   for (Channel channel : {Channel::kVarVx, Channel::kVarVy}) {
@@ -116,6 +150,19 @@ absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
     }
   }
   return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
+                          std::string_view field_prefix) {
+  return ValidateGrid(grid, options, field_prefix, KnownBounds{});
+}
+
+absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
+                          std::string_view field_prefix, const KnownBounds& known) {
+  if (!AllChannelsInside(grid, options, known)) return NameTheError(grid, options, field_prefix);
+  return CheckMassSum(grid, options, field_prefix);
 }
 
 }  // namespace dog

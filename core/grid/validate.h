@@ -4,8 +4,13 @@
 #ifndef DOG_CORE_GRID_VALIDATE_H_
 #define DOG_CORE_GRID_VALIDATE_H_
 
+#include <array>
+#include <optional>
+#include <string_view>
+
 #include "absl/status/status.h"
 #include "core/grid/grid.h"
+#include "core/grid/plane_codec.h"
 
 namespace dog {
 
@@ -22,6 +27,14 @@ struct ValidationOptions {
 // (e.g. "grid." -> "grid.occ_mass").
 absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options = {},
                           std::string_view field_prefix = "grid.");
+
+// Per channel, an interval that every value of the channel is known to lie in (e.g.
+// Uint8DecodedBounds of the wire plane it was decoded from), or nullopt. Same result as the
+// overload above, provided the intervals hold: a range check that a channel's interval already
+// satisfies is not repeated cell by cell (the m(O) + m(F) check always is).
+using KnownBounds = std::array<std::optional<ValueBounds>, kNumChannels>;
+absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
+                          std::string_view field_prefix, const KnownBounds& known);
 
 }  // namespace dog
 

@@ -14,6 +14,7 @@
 
 #include "server/config.h"
 #include "server/dog_server.h"
+#include "server/memory_trimmer.h"
 
 namespace {
 
@@ -78,5 +79,6 @@ int main(int argc, char** argv) {
     std::fputs(dog::server::UsageText().c_str(), stdout);
     return 0;
   }
+  dog::server::KeepFreedFrameMemory();
   return Serve(command_line->config, signals);
 }

@@ -6,6 +6,8 @@ target_link_libraries(dog_server_test_support
 target_include_directories(dog_server_test_support PUBLIC ${CMAKE_SOURCE_DIR})
 
 dog_test(server_unit_test SOURCES unit_test.cc config_test.cc model_config_test.cc LIBS dog_server)
+# KeepFreedFrameMemory changes the process's allocator: a binary of its own.
+dog_test(server_frame_memory_test SOURCES frame_memory_test.cc LIBS dog_server LABELS unit)
 # When the dynamic batcher lets a batch leave: idle model, announced frames, busy model.
 dog_test(server_batcher_test SOURCES batcher_test.cc LIBS dog_server dog_test_util)
 # Placement on several devices and the batcher's balancing across them (no gRPC, no GPU).

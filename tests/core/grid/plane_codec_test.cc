@@ -1,6 +1,7 @@
 #include "core/grid/plane_codec.h"
 
 #include <bit>
+#include <cfloat>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -288,6 +289,41 @@ TEST(Uint8RangeFor, DegenerateRangesGiveAValidMap) {
   const AffineMap nan_lo = Uint8RangeFor(kNaN, 1.0f);
   EXPECT_EQ(nan_lo.scale, 1.0f);
   EXPECT_EQ(nan_lo.offset, 0.0f);
+}
+
+// Validation skips the per-cell range checks of UINT8 planes on the strength of these bounds, so
+// they must hold every decoded value: every byte, over maps with cancelling and huge ranges.
+TEST(Uint8DecodedBounds, HoldEveryDecodedValue) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> exponent(-30.0f, 30.0f);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f);
+  std::string bytes(256, '\0');
+  for (int q = 0; q < 256; ++q) bytes[q] = static_cast<char>(q);
+  std::vector<float> decoded(256);
+  int checked = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const float scale = std::abs(unit(rng)) * std::exp2(exponent(rng)) + 1e-30f;
+    // Offsets near -255 * scale make the upper end cancel towards 0.
+    const float offset = trial % 2 == 0 ? unit(rng) * std::exp2(exponent(rng))
+                                        : -255.0f * scale * (1.0f + unit(rng) * 1e-6f);
+    if (!std::isfinite(offset) || !std::isfinite(scale) || !(scale > 0.0f)) continue;
+    const WirePlaneView view{
+        .dtype = PlaneDtype::kUint8, .data = bytes, .scale = scale, .offset = offset};
+    ASSERT_TRUE(DecodePlane(view, "p", decoded).ok());
+    const ValueBounds bounds = Uint8DecodedBounds(scale, offset);
+    for (int q = 0; q < 256; ++q) {
+      ASSERT_GE(decoded[q], bounds.lo) << "scale " << scale << " offset " << offset << " q " << q;
+      ASSERT_LE(decoded[q], bounds.hi) << "scale " << scale << " offset " << offset << " q " << q;
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 19000);
+  // The unit map the server and clients use for masses stays within validation's mass tolerance.
+  const AffineMap unit_map = Uint8RangeFor(0.0f, 1.0f);
+  const ValueBounds mass = Uint8DecodedBounds(unit_map.scale, unit_map.offset);
+  EXPECT_EQ(mass.lo, 0.0f);
+  EXPECT_LT(mass.hi, 1.0001f);
+  EXPECT_EQ(Uint8DecodedBounds(FLT_MAX, 0.0f).hi, std::numeric_limits<float>::infinity());
 }
 
 TEST(DecodePlane, ByteCountMessageWithShape) {

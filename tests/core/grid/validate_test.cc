@@ -143,5 +143,48 @@ TEST(ValidateGrid, NonFiniteIsReportedBeforeRangeErrors) {
   EXPECT_THAT(Message(ValidateGrid(grid)), HasSubstr("grid.var_vy: cell (row 3, col 4) is nan"));
 }
 
+// KnownBounds that prove a channel's range skip its per-cell scan; the result must not change.
+KnownBounds AllKnown(float lo, float hi) {
+  KnownBounds known;
+  for (auto& k : known) k = ValueBounds{.lo = lo, .hi = hi};
+  return known;
+}
+
+TEST(ValidateGridWithKnownBounds, MassSumIsCheckedEvenWhenEveryRangeIsProven) {
+  Grid grid = ValidGrid();
+  grid.at(Channel::kOccMass, 3, 1) = 0.6f;
+  grid.at(Channel::kFreeMass, 3, 1) = 0.5f;
+  EXPECT_EQ(Message(ValidateGrid(grid, {}, "grid.", AllKnown(0.0f, 1.0f))),
+            Message(ValidateGrid(grid)));
+  EXPECT_THAT(Message(ValidateGrid(grid, {}, "grid.", AllKnown(0.0f, 1.0f))),
+              HasSubstr("sums to 1.1"));
+}
+
+TEST(ValidateGridWithKnownBounds, BoundsThatDoNotProveTheRangeStillScanTheCells) {
+  for (Channel channel : {Channel::kVarVx, Channel::kOccMass, Channel::kVelY}) {
+    Grid grid = ValidGrid();
+    grid.at(channel, 2, 3) = channel == Channel::kVelY ? kInf : -0.5f;
+    KnownBounds known;
+    // Wider than allowed (masses, variances) or not finite: no proof.
+    known[static_cast<int>(channel)] = ValueBounds{.lo = -1.0f, .hi = kInf};
+    const absl::Status with = ValidateGrid(grid, {}, "grid.", known);
+    EXPECT_EQ(with.code(), absl::StatusCode::kInvalidArgument) << ChannelName(channel);
+    EXPECT_EQ(Message(with), Message(ValidateGrid(grid)));
+  }
+}
+
+TEST(ValidateGridWithKnownBounds, ErrorsKeepTheDocumentedOrder) {
+  // The one-pass check finds the range error first, but the message names the non-finite value,
+  // as without bounds.
+  Grid grid = ValidGrid();
+  grid.at(Channel::kOccMass, 0, 0) = 5.0f;
+  grid.at(Channel::kVarVy, 3, 4) = kNaN;
+  KnownBounds known;
+  known[static_cast<int>(Channel::kCovVxy)] = ValueBounds{.lo = -1.0f, .hi = 1.0f};
+  EXPECT_THAT(Message(ValidateGrid(grid, {}, "grid.", known)),
+              HasSubstr("grid.var_vy: cell (row 3, col 4) is nan"));
+  EXPECT_TRUE(ValidateGrid(ValidGrid(), {}, "grid.", known).ok());
+}
+
 }  // namespace
 }  // namespace dog

@@ -1,0 +1,220 @@
+// dog_host_path_bench: the server's per-frame host work outside the network, stage by stage, on
+// one simulated 600 x 600 frame (intersection family, seed 1, labelled by the Nuss baseline):
+// protobuf parse of the request, wire planes -> Grid (GridFromProto, validation included),
+// clustering of the dynamic cells and object extraction, and encoding of the answer. The peer
+// measured in the same run is a memcpy of the request's plane bytes, the floor of any decoder that
+// reads every byte once: each GridFromProto row reports it as `memcpy_ms` and their ratio as
+// `x_memcpy`. Like dogserve, the benchmark first calls KeepFreedFrameMemory
+// (server/memory_trimmer.h); DOG_BENCH_DEFAULT_ALLOCATOR=1 leaves glibc's adaptive thresholds, to
+// see what they cost.
+//   dog_host_path_bench [--benchmark_filter=...]
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/baseline/nuss_baseline.h"
+#include "core/grid/grid.h"
+#include "core/grid/plane_codec.h"
+#include "core/grid/validate.h"
+#include "core/objects/objects.h"
+#include "dog/v1/inference.pb.h"
+#include "server/memory_trimmer.h"
+#include "sim/simulator.h"
+#include "wire/grid_codec.h"
+#include "wire/response_codec.h"
+
+namespace {
+
+// One simulated frame and its ground-truth labels, built once for every benchmark.
+struct Frame {
+  std::unique_ptr<dog::Grid> grid;
+  std::vector<uint8_t> labels;  // dog::CellLabel per cell: the Nuss baseline's decision
+};
+
+Frame Simulate() {
+  dog::sim::SimulatorConfig config;
+  config.scenario = "intersection";
+  config.filter.persistent_particles = 500000;
+  config.filter.newborn_particles = 50000;
+  auto sim = dog::sim::Simulator::Create(config);
+  if (!sim.ok()) {
+    std::fprintf(stderr, "simulator: %s\n", sim.status().ToString().c_str());
+    std::exit(1);
+  }
+  dog::sim::SimFrame f = (*sim)->NewFrame();
+  for (int k = 0; k < 5; ++k) {
+    if (absl::Status s = (*sim)->Next(&f); !s.ok()) {
+      std::fprintf(stderr, "simulator: %s\n", s.ToString().c_str());
+      std::exit(1);
+    }
+  }
+  Frame out;
+  out.grid = std::make_unique<dog::Grid>(f.grid);
+  out.labels.resize(out.grid->cell_count());
+  if (absl::Status s = dog::ClassifyBaseline(*out.grid, dog::BaselineParams{}, out.labels);
+      !s.ok()) {
+    std::fprintf(stderr, "baseline: %s\n", s.ToString().c_str());
+    std::exit(1);
+  }
+  return out;
+}
+
+const Frame& SimulatedFrame() {
+  static const Frame frame = Simulate();  // built on first use, read-only afterwards
+  return frame;
+}
+
+dog::PlaneDtype DtypeArg(const benchmark::State& state) {
+  return static_cast<dog::PlaneDtype>(state.range(0));
+}
+
+std::string RequestBytes(dog::PlaneDtype dtype) {
+  dog::v1::InferenceRequest request;
+  *request.mutable_grid() = dog::wire::GridToProto(*SimulatedFrame().grid, dtype);
+  return request.SerializeAsString();
+}
+
+std::size_t PlaneBytes(dog::PlaneDtype dtype) {
+  return SimulatedFrame().grid->cell_count() * dog::kNumChannels * dog::DtypeSize(dtype);
+}
+
+// Seconds per memcpy of the plane bytes of `dtype` (the floor the decoders are held against).
+double MemcpySeconds(dog::PlaneDtype dtype) {
+  const std::size_t bytes = PlaneBytes(dtype);
+  std::vector<char> from(bytes, 1), to(bytes);
+  constexpr int kRepeats = 50;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < kRepeats; ++k) {
+    std::memcpy(to.data(), from.data(), bytes);
+    benchmark::DoNotOptimize(to.data());
+    benchmark::ClobberMemory();
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / kRepeats;
+}
+
+void BM_MemcpyPlanes(benchmark::State& state) {
+  const std::size_t bytes = PlaneBytes(DtypeArg(state));
+  std::vector<char> from(bytes, 1), to(bytes);
+  for (auto _ : state) {
+    std::memcpy(to.data(), from.data(), bytes);
+    benchmark::DoNotOptimize(to.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * bytes));
+}
+
+void BM_ParseRequest(benchmark::State& state) {
+  const std::string bytes = RequestBytes(DtypeArg(state));
+  for (auto _ : state) {
+    dog::v1::InferenceRequest request;
+    benchmark::DoNotOptimize(request.ParseFromString(bytes));
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(state.iterations() * bytes.size()));
+}
+
+void BM_GridFromProto(benchmark::State& state) {
+  const dog::PlaneDtype dtype = DtypeArg(state);
+  dog::v1::InferenceRequest request;
+  request.ParseFromString(RequestBytes(dtype));
+  const auto started = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    absl::StatusOr<dog::Grid> grid = dog::wire::GridFromProto(request.grid());
+    if (!grid.ok()) state.SkipWithError(grid.status().ToString().c_str());
+    benchmark::DoNotOptimize(grid);
+  }
+  const double per_frame_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() /
+      static_cast<double>(state.iterations());
+  const double memcpy_s = MemcpySeconds(dtype);
+  state.counters["memcpy_ms"] = memcpy_s * 1e3;
+  state.counters["x_memcpy"] = per_frame_s / memcpy_s;
+}
+
+void BM_ValidateGrid(benchmark::State& state) {
+  const dog::Grid& grid = *SimulatedFrame().grid;
+  for (auto _ : state) {
+    absl::Status s = dog::ValidateGrid(grid);
+    if (!s.ok()) state.SkipWithError(s.ToString().c_str());
+  }
+}
+
+void BM_ClusterDynamicCells(benchmark::State& state) {
+  const Frame& frame = SimulatedFrame();
+  const dog::ClusterParams params;
+  for (auto _ : state) {
+    auto ids = dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, params);
+    benchmark::DoNotOptimize(ids);
+  }
+}
+
+void BM_ExtractObjects(benchmark::State& state) {
+  const Frame& frame = SimulatedFrame();
+  const std::vector<uint32_t> ids =
+      *dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, dog::ClusterParams{});
+  std::size_t objects = 0;
+  for (auto _ : state) {
+    std::vector<dog::DynamicObject> found = dog::ExtractObjects(*frame.grid, ids);
+    objects = found.size();
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["objects"] = static_cast<double>(objects);
+}
+
+void BM_EncodeResponse(benchmark::State& state) {
+  const Frame& frame = SimulatedFrame();
+  const std::vector<uint32_t> ids =
+      *dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, dog::ClusterParams{});
+  const std::vector<dog::DynamicObject> objects = dog::ExtractObjects(*frame.grid, ids);
+  const std::vector<float> probability(frame.labels.size(), 0.25f);
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    dog::v1::InferenceResponse response;
+    response.set_labels(dog::wire::LabelsToBytes(frame.labels));
+    dog::wire::SetProbabilityPlane(probability, dog::v1::PLANE_DTYPE_UINT8,
+                                   response.mutable_dynamic_probability());
+    for (const dog::DynamicObject& object : objects) {
+      dog::wire::ObjectToProto(object, response.add_objects());
+    }
+    std::string wire = response.SerializeAsString();
+    bytes = wire.size();
+    benchmark::DoNotOptimize(wire);
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+
+void Dtypes(benchmark::internal::Benchmark* b) {
+  b->ArgName("dtype")
+      ->Arg(static_cast<int>(dog::PlaneDtype::kUint8))
+      ->Arg(static_cast<int>(dog::PlaneDtype::kFloat16))
+      ->Arg(static_cast<int>(dog::PlaneDtype::kFloat32))
+      ->Unit(benchmark::kMillisecond);
+}
+
+BENCHMARK(BM_MemcpyPlanes)->Apply(Dtypes);
+BENCHMARK(BM_ParseRequest)->Apply(Dtypes);
+BENCHMARK(BM_GridFromProto)->Apply(Dtypes);
+BENCHMARK(BM_ValidateGrid)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClusterDynamicCells)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExtractObjects)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_EncodeResponse)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  const char* keep_default = std::getenv("DOG_BENCH_DEFAULT_ALLOCATOR");
+  const bool kept = (keep_default == nullptr || std::strcmp(keep_default, "1") != 0) &&
+                    dog::server::KeepFreedFrameMemory();
+  std::printf("allocator: %s\n", kept ? "KeepFreedFrameMemory (as dogserve)"
+                                      : "glibc defaults (adaptive mmap and trim thresholds)");
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
