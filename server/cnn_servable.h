@@ -64,6 +64,7 @@ class CnnServable final : public Servable {
   void Submit(FrameWork work, FrameDone done) const override;
   ExpectedFrame ExpectFrame() const override { return batcher_->Expect(); }
   int64_t memory_bytes() const override { return memory_bytes_; }
+  bool keeps_wire_planes() const override { return model_->info().uploads_wire_planes; }
   void Drain() const override { batcher_->Shutdown(); }
 
   const engine::ModelInfo& engine_info() const { return model_->info(); }

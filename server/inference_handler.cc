@@ -108,7 +108,9 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
     return fail(absl::InvalidArgumentError("grid: required field is missing"),
                 RejectReason::kInvalidGrid);
   }
-  absl::StatusOr<Grid> grid = wire::GridFromProto(request.grid());
+  absl::StatusOr<Grid> grid = wire::GridFromProto(
+      request.grid(), ValidationOptions{},
+      (*servable)->keeps_wire_planes() ? wire::KeepWirePlanes::kYes : wire::KeepWirePlanes::kNo);
   if (!grid.ok()) return fail(grid.status(), RejectReason::kInvalidGrid);
   const double decode_us = clock.LapUs();
 

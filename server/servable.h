@@ -89,6 +89,10 @@ class Servable {
     std::move(done)(std::move(result), timing);
   }
 
+  // Whether grids for this servable should keep their wire planes (wire::KeepWirePlanes): its
+  // backend uploads those bytes instead of the float32 planes (ModelInfo::uploads_wire_planes).
+  virtual bool keeps_wire_planes() const { return false; }
+
   // Estimated bytes held for this servable (weights and per-session buffers); 0 when negligible.
   virtual int64_t memory_bytes() const { return 0; }
 

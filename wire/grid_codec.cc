@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <memory>
 #include <string>
 
 #include "absl/status/status.h"
@@ -121,6 +122,11 @@ AffineMap RangeOf(std::span<const float> values, bool is_mass) {
 }  // namespace
 
 absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation) {
+  return GridFromProto(msg, validation, KeepWirePlanes::kNo);
+}
+
+absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
+                                   KeepWirePlanes keep) {
   if (absl::Status s = CheckDimension(msg.rows(), "grid.rows"); !s.ok()) return s;
   if (absl::Status s = CheckDimension(msg.cols(), "grid.cols"); !s.ok()) return s;
   if (static_cast<uint64_t>(msg.rows()) * msg.cols() > kMaxCells) {
@@ -169,6 +175,21 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   grid->ego.y_m = msg.ego_pose().y_m();
   grid->ego.yaw_rad = msg.ego_pose().yaw_rad();
   if (absl::Status s = ValidateGrid(*grid, validation, "grid.", known); !s.ok()) return s;
+  if (keep == KeepWirePlanes::kYes) {
+    auto wire = std::make_shared<WirePlanes>();
+    bool any = false;
+    for (int c = 0; c < kNumChannels; ++c) {
+      const v1::Plane& plane = *PlaneOf(msg, static_cast<Channel>(c));
+      const auto dtype = static_cast<PlaneDtype>(plane.dtype());
+      wire->dtype[c] = dtype;
+      wire->scale[c] = plane.scale();
+      wire->offset[c] = plane.offset();
+      if (dtype == PlaneDtype::kFloat32) continue;
+      wire->bytes[c] = plane.data();
+      any = true;
+    }
+    if (any) grid->set_wire_planes(std::move(wire));
+  }
   return grid;
 }
 

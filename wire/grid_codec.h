@@ -26,6 +26,16 @@ inline constexpr uint64_t kMaxCells = 4096ull * 4096ull;
 absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg,
                                    const ValidationOptions& validation = {});
 
+// What GridFromProto keeps besides the decoded planes.
+enum class KeepWirePlanes : bool {
+  kNo = false,
+  // Attach a copy of the UINT8 and FLOAT16 plane bytes (Grid::wire_planes) when at least one
+  // plane has such a dtype, for a backend that uploads them (ModelInfo::uploads_wire_planes).
+  kYes = true,
+};
+absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
+                                   KeepWirePlanes keep);
+
 // Encodes a grid. Float planes use `dtype`; for UINT8 each plane gets the affine map that covers
 // its [min, max] (masses always [0, 1]).
 v1::DogGrid GridToProto(const Grid& grid, PlaneDtype dtype = PlaneDtype::kFloat32);

@@ -78,6 +78,10 @@ struct ModelInfo {
   int scores_output = -1, sin_output = -1, cos_output = -1;  // indices into output_names
   bool scores_are_probabilities = false;
   int64_t macs_per_sample = 0;
+  // RunFrames uploads a grid's Grid::wire_planes() (UINT8 / FLOAT16 bytes) when it has them,
+  // instead of its float32 planes: callers that decode wire grids should keep them
+  // (wire::KeepWirePlanes). The answer is the same either way, bit for bit.
+  bool uploads_wire_planes = false;
 
   static ModelInfo From(const ImportedModel& model, std::string backend, const LoadOptions& opts);
 };

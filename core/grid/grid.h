@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/grid/plane_codec.h"
 
 namespace dog {
 
@@ -60,6 +61,17 @@ struct GridGeometry {
   double CellCenterY(double row) const { return origin_y_m - (row + 0.5) * cell_size_m; }
 };
 
+// The wire form of a grid's planes, kept by a decoder for backends that upload planes to a device
+// (1 or 2 bytes per value instead of 4) and decode them there. Per channel: the dtype, the UINT8
+// map, and the raw little-endian bytes — empty for a FLOAT32 channel, which the backend takes
+// from the decoded plane. Immutable once attached; shared by copies of the grid.
+struct WirePlanes {
+  std::array<PlaneDtype, kNumChannels> dtype{};
+  std::array<float, kNumChannels> scale{};
+  std::array<float, kNumChannels> offset{};
+  std::array<std::string, kNumChannels> bytes;
+};
+
 class Grid {
  public:
   // An all-zero grid (every cell unknown: m(O) = m(F) = 0, no velocity). Fails with
@@ -75,9 +87,14 @@ class Grid {
   int cols() const { return geometry_.cols; }
   std::size_t cell_count() const { return geometry_.cell_count(); }
 
-  std::span<float> plane(Channel c) { return planes_[static_cast<int>(c)]; }
+  // Mutable access to the planes drops wire_planes(): they could no longer match.
+  std::span<float> plane(Channel c) {
+    DropWirePlanes();
+    return planes_[static_cast<int>(c)];
+  }
   std::span<const float> plane(Channel c) const { return planes_[static_cast<int>(c)]; }
   float& at(Channel c, int row, int col) {
+    DropWirePlanes();
     return planes_[static_cast<int>(c)][static_cast<std::size_t>(row) * geometry_.cols + col];
   }
   float at(Channel c, int row, int col) const {
@@ -89,6 +106,15 @@ class Grid {
   uint64_t frame_index = 0;
   std::string source_id;
   EgoPose ego;
+
+  // The wire planes this grid was decoded from, or null. Non-null only while every plane still
+  // holds exactly what DecodePlane makes of them: the decoder attaches them after decoding, and
+  // every mutable access to a plane (plane(), at()) drops them.
+  const WirePlanes* wire_planes() const { return wire_planes_.get(); }
+  // For decoders, after the planes are written. Precondition: `planes` decode to the planes.
+  void set_wire_planes(std::shared_ptr<const WirePlanes> planes) {
+    wire_planes_ = std::move(planes);
+  }
 
   // Moves the grid origin (keeps cell contents); used by producers that track the ego vehicle.
   void set_origin(double origin_x_m, double origin_y_m) {
@@ -120,8 +146,13 @@ class Grid {
     }
   };
 
+  void DropWirePlanes() {
+    if (wire_planes_ != nullptr) wire_planes_.reset();
+  }
+
   GridGeometry geometry_;
   std::array<std::vector<float, DefaultInitAllocator<float>>, kNumChannels> planes_;
+  std::shared_ptr<const WirePlanes> wire_planes_;
 };
 
 // Per-cell classes, numerically identical to dog.v1.CellClass.

@@ -139,6 +139,26 @@ TEST_F(GpuServingTest, BatchedAnswersAreBitIdenticalToUnbatchedOnTheGpu) {
   EXPECT_TRUE(any_batched) << "4 concurrent frames within a 1 s delay were never batched";
 }
 
+// UINT8 and FLOAT16 planes go to the device as sent and are decoded there: the answer must be
+// the one for the same values sent as FLOAT32, bit for bit.
+TEST_F(GpuServingTest, CompactPlanesDecodedOnTheDeviceGiveTheFloat32Answer) {
+  for (PlaneDtype dtype : {PlaneDtype::kUint8, PlaneDtype::kFloat16}) {
+    SCOPED_TRACE(DtypeName(dtype));
+    v1::InferenceRequest compact = Request("gpu_single", 21);
+    *compact.mutable_grid() = wire::GridToProto(FixtureGrid(21), dtype);
+    // The floats the server decodes from those planes, sent as FLOAT32.
+    v1::InferenceRequest floats = compact;
+    *floats.mutable_grid() = wire::GridToProto(*wire::GridFromProto(compact.grid()));
+    const absl::StatusOr<v1::InferenceResponse> a = client().Orient(compact);
+    const absl::StatusOr<v1::InferenceResponse> b = client().Orient(floats);
+    ASSERT_TRUE(a.ok()) << a.status();
+    ASSERT_TRUE(b.ok()) << b.status();
+    EXPECT_EQ(a->dynamic_probability().data(), b->dynamic_probability().data());
+    EXPECT_EQ(a->labels(), b->labels());
+    EXPECT_EQ(a->orientation().data(), b->orientation().data());
+  }
+}
+
 TEST_F(GpuServingTest, ModelInfoAndMetricsReportTheGpu) {
   const absl::StatusOr<v1::ModelInfo> info = client().GetModelInfo("gpu_single", "");
   ASSERT_TRUE(info.ok()) << info.status();

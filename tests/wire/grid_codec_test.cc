@@ -4,6 +4,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -66,6 +67,37 @@ TEST(GridCodecTest, LossyDtypesRoundTripWithinTheirResolution) {
       }
     }
   }
+}
+
+TEST(GridCodecTest, KeptWirePlanesHoldTheBytesTheyWereDecodedFrom) {
+  const Grid grid = Demo();
+  for (PlaneDtype dtype : {PlaneDtype::kFloat16, PlaneDtype::kUint8}) {
+    v1::DogGrid msg = GridToProto(grid, dtype);
+    SetPlane(grid.plane(Channel::kCovVxy), PlaneDtype::kFloat32, msg.mutable_cov_vxy());
+    EXPECT_EQ(GridFromProto(msg)->wire_planes(), nullptr);  // only on request
+    const absl::StatusOr<Grid> kept = GridFromProto(msg, {}, KeepWirePlanes::kYes);
+    ASSERT_TRUE(kept.ok()) << kept.status();
+    const WirePlanes* wire = kept->wire_planes();
+    ASSERT_NE(wire, nullptr);
+    for (int c = 0; c < kNumChannels; ++c) {
+      const auto ch = static_cast<Channel>(c);
+      SCOPED_TRACE(ChannelName(ch));
+      if (ch == Channel::kCovVxy) {
+        EXPECT_EQ(wire->dtype[c], PlaneDtype::kFloat32);
+        EXPECT_TRUE(wire->bytes[c].empty());  // the backend takes the float plane
+        continue;
+      }
+      ASSERT_EQ(wire->dtype[c], dtype);
+      std::vector<float> decoded(kept->cell_count());
+      ASSERT_TRUE(DecodePlane(WirePlaneView{dtype, wire->bytes[c], wire->scale[c], wire->offset[c]},
+                              "p", decoded)
+                      .ok());
+      const auto plane = kept->plane(ch);
+      EXPECT_EQ(std::memcmp(decoded.data(), plane.data(), plane.size_bytes()), 0);
+    }
+  }
+  // All FLOAT32: nothing to keep.
+  EXPECT_EQ(GridFromProto(GridToProto(grid), {}, KeepWirePlanes::kYes)->wire_planes(), nullptr);
 }
 
 TEST(GridCodecTest, ByteCountMessageNamesFieldShapeAndDtype) {

@@ -86,8 +86,9 @@ absl::StatusOr<std::shared_ptr<const CudaModel>> CudaModel::Create(const Importe
   }
   DOG_CUDA_RETURN_IF_ERROR(cudaSetDevice(options.device));
   const DevType type = options.precision == Precision::kFp16 ? DevType::kF16 : DevType::kF32;
-  auto out = std::make_shared<CudaModel>(ModelInfo::From(model, "cuda", options), model.graph, type,
-                                         options.device);
+  ModelInfo info = ModelInfo::From(model, "cuda", options);
+  info.uploads_wire_planes = true;  // RunFrames decodes UINT8 / FLOAT16 planes on the device
+  auto out = std::make_shared<CudaModel>(std::move(info), model.graph, type, options.device);
   DOG_RETURN_IF_ERROR(out->Pack());
   return std::shared_ptr<const CudaModel>(std::move(out));
 }

@@ -16,6 +16,8 @@ constexpr std::size_t kFindWorkspaceBytes = std::size_t{512} << 20;
 constexpr std::size_t kCublasWorkspaceBytes = std::size_t{32} << 20;
 constexpr std::size_t kThresholdBytes = 4 * sizeof(float);
 
+constexpr std::size_t RoundUp16(std::size_t bytes) { return (bytes + 15) / 16 * 16; }
+
 }  // namespace
 
 ActShape CudaSession::Act(int value, int batch) const {
@@ -23,9 +25,18 @@ ActShape CudaSession::Act(int value, int batch) const {
   return ActShape{batch, s.h, s.w, s.c, model_.Padded(s.c)};
 }
 
-std::size_t CudaSession::FrameInputBytes(int batch) const {
+std::size_t CudaSession::RawOffset() const {
+  return kThresholdBytes + RoundUp16(static_cast<std::size_t>(model_.info().max_batch) *
+                                     kNumChannels * sizeof(WirePlaneDesc));
+}
+
+std::size_t CudaSession::PlaneStride() const {
   const auto& d = model_.info().description;
-  return kThresholdBytes + static_cast<std::size_t>(batch) * 7 * d.rows * d.cols * sizeof(float);
+  return RoundUp16(static_cast<std::size_t>(d.rows) * d.cols * sizeof(float));
+}
+
+std::size_t CudaSession::FrameInputBytes(int batch) const {
+  return RawOffset() + static_cast<std::size_t>(batch) * kNumChannels * PlaneStride();
 }
 
 std::size_t CudaSession::FrameOutputBytes(int batch) const {
@@ -113,7 +124,10 @@ absl::Status CudaSession::EnqueueFrame(int batch, const BatchPlan& plan) {
   const std::size_t cells = static_cast<std::size_t>(d.rows) * d.cols;
   auto* base = static_cast<unsigned char*>(frame_in_.get());
   const float* thresholds = reinterpret_cast<const float*>(base);
-  const float* planes = reinterpret_cast<const float*>(base + kThresholdBytes);
+  const float* planes = static_cast<const float*>(frame_planes_.get());
+  DOG_CUDA_RETURN_IF_ERROR(LaunchDecodePlanes(
+      reinterpret_cast<const WirePlaneDesc*>(base + kThresholdBytes), batch * kNumChannels,
+      base + RawOffset(), cells, static_cast<float*>(frame_planes_.get()), stream_.get()));
   EncodeParams ep;
   ep.combination = d.encoding.combination;
   ep.range_t = d.encoding.range_t;
@@ -194,9 +208,25 @@ absl::Status CudaSession::Init() {
   }
   DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(FrameInputBytes(max_batch), frame_in_));
   DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(FrameOutputBytes(max_batch), frame_out_));
+  DOG_RETURN_IF_ERROR(DeviceBuffer::Allocate(static_cast<std::size_t>(max_batch) * kNumChannels *
+                                                 info.description.rows * info.description.cols *
+                                                 sizeof(float),
+                                             frame_planes_));
   DOG_CUDA_RETURN_IF_ERROR(cudaMemset(frame_in_.get(), 0, frame_in_.bytes()));
   DOG_RETURN_IF_ERROR(PinnedBuffer::Allocate(FrameInputBytes(max_batch), pinned_in_));
   DOG_RETURN_IF_ERROR(PinnedBuffer::Allocate(FrameOutputBytes(max_batch), pinned_out_));
+  {
+    // Until the first RunFrames, every plane reads as float32 zeros (what graph capture and
+    // TimeOnDevice see).
+    auto* descs = reinterpret_cast<WirePlaneDesc*>(static_cast<unsigned char*>(pinned_in_.get()) +
+                                                   kThresholdBytes);
+    for (int k = 0; k < max_batch * kNumChannels; ++k) {
+      descs[k] = WirePlaneDesc{.byte_offset = k * PlaneStride(), .dtype = 1};
+    }
+    DOG_CUDA_RETURN_IF_ERROR(
+        cudaMemcpy(static_cast<unsigned char*>(frame_in_.get()) + kThresholdBytes, descs,
+                   RawOffset() - kThresholdBytes, cudaMemcpyHostToDevice));
+  }
   {
     // Algorithms are found with a temporary workspace; the kept one is as large as they need.
     std::size_t free_bytes = 0, total = 0;
@@ -255,17 +285,33 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
   const float thresholds[4] = {options.occupancy_threshold,
                                options.decision_threshold.value_or(d.decision_threshold), 0, 0};
   std::memcpy(in, thresholds, kThresholdBytes);
-  float* planes = reinterpret_cast<float*>(in + kThresholdBytes);
+  // Each plane as it came over the wire when the grid kept those bytes (1 or 2 per value), else
+  // its float32 values; the graph's first kernel decodes them all into frame_planes_.
+  auto* descs = reinterpret_cast<WirePlaneDesc*>(in + kThresholdBytes);
+  unsigned char* raw = in + RawOffset();
+  std::size_t used = 0;
   for (int b = 0; b < batch; ++b) {
+    const WirePlanes* wire = grids[b]->wire_planes();
     for (int ch = 0; ch < kNumChannels; ++ch) {
-      const auto plane = grids[b]->plane(static_cast<Channel>(ch));
-      std::memcpy(planes + (static_cast<std::size_t>(b) * 7 + ch) * cells, plane.data(),
-                  cells * sizeof(float));
+      WirePlaneDesc& desc = descs[b * kNumChannels + ch];
+      desc = WirePlaneDesc{.byte_offset = used};
+      const PlaneDtype dtype = wire != nullptr ? wire->dtype[ch] : PlaneDtype::kFloat32;
+      if (dtype != PlaneDtype::kFloat32 && wire->bytes[ch].size() == cells * DtypeSize(dtype)) {
+        desc.dtype = static_cast<int>(dtype);
+        desc.scale = wire->scale[ch];
+        desc.offset = wire->offset[ch];
+        std::memcpy(raw + used, wire->bytes[ch].data(), wire->bytes[ch].size());
+        used += RoundUp16(wire->bytes[ch].size());
+      } else {
+        std::memcpy(raw + used, grids[b]->plane(static_cast<Channel>(ch)).data(),
+                    cells * sizeof(float));
+        used += RoundUp16(cells * sizeof(float));
+      }
     }
   }
   cudaStream_t st = stream_.get();
   DOG_CUDA_RETURN_IF_ERROR(
-      cudaMemcpyAsync(frame_in_.get(), in, FrameInputBytes(batch), cudaMemcpyHostToDevice, st));
+      cudaMemcpyAsync(frame_in_.get(), in, RawOffset() + used, cudaMemcpyHostToDevice, st));
   DOG_CUDA_RETURN_IF_ERROR(cudaGraphLaunch(plans_[batch - 1].frame_graph.get(), st));
   DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(pinned_out_.get(), frame_out_.get(),
                                            FrameOutputBytes(batch), cudaMemcpyDeviceToHost, st));

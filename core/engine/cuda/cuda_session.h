@@ -80,7 +80,11 @@ class CudaSession final : public Session {
   absl::Status EnqueueEngine(int batch, const BatchPlan& plan);
   absl::Status EnqueueFrame(int batch, const BatchPlan& plan);
   absl::Status Capture(const std::function<absl::Status()>& enqueue, GraphExec& exec);
-  std::size_t FrameInputBytes(int batch) const;
+  // frame_in_ layout: [thresholds: 4 floats][WirePlaneDesc x max_batch x 7, padded to 16 bytes]
+  // [raw planes from RawOffset(): at most batch x 7 x PlaneStride() bytes].
+  std::size_t RawOffset() const;
+  std::size_t PlaneStride() const;               // one float32 plane, rounded up to 16 bytes
+  std::size_t FrameInputBytes(int batch) const;  // the most a batch uploads
   std::size_t FrameOutputBytes(int batch) const;
 
   const CudaModel& model_;
@@ -92,8 +96,9 @@ class CudaSession final : public Session {
   DeviceBuffer workspace_;
   DeviceBuffer engine_in_;
   std::vector<DeviceBuffer> engine_out_;
-  DeviceBuffer frame_in_;   // [thresholds: 4 floats][planes: n x 7 x cells]
-  DeviceBuffer frame_out_;  // [probability n x cells][angle n x cells][labels n x cells]
+  DeviceBuffer frame_in_;      // as uploaded (see RawOffset)
+  DeviceBuffer frame_planes_;  // decoded: n x 7 x cells float32, what the encoder reads
+  DeviceBuffer frame_out_;     // [probability n x cells][angle n x cells][labels n x cells]
   PinnedBuffer pinned_in_, pinned_out_;
   std::vector<BatchPlan> plans_;  // index batch - 1
   std::size_t workspace_bytes_ = 0;

@@ -4,6 +4,7 @@
 // angle).
 #include <cuda_fp16.h>
 
+#include <algorithm>
 #include <cfloat>
 #include <cstdint>
 
@@ -153,7 +154,39 @@ __global__ void Postprocess(PostprocessArgs a) {
 
 unsigned Blocks(std::size_t n) { return static_cast<unsigned>((n + kThreads - 1) / kThreads); }
 
+// Block (x, y): cells of plane y. The UINT8 decode is the product, then the sum, each rounded
+// (as core/grid DecodeUint8, built with -ffp-contract=off); FLOAT16 -> float32 is exact.
+__global__ void DecodePlanes(const WirePlaneDesc* __restrict__ descs,
+                             const unsigned char* __restrict__ raw, std::size_t cells,
+                             float* __restrict__ planes) {
+  const WirePlaneDesc d = descs[blockIdx.y];
+  const unsigned char* src = raw + d.byte_offset;
+  float* dst = planes + static_cast<std::size_t>(blockIdx.y) * cells;
+  const std::size_t stride = static_cast<std::size_t>(gridDim.x) * blockDim.x;
+  for (std::size_t i = static_cast<std::size_t>(blockIdx.x) * blockDim.x + threadIdx.x; i < cells;
+       i += stride) {
+    float v = 0.0f;
+    if (d.dtype == 3) {
+      v = __fadd_rn(d.offset, __fmul_rn(d.scale, static_cast<float>(src[i])));
+    } else if (d.dtype == 2) {
+      v = __half2float(__ushort_as_half(reinterpret_cast<const unsigned short*>(src)[i]));
+    } else if (d.dtype == 1) {
+      v = reinterpret_cast<const float*>(src)[i];
+    }
+    dst[i] = v;
+  }
+}
+
 }  // namespace
+
+cudaError_t LaunchDecodePlanes(const WirePlaneDesc* descs, int count, const unsigned char* raw,
+                               std::size_t cells, float* planes, cudaStream_t st) {
+  if (count == 0 || cells == 0) return cudaSuccess;
+  const std::size_t blocks = std::min<std::size_t>((cells + kThreads - 1) / kThreads, 1024);
+  DecodePlanes<<<dim3(static_cast<unsigned>(blocks), static_cast<unsigned>(count)), kThreads, 0,
+                 st>>>(descs, raw, cells, planes);
+  return cudaGetLastError();
+}
 
 cudaError_t LaunchEncode(DevType t, const float* planes, int rows, int cols, EncodeParams p,
                          void* dst, ActShape ds, cudaStream_t st) {

@@ -51,6 +51,21 @@ cudaError_t LaunchNarrowDeconv(DevType t, const void* x, ActShape xs, const void
                                const void* bias, void* y, ActShape ys, int kh, int kw, int sh,
                                int sw, int pt, int pl, int act, cudaStream_t st);
 
+// One uploaded input plane of the frame path: its bytes start `byte_offset` bytes into the raw
+// area (a multiple of 4) and hold `cells` values of `dtype` (dog::PlaneDtype: 1 FLOAT32,
+// 2 FLOAT16, 3 UINT8 with value = offset + scale * q), little-endian.
+struct WirePlaneDesc {
+  unsigned long long byte_offset = 0;
+  int dtype = 1;
+  float scale = 1.0f;
+  float offset = 0.0f;
+  int unused = 0;
+};
+// Decodes `count` planes of `cells` values each into float32, plane k (described by descs[k],
+// device memory) into planes + k * cells, exactly as core/grid DecodePlane does on the host.
+cudaError_t LaunchDecodePlanes(const WirePlaneDesc* descs, int count, const unsigned char* raw,
+                               std::size_t cells, float* planes, cudaStream_t st);
+
 // Frame path. `planes` is n x 7 x rows x cols float32 (the grid channels in Channel order).
 struct EncodeParams {
   int combination = 1;

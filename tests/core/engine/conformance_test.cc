@@ -10,7 +10,10 @@
 //
 // The backends under test come from DOG_CONFORMANCE_BACKENDS (this file is compiled once for
 // the CPU backends and once, labelled gpu, for cuda). A backend whose device is missing skips.
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <memory>
 #include <random>
 #include <string>
 #include <tuple>
@@ -20,6 +23,7 @@
 #include "core/engine/onnx_import.h"
 #include "core/engine/registry.h"
 #include "core/grid/grid.h"
+#include "core/grid/plane_codec.h"
 #include "gtest/gtest.h"
 #include "opencv2/core.hpp"
 #include "opencv2/dnn.hpp"
@@ -277,6 +281,67 @@ TEST_P(ConformanceTest, FramePathMatchesHostFramePathOnOpenCv) {
       if (diff > 10.0f * tol_ / std::hypot(s, c)) ++angle_mismatch;
     }
     EXPECT_EQ(angle_mismatch, 0);
+  }
+}
+
+// The grid `g` sent over the wire: each channel encoded as `dtypes[c]` and decoded again (the
+// floats a server decodes), with the wire bytes kept as Grid::wire_planes when `keep`.
+Grid ThroughTheWire(const Grid& g, const std::array<PlaneDtype, kNumChannels>& dtypes, bool keep) {
+  Grid out = *Grid::Create(g.geometry());
+  auto wire = std::make_shared<WirePlanes>();
+  for (int c = 0; c < kNumChannels; ++c) {
+    const Channel channel = static_cast<Channel>(c);
+    const std::span<const float> values = g.plane(channel);
+    AffineMap map;
+    if (dtypes[c] == PlaneDtype::kUint8) {
+      const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+      map = c <= 1 ? Uint8RangeFor(0.0f, 1.0f) : Uint8RangeFor(*lo, *hi);
+    }
+    std::string bytes = EncodePlane(values, dtypes[c], map.scale, map.offset);
+    const WirePlaneView view{dtypes[c], bytes, map.scale, map.offset};
+    EXPECT_TRUE(DecodePlane(view, "plane", out.plane(channel)).ok());
+    wire->dtype[c] = dtypes[c];
+    wire->scale[c] = map.scale;
+    wire->offset[c] = map.offset;
+    if (dtypes[c] != PlaneDtype::kFloat32) wire->bytes[c] = std::move(bytes);
+  }
+  if (keep) out.set_wire_planes(std::move(wire));
+  return out;
+}
+
+// A backend that uploads wire planes (cuda: decoded on the device) must answer exactly as from
+// the float planes decoded on the host — in a batch of one grid with and one without them, too.
+TEST_P(ConformanceTest, WirePlanesGiveTheFloatPlanesAnswerBitForBit) {
+  const ModelDescription& d = model_->info().description;
+  constexpr auto U8 = PlaneDtype::kUint8, F16 = PlaneDtype::kFloat16, F32 = PlaneDtype::kFloat32;
+  const std::array<PlaneDtype, kNumChannels> mixed = {U8, F16, U8, F16, U8, F16, F32};
+  const std::array<PlaneDtype, kNumChannels> all_u8 = {U8, U8, U8, U8, U8, U8, U8};
+  for (const auto& dtypes : {mixed, all_u8}) {
+    const Grid a = RandomGrid(d.rows, d.cols, 11), b = RandomGrid(d.rows, d.cols, 12);
+    const Grid a_wire = ThroughTheWire(a, dtypes, true),
+               a_floats = ThroughTheWire(a, dtypes, false);
+    const Grid b_wire = ThroughTheWire(b, dtypes, true),
+               b_floats = ThroughTheWire(b, dtypes, false);
+    ASSERT_NE(a_wire.wire_planes(), nullptr);
+    ASSERT_EQ(a_floats.wire_planes(), nullptr);
+    FrameOptions options;
+    options.want_orientation = true;
+    std::vector<FrameResult> want, got_wire, got_mixed;
+    const Grid* floats[] = {&a_floats, &b_floats};
+    const Grid* wired[] = {&a_wire, &b_wire};
+    const Grid* half[] = {&a_floats, &b_wire};
+    ASSERT_TRUE(session_->RunFrames(floats, options, want).ok());
+    ASSERT_TRUE(session_->RunFrames(wired, options, got_wire).ok());
+    ASSERT_TRUE(session_->RunFrames(half, options, got_mixed).ok());
+    for (const auto* got : {&got_wire, &got_mixed}) {
+      ASSERT_EQ(got->size(), 2u);
+      for (int k = 0; k < 2; ++k) {
+        SCOPED_TRACE(k);
+        EXPECT_EQ((*got)[k].labels, want[k].labels);
+        EXPECT_EQ((*got)[k].dynamic_probability, want[k].dynamic_probability);
+        EXPECT_EQ((*got)[k].orientation, want[k].orientation);
+      }
+    }
   }
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "core/engine/cuda/cuda_backend.h"
@@ -14,6 +15,7 @@
 #include "core/engine/onnx_import.h"
 #include "core/grid/encoding.h"
 #include "core/grid/grid.h"
+#include "core/grid/plane_codec.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/core/engine/npy.h"
@@ -124,6 +126,74 @@ std::vector<unsigned char> Pack(const std::vector<float>& v, std::size_t pixels,
     }
   }
   return out;
+}
+
+// The device decoder of uploaded wire planes gives DecodePlane's floats bit for bit: every UINT8
+// byte under random maps, every FLOAT16 pattern that is not NaN, and FLOAT32 copied through.
+TEST(CudaKernelsTest, DecodePlanesIsBitIdenticalToTheHost) {
+  if (!CudaDeviceVisible()) GTEST_SKIP() << "no CUDA device visible";
+  constexpr std::size_t kCells = 65536;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(-1.0f, 1.0f), exponent(-20.0f, 20.0f);
+  std::vector<WirePlaneDesc> descs;
+  std::string raw;
+  std::vector<float> want;
+  auto add_plane = [&](PlaneDtype dtype, float scale, float offset, std::string bytes) {
+    WirePlaneDesc d;
+    d.byte_offset = raw.size();
+    d.dtype = static_cast<int>(dtype);
+    d.scale = scale;
+    d.offset = offset;
+    descs.push_back(d);
+    std::vector<float> host(kCells);
+    ASSERT_TRUE(DecodePlane(WirePlaneView{dtype, bytes, scale, offset}, "p", host).ok());
+    want.insert(want.end(), host.begin(), host.end());
+    bytes.resize((bytes.size() + 15) / 16 * 16);
+    raw += bytes;
+  };
+  for (int k = 0; k < 8; ++k) {
+    std::string bytes(kCells, '\0');
+    for (std::size_t i = 0; i < kCells; ++i) bytes[i] = static_cast<char>(i % 256);
+    const float scale = std::abs(unit(rng)) * std::exp2(exponent(rng)) + 1e-20f;
+    add_plane(PlaneDtype::kUint8, scale, unit(rng) * std::exp2(exponent(rng)), bytes);
+  }
+  {
+    std::string bytes(2 * kCells, '\0');
+    for (std::size_t i = 0; i < kCells; ++i) {
+      uint16_t h = static_cast<uint16_t>(i);
+      if ((h & 0x7c00u) == 0x7c00u && (h & 0x3ffu) != 0) h = 0x3c00u;  // NaN -> 1.0
+      std::memcpy(&bytes[2 * i], &h, 2);
+    }
+    add_plane(PlaneDtype::kFloat16, 1.0f, 0.0f, bytes);
+  }
+  {
+    std::vector<float> values(kCells);
+    for (float& v : values) v = unit(rng) * std::exp2(exponent(rng));
+    add_plane(PlaneDtype::kFloat32, 1.0f, 0.0f,
+              std::string(reinterpret_cast<const char*>(values.data()), kCells * 4));
+  }
+  DeviceBuffer d_descs, d_raw, d_out;
+  ASSERT_TRUE(DeviceBuffer::Allocate(descs.size() * sizeof(WirePlaneDesc), d_descs).ok());
+  ASSERT_TRUE(DeviceBuffer::Allocate(raw.size(), d_raw).ok());
+  ASSERT_TRUE(DeviceBuffer::Allocate(want.size() * 4, d_out).ok());
+  ASSERT_EQ(cudaMemcpy(d_descs.get(), descs.data(), descs.size() * sizeof(WirePlaneDesc),
+                       cudaMemcpyHostToDevice),
+            cudaSuccess);
+  ASSERT_EQ(cudaMemcpy(d_raw.get(), raw.data(), raw.size(), cudaMemcpyHostToDevice), cudaSuccess);
+  ASSERT_EQ(LaunchDecodePlanes(static_cast<const WirePlaneDesc*>(d_descs.get()),
+                               static_cast<int>(descs.size()),
+                               static_cast<const unsigned char*>(d_raw.get()), kCells,
+                               static_cast<float*>(d_out.get()), nullptr),
+            cudaSuccess);
+  std::vector<float> got(want.size());
+  ASSERT_EQ(cudaMemcpy(got.data(), d_out.get(), got.size() * 4, cudaMemcpyDeviceToHost),
+            cudaSuccess);
+  std::size_t mismatches = 0, first = 0;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    if (std::memcmp(&got[i], &want[i], 4) != 0 && mismatches++ == 0) first = i;
+  }
+  EXPECT_EQ(mismatches, 0u) << "first at plane " << first / kCells << " cell " << first % kCells
+                            << ": " << got[first] << " vs " << want[first];
 }
 
 TEST(CudaKernelsTest, NarrowDeconvolutionMatchesTheOnnxDefinition) {

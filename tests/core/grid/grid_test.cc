@@ -2,7 +2,10 @@
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
@@ -122,6 +125,24 @@ TEST(GridCopy, CopiesPlanesAndMetadata) {
   EXPECT_EQ(b.source_id, "cam");
   EXPECT_EQ(b.geometry().origin_x_m, 1.0);
   EXPECT_EQ(b.geometry().origin_y_m, 2.0);
+}
+
+TEST(GridWirePlanes, SharedByCopiesAndDroppedByEveryMutableAccess) {
+  Grid a = *Grid::Create(Geometry(2, 2));
+  EXPECT_EQ(a.wire_planes(), nullptr);
+  auto wire = std::make_shared<WirePlanes>();
+  a.set_wire_planes(wire);
+  const Grid copy = a;
+  EXPECT_EQ(copy.wire_planes(), wire.get());
+  std::ignore = std::as_const(a).plane(Channel::kVelX);  // reading keeps them
+  EXPECT_EQ(std::as_const(a).at(Channel::kVelX, 0, 0), 0.0f);
+  EXPECT_EQ(a.wire_planes(), wire.get());
+  a.at(Channel::kVelX, 1, 1) = 3.0f;  // the planes no longer match the wire bytes
+  EXPECT_EQ(a.wire_planes(), nullptr);
+  EXPECT_EQ(copy.wire_planes(), wire.get());
+  Grid b = copy;
+  std::ignore = b.plane(Channel::kOccMass);  // a mutable span may be written through
+  EXPECT_EQ(b.wire_planes(), nullptr);
 }
 
 TEST(ChannelName, WireNames) {
