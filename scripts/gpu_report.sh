@@ -77,6 +77,11 @@ fi
 
 if [[ ,$parts, == *,serve,* ]]; then
   step "dogserve (shipped models)"
+  gpu_memory() {
+    command -v nvidia-smi >/dev/null &&
+      echo "$1: $(nvidia-smi --query-gpu=memory.used,memory.total --format=csv,noheader)" >>"$out/gpu_memory.txt"
+  }
+  gpu_memory "before dogserve"
   serve_args=${SERVE_ARGS:---workers 12 --model-defaults.sessions 2 --model-defaults.max-batch 16 --model-defaults.max-queue-delay-us 500}
   # shellcheck disable=SC2086  # SERVE_ARGS is a list of flags
   "$bin/dogserve" --config configs/dogserve.yaml --listen 127.0.0.1:${GRPC_PORT:-50071} \
@@ -90,6 +95,7 @@ if [[ ,$parts, == *,serve,* ]]; then
   if ! grep -q "dogserve: serving gRPC on" "$out/dogserve.log"; then
     echo "dogserve did not come up: $out/dogserve.log"; tail -5 "$out/dogserve.log"; failed=1
   else
+    gpu_memory "dogserve serving, idle"
     load() {
       local tag=$1; shift
       timeout 90 "$bin/dogctl" bench --server 127.0.0.1:${GRPC_PORT:-50071} --warmup-s 1 --window-ms 2000 \
@@ -106,6 +112,7 @@ if [[ ,$parts, == *,serve,* ]]; then
     load alex_uint8_c1 --task segment --model alex_fcn32s --plane-dtype uint8 --concurrency 1
     load alex_uint8_c16 --task segment --model alex_fcn32s --plane-dtype uint8 --concurrency 16 \
       --connections 4
+    gpu_memory "dogserve after the loads"
     curl -s 127.0.0.1:${METRICS_PORT:-9471}/metrics >"$out/metrics.txt" || true
   fi
   kill -TERM $server 2>/dev/null
