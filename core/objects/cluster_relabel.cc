@@ -36,11 +36,12 @@ void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count,
     if (drop[k] != 0) new_id[k] = 0;
   }
   uint32_t next = 1;
-  for (uint32_t& id : ids) {
-    uint32_t& mapped = new_id[id];
+  // Id 0 stays 0 (new_id[0] == 0), so only the nonzero ids need a look-up.
+  ForEachNonZero(ids, [&](std::size_t i) {
+    uint32_t& mapped = new_id[ids[i]];
     if (mapped == kUnseen) mapped = next++;
-    id = mapped;
-  }
+    ids[i] = mapped;
+  });
 }
 
 }  // namespace dog::objects_internal

@@ -6,6 +6,7 @@
 #ifndef DOG_CORE_OBJECTS_CLUSTERING_H_
 #define DOG_CORE_OBJECTS_CLUSTERING_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -56,6 +57,27 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
 std::vector<uint32_t> ConnectedComponentClusters(const GridGeometry& geometry,
                                                  std::span<const uint8_t> labels,
                                                  const FastPath& path);
+
+// Calls visit(i) for every i with ids[i] != 0, in ascending order. Skips runs of zero ids 16 at a
+// time (a cluster-id plane is mostly zeros), so a sparse plane costs little more than reading it.
+template <typename Visit>
+void ForEachNonZero(std::span<const uint32_t> ids, Visit&& visit) {
+  constexpr std::size_t kBlock = 16;
+  const std::size_t n = ids.size();
+  const uint32_t* p = ids.data();
+  std::size_t i = 0;
+  for (; i + kBlock <= n; i += kBlock) {
+    uint32_t any = 0;
+    for (std::size_t k = 0; k < kBlock; ++k) any |= p[i + k];
+    if (any == 0) continue;
+    for (std::size_t k = 0; k < kBlock; ++k) {
+      if (p[i + k] != 0) visit(i + k);
+    }
+  }
+  for (; i < n; ++i) {
+    if (p[i] != 0) visit(i);
+  }
+}
 
 // Renumbers cluster ids in place so that ids are 1..K by first cell in row-major order; ids
 // flagged in `drop` (indexed by old id, nonzero = drop) become 0. Every id must be <= old_count.

@@ -74,9 +74,8 @@ std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint
   // Objects in order of their first cell; cells are visited in ascending (row-major) order.
   std::vector<Accumulator> acc;
   absl::flat_hash_map<uint32_t, std::size_t> slot_of;
-  for (std::size_t i = 0; i < cluster_ids.size(); ++i) {
+  objects_internal::ForEachNonZero(cluster_ids, [&](std::size_t i) {
     const uint32_t id = cluster_ids[i];
-    if (id == 0) continue;
     auto [it, inserted] = slot_of.try_emplace(id, acc.size());
     if (inserted) {
       acc.emplace_back();
@@ -89,7 +88,7 @@ std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint
     a.sum_row += cell / cols;
     a.sum_vx += vx[i];
     a.sum_vy += vy[i];
-  }
+  });
 
   std::vector<DynamicObject> objects;
   objects.reserve(acc.size());

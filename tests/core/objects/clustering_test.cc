@@ -242,7 +242,8 @@ std::vector<uint32_t> ReferenceDbscan(const Plane& p, const ClusterParams& param
 
 TEST(ClusteringTest, DbscanEqualsTextbookDbscan) {
   int nontrivial = 0;
-  for (const double fraction : {0.05, 0.15, 0.3, 0.6}) {
+  // 0.01: most 32-cell blocks hold no dynamic cell (the scans skip such blocks).
+  for (const double fraction : {0.01, 0.05, 0.15, 0.3, 0.6}) {
     for (uint32_t seed = 1; seed <= 3; ++seed) {
       const Plane p =
           RandomPlane(23, 31, fraction, seed * 104729 + static_cast<uint32_t>(fraction * 1000));
