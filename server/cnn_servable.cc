@@ -1,6 +1,7 @@
 #include "server/cnn_servable.h"
 
 #include <cmath>
+#include <cstring>
 #include <future>
 #include <utility>
 #include <vector>
@@ -205,9 +206,11 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   const ClusterParams clustering =
       *wire::ClusterParamsFromProto(request.clustering(), clustering_defaults_);
   FrameResult result;
+  // CellLabel is a uint8_t enum: the plane is copied as bytes.
+  static_assert(sizeof(CellLabel) == sizeof(uint8_t));
   result.labels.resize(frame.labels.size());
-  for (std::size_t i = 0; i < frame.labels.size(); ++i) {
-    result.labels[i] = static_cast<uint8_t>(frame.labels[i]);
+  if (!frame.labels.empty()) {
+    std::memcpy(result.labels.data(), frame.labels.data(), frame.labels.size());
   }
   result.occupancy_threshold = baseline.occupancy_threshold;
   result.decision_threshold =
