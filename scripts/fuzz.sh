@@ -64,24 +64,31 @@ fi
 
 # The targets and their corpora come from CMake (dog_fuzzer() registers one CTest case
 # fuzz_replay.<target> per target whose last argument is the committed corpus directory).
+# ctest names the cases without building anything, but it reports a case's command only once
+# the executable exists, so the named targets are built before their corpora are read.
+mapfile -t NAMES < <(ctest --test-dir "$BUILD" -L fuzz -N | sed -n 's/.*fuzz_replay\.\([A-Za-z0-9_]*\).*/\1/p')
+if [[ ${#TARGETS[@]} -eq 0 ]]; then TARGETS=("${NAMES[@]}"); fi
+for t in "${TARGETS[@]}"; do
+  [[ " ${NAMES[*]} " == *" $t "* ]] || { echo "fuzz.sh: unknown target $t (see --list)" >&2; exit 2; }
+done
+if [[ $BUILD_FIRST -eq 1 && $LIST -eq 0 ]]; then
+  cmake --build "$BUILD" -j "${JOBS:-$(nproc)}" --target "${TARGETS[@]}"
+fi
 mapfile -t ALL < <(ctest --test-dir "$BUILD" -L fuzz --show-only=json-v1 | "$PY" -c '
 import json, sys
 for t in json.load(sys.stdin)["tests"]:
-    print(t["name"].split(".", 1)[1], t["command"][-1])
+    if "command" in t:
+        print(t["name"].split(".", 1)[1], t["command"][-1])
 ')
 declare -A CORPUS=()
 for line in "${ALL[@]}"; do CORPUS["${line%% *}"]="${line#* }"; done
-if [[ $LIST -eq 1 ]]; then printf '%s\n' "${ALL[@]}"; exit 0; fi
-if [[ ${#TARGETS[@]} -eq 0 ]]; then
-  for line in "${ALL[@]}"; do TARGETS+=("${line%% *}"); done
+if [[ $LIST -eq 1 ]]; then
+  for t in "${NAMES[@]}"; do echo "$t ${CORPUS[$t]:-(not built yet)}"; done
+  exit 0
 fi
 for t in "${TARGETS[@]}"; do
-  [[ -n "${CORPUS[$t]:-}" ]] || { echo "fuzz.sh: unknown target $t (see --list)" >&2; exit 2; }
+  [[ -n "${CORPUS[$t]:-}" ]] || { echo "fuzz.sh: $t was not built ($BUILD)" >&2; exit 2; }
 done
-
-if [[ $BUILD_FIRST -eq 1 ]]; then
-  cmake --build "$BUILD" -j "${JOBS:-$(nproc)}" --target "${TARGETS[@]}"
-fi
 
 # UBSan reports are findings too: stop at the first one so libFuzzer saves the input.
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-halt_on_error=1:abort_on_error=1:print_stacktrace=1}"

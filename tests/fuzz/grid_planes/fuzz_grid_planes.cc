@@ -61,6 +61,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const size_t plane_bytes = cells * dog::DtypeSize(dtype);
 
   bool all_decoded = true;
+  dog::KnownBounds known;  // what GridFromProto tells validation about UINT8 planes
   for (int c = 0; c < dog::kNumChannels; ++c) {
     const auto channel = static_cast<dog::Channel>(c);
     size_t take = payload.size();
@@ -80,6 +81,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       continue;
     }
     Check(view.data.size() == plane_bytes);
+    if (dtype == dog::PlaneDtype::kUint8) {
+      // Every decoded value lies within the bounds validation may rely on.
+      const dog::ValueBounds bounds = dog::Uint8DecodedBounds(scale, offset);
+      for (float v : grid.plane(channel)) Check(v >= bounds.lo && v <= bounds.hi);
+      known[c] = bounds;
+    }
     // Re-encoding reproduces the bytes for the float dtypes (NaN halfs excepted).
     if (dtype == dog::PlaneDtype::kFloat32) {
       Check(dog::EncodePlane(grid.plane(channel), dtype) == view.data);
@@ -94,6 +101,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
 
   const absl::Status valid = dog::ValidateGrid(grid);
+  // Skipping the scans the UINT8 bounds prove changes nothing, message included.
+  const absl::Status with_known = dog::ValidateGrid(grid, {}, "grid.", known);
+  Check(with_known.code() == valid.code() && with_known.message() == valid.message());
   if (!valid.ok()) {
     Check(valid.code() == absl::StatusCode::kInvalidArgument);
     return 0;
