@@ -16,6 +16,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/baseline/nuss_baseline.h"
@@ -136,6 +137,22 @@ void BM_GridFromProto(benchmark::State& state) {
   state.counters["x_memcpy"] = per_frame_s / memcpy_s;
 }
 
+// What dogserve does for a model whose backend uploads the wire planes (cuda): GridFromProto
+// keeping them, UINT8 planes decoded only when read, then the reads of a Segment frame's host
+// work (the velocities, by ExtractObjects).
+void BM_GridFromProtoForDevice(benchmark::State& state) {
+  const dog::PlaneDtype dtype = DtypeArg(state);
+  dog::v1::InferenceRequest request;
+  request.ParseFromString(RequestBytes(dtype));
+  for (auto _ : state) {
+    absl::StatusOr<dog::Grid> grid =
+        dog::wire::GridFromProto(request.grid(), {}, dog::wire::KeepWirePlanes::kYes);
+    if (!grid.ok()) state.SkipWithError(grid.status().ToString().c_str());
+    benchmark::DoNotOptimize(grid->plane(dog::Channel::kVelX).data());
+    benchmark::DoNotOptimize(std::as_const(*grid).plane(dog::Channel::kVelY).data());
+  }
+}
+
 void BM_ValidateGrid(benchmark::State& state) {
   const dog::Grid& grid = *SimulatedFrame().grid;
   for (auto _ : state) {
@@ -199,6 +216,7 @@ void Dtypes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_MemcpyPlanes)->Apply(Dtypes);
 BENCHMARK(BM_ParseRequest)->Apply(Dtypes);
 BENCHMARK(BM_GridFromProto)->Apply(Dtypes);
+BENCHMARK(BM_GridFromProtoForDevice)->Apply(Dtypes);
 BENCHMARK(BM_ValidateGrid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClusterDynamicCells)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ExtractObjects)->Unit(benchmark::kMillisecond);

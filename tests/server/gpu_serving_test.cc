@@ -146,6 +146,7 @@ TEST_F(GpuServingTest, CompactPlanesDecodedOnTheDeviceGiveTheFloat32Answer) {
     SCOPED_TRACE(DtypeName(dtype));
     v1::InferenceRequest compact = Request("gpu_single", 21);
     *compact.mutable_grid() = wire::GridToProto(FixtureGrid(21), dtype);
+    compact.set_decision_threshold(0.0f);  // every occupied cell dynamic: objects to compare
     // The floats the server decodes from those planes, sent as FLOAT32.
     v1::InferenceRequest floats = compact;
     *floats.mutable_grid() = wire::GridToProto(*wire::GridFromProto(compact.grid()));
@@ -156,6 +157,12 @@ TEST_F(GpuServingTest, CompactPlanesDecodedOnTheDeviceGiveTheFloat32Answer) {
     EXPECT_EQ(a->dynamic_probability().data(), b->dynamic_probability().data());
     EXPECT_EQ(a->labels(), b->labels());
     EXPECT_EQ(a->orientation().data(), b->orientation().data());
+    // Objects read the velocities, which the server decodes on the host only for them.
+    ASSERT_EQ(a->objects_size(), b->objects_size());
+    ASSERT_GT(a->objects_size(), 0);
+    for (int k = 0; k < a->objects_size(); ++k) {
+      EXPECT_EQ(a->objects(k).SerializeAsString(), b->objects(k).SerializeAsString()) << k;
+    }
   }
 }
 
