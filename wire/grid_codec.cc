@@ -155,32 +155,26 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   geometry.cell_size_m = msg.cell_size_m();
   geometry.origin_x_m = msg.origin().x_m();
   geometry.origin_y_m = msg.origin().y_m();
-  // CheckPlane checked each plane's presence, size and UINT8 map, so decoding cannot fail below.
+  // Every plane is decoded in full below (CheckPlane checked each one's presence and size).
   absl::StatusOr<Grid> grid = Grid::CreateForOverwrite(geometry);
   if (!grid.ok()) return grid.status();
+
+  // A UINT8 plane's values lie within its map's range, which validation then need not rescan.
+  KnownBounds known;
+  for (int c = 0; c < kNumChannels; ++c) {
+    const auto channel = static_cast<Channel>(c);
+    const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
+    const WirePlaneView view = ViewOf(*PlaneOf(msg, channel));
+    if (absl::Status s = DecodePlane(view, field, grid->plane(channel)); !s.ok()) return s;
+    if (view.dtype == PlaneDtype::kUint8) known[c] = Uint8DecodedBounds(view.scale, view.offset);
+  }
   grid->timestamp_us = msg.timestamp_us();
   grid->frame_index = msg.frame_index();
   grid->source_id = msg.source_id();
   grid->ego.x_m = msg.ego_pose().x_m();
   grid->ego.y_m = msg.ego_pose().y_m();
   grid->ego.yaw_rad = msg.ego_pose().yaw_rad();
-
-  // With kYes, the UINT8 planes are decoded only when the host first reads them (the backend
-  // uploads their bytes; a Segment frame's host work reads four of the seven), the others now.
-  const auto lazy = [&](Channel channel) {
-    return keep == KeepWirePlanes::kYes &&
-           static_cast<PlaneDtype>(PlaneOf(msg, channel)->dtype()) == PlaneDtype::kUint8;
-  };
-  // A UINT8 plane's values lie within its map's range, which validation then need not rescan.
-  KnownBounds known;
-  for (int c = 0; c < kNumChannels; ++c) {
-    const auto channel = static_cast<Channel>(c);
-    const WirePlaneView view = ViewOf(*PlaneOf(msg, channel));
-    if (view.dtype == PlaneDtype::kUint8) known[c] = Uint8DecodedBounds(view.scale, view.offset);
-    if (lazy(channel)) continue;
-    const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
-    if (absl::Status s = DecodePlane(view, field, grid->plane(channel)); !s.ok()) return s;
-  }
+  if (absl::Status s = ValidateGrid(*grid, validation, "grid.", known); !s.ok()) return s;
   if (keep == KeepWirePlanes::kYes) {
     auto wire = std::make_shared<WirePlanes>();
     bool any = false;
@@ -194,16 +188,8 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
       wire->bytes[c] = plane.data();
       any = true;
     }
-    if (any) {
-      grid->set_wire_planes(std::move(wire));
-      // After every eager plane is written: a mutable plane() would decode pending planes.
-      for (int c = 0; c < kNumChannels; ++c) {
-        if (lazy(static_cast<Channel>(c))) grid->DecodeOnFirstRead(static_cast<Channel>(c));
-      }
-    }
+    if (any) grid->set_wire_planes(std::move(wire));
   }
-  // Reads m(O) and m(F) (decoding them if pending) and, for FLOAT16 / FLOAT32, every plane.
-  if (absl::Status s = ValidateGrid(*grid, validation, "grid.", known); !s.ok()) return s;
   return grid;
 }
 

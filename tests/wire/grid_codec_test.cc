@@ -79,24 +79,6 @@ TEST(GridCodecTest, KeptWirePlanesHoldTheBytesTheyWereDecodedFrom) {
     ASSERT_TRUE(kept.ok()) << kept.status();
     const WirePlanes* wire = kept->wire_planes();
     ASSERT_NE(wire, nullptr);
-    if (dtype == PlaneDtype::kUint8) {
-      // Validation read the masses; the other UINT8 planes wait for their first reader.
-      EXPECT_FALSE(kept->is_pending(Channel::kOccMass));
-      EXPECT_FALSE(kept->is_pending(Channel::kFreeMass));
-      EXPECT_TRUE(kept->is_pending(Channel::kVelX));
-      EXPECT_TRUE(kept->is_pending(Channel::kVarVy));
-      EXPECT_FALSE(kept->is_pending(Channel::kCovVxy));  // FLOAT32
-    } else {
-      for (int c = 0; c < kNumChannels; ++c)
-        EXPECT_FALSE(kept->is_pending(static_cast<Channel>(c)));
-    }
-    // Pending or not, every plane reads as the eager decoder's, bit for bit.
-    const Grid eager = *GridFromProto(msg);
-    for (int c = 0; c < kNumChannels; ++c) {
-      const auto a = kept->plane(static_cast<Channel>(c));
-      const auto b = eager.plane(static_cast<Channel>(c));
-      EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << c;
-    }
     for (int c = 0; c < kNumChannels; ++c) {
       const auto ch = static_cast<Channel>(c);
       SCOPED_TRACE(ChannelName(ch));
