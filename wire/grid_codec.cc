@@ -1,6 +1,7 @@
 #include "wire/grid_codec.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <memory>
@@ -161,10 +162,11 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
 
   // A UINT8 plane's values lie within its map's range, which validation then need not rescan.
   KnownBounds known;
+  std::array<WirePlaneView, kNumChannels> views;
   for (int c = 0; c < kNumChannels; ++c) {
     const auto channel = static_cast<Channel>(c);
     const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
-    const WirePlaneView view = ViewOf(*PlaneOf(msg, channel));
+    const WirePlaneView& view = views[c] = ViewOf(*PlaneOf(msg, channel));
     if (absl::Status s = DecodePlane(view, field, grid->plane(channel)); !s.ok()) return s;
     if (view.dtype == PlaneDtype::kUint8) known[c] = Uint8DecodedBounds(view.scale, view.offset);
   }
@@ -179,13 +181,11 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
     auto wire = std::make_shared<WirePlanes>();
     bool any = false;
     for (int c = 0; c < kNumChannels; ++c) {
-      const v1::Plane& plane = *PlaneOf(msg, static_cast<Channel>(c));
-      const auto dtype = static_cast<PlaneDtype>(plane.dtype());
-      wire->dtype[c] = dtype;
-      wire->scale[c] = plane.scale();
-      wire->offset[c] = plane.offset();
-      if (dtype == PlaneDtype::kFloat32) continue;
-      wire->bytes[c] = plane.data();
+      wire->dtype[c] = views[c].dtype;
+      wire->scale[c] = views[c].scale;
+      wire->offset[c] = views[c].offset;
+      if (views[c].dtype == PlaneDtype::kFloat32) continue;
+      wire->bytes[c] = std::string(views[c].data);
       any = true;
     }
     if (any) grid->set_wire_planes(std::move(wire));

@@ -5,7 +5,6 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
-#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -125,11 +124,10 @@ absl::Status NameTheError(const Grid& grid, const ValidationOptions& options,
     }
   }
 
-  const float mass_lo = -options.mass_tolerance;
-  const float mass_hi = 1.0f + options.mass_tolerance;
   for (Channel channel : {Channel::kOccMass, Channel::kFreeMass}) {
     const std::span<const float> plane = grid.plane(channel);
-    if (auto i = FirstOutside(plane, mass_lo, mass_hi)) {
+    const ValueBounds mass = AllowedBounds(channel, options);
+    if (auto i = FirstOutside(plane, mass.lo, mass.hi)) {
       return absl::InvalidArgumentError(
           absl::StrCat(FieldName(field_prefix, channel), ": ", CellName(grid, *i), " is ",
                        FormatValue(plane[*i]), "; expected a mass in [0, 1] (tolerance ",
@@ -139,10 +137,10 @@ absl::Status NameTheError(const Grid& grid, const ValidationOptions& options,
 
   if (absl::Status s = CheckMassSum(grid, options, field_prefix); !s.ok()) return s;
 
-  const float var_lo = -options.variance_tolerance;
   for (Channel channel : {Channel::kVarVx, Channel::kVarVy}) {
     const std::span<const float> plane = grid.plane(channel);
-    if (auto i = FirstOutside(plane, var_lo, std::numeric_limits<float>::infinity())) {
+    const ValueBounds variance = AllowedBounds(channel, options);
+    if (auto i = FirstOutside(plane, variance.lo, variance.hi)) {
       return absl::InvalidArgumentError(
           absl::StrCat(FieldName(field_prefix, channel), ": ", CellName(grid, *i), " is ",
                        FormatValue(plane[*i]), "; expected a variance >= 0 (m/s)^2 (tolerance ",

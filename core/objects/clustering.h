@@ -58,25 +58,34 @@ std::vector<uint32_t> ConnectedComponentClusters(const GridGeometry& geometry,
                                                  std::span<const uint8_t> labels,
                                                  const FastPath& path);
 
-// Calls visit(i) for every i with ids[i] != 0, in ascending order. Skips runs of zero ids 16 at a
-// time (a cluster-id plane is mostly zeros), so a sparse plane costs little more than reading it.
-template <typename Visit>
-void ForEachNonZero(std::span<const uint32_t> ids, Visit&& visit) {
-  constexpr std::size_t kBlock = 16;
-  const std::size_t n = ids.size();
-  const uint32_t* p = ids.data();
+// Calls visit(i) for every i with match(values[i]), in ascending order. Each block of one cache
+// line is first tested as a whole (an OR of match over the block, which the compiler vectorises),
+// so blocks without a match — most of a frame's labels and cluster ids — cost little more than
+// reading them.
+template <typename T, typename Match, typename Visit>
+void ForEachMatch(std::span<const T> values, Match match, Visit&& visit) {
+  constexpr std::size_t kBlock = 64 / sizeof(T);
+  const std::size_t n = values.size();
+  const T* p = values.data();
   std::size_t i = 0;
   for (; i + kBlock <= n; i += kBlock) {
-    uint32_t any = 0;
-    for (std::size_t k = 0; k < kBlock; ++k) any |= p[i + k];
+    int any = 0;
+    for (std::size_t k = 0; k < kBlock; ++k) any |= match(p[i + k]) ? 1 : 0;
     if (any == 0) continue;
     for (std::size_t k = 0; k < kBlock; ++k) {
-      if (p[i + k] != 0) visit(i + k);
+      if (match(p[i + k])) visit(i + k);
     }
   }
   for (; i < n; ++i) {
-    if (p[i] != 0) visit(i);
+    if (match(p[i])) visit(i);
   }
+}
+
+// Calls visit(i) for every nonzero id, in ascending order (ForEachMatch).
+template <typename Visit>
+void ForEachNonZero(std::span<const uint32_t> ids, Visit&& visit) {
+  ForEachMatch(
+      ids, [](uint32_t id) { return id != 0; }, visit);
 }
 
 // Renumbers cluster ids in place so that ids are 1..K by first cell in row-major order; ids

@@ -17,22 +17,10 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
 
   // Dynamic cells in row-major order and, for each, whether it is a core cell (at least min_pts
   // dynamic cells within eps, itself included).
-  // (Blocks of 32 labels without a dynamic cell, most of a frame, are skipped after one
-  // vectorised test.)
   std::vector<int> dynamic_cells;
-  constexpr std::size_t kBlock = 32;
-  std::size_t i = 0;
-  for (; i + kBlock <= n; i += kBlock) {
-    int any = 0;
-    for (std::size_t k = 0; k < kBlock; ++k) any |= labels[i + k] == kDynamic;
-    if (any == 0) continue;
-    for (std::size_t k = 0; k < kBlock; ++k) {
-      if (labels[i + k] == kDynamic) dynamic_cells.push_back(static_cast<int>(i + k));
-    }
-  }
-  for (; i < n; ++i) {
-    if (labels[i] == kDynamic) dynamic_cells.push_back(static_cast<int>(i));
-  }
+  ForEachMatch(
+      labels, [](uint8_t label) { return label == kDynamic; },
+      [&](std::size_t i) { dynamic_cells.push_back(static_cast<int>(i)); });
   std::vector<uint8_t> core(n, 0);
   for (const int cell : dynamic_cells) {
     const int r = cell / cols;

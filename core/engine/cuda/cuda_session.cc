@@ -190,6 +190,8 @@ absl::Status CudaSession::Init() {
           CublasGemm::Create(stream_.get(), cublas_workspace_.get(), cublas_workspace_.bytes());
       gemm.ok()) {
     cublas_ = *std::move(gemm);
+  } else {
+    cublas_workspace_ = DeviceBuffer();  // no cuBLAS, no GEMM path: nothing uses the workspace
   }
   values_.resize(g.values.size());
   for (std::size_t v = 0; v < g.values.size(); ++v) {

@@ -30,7 +30,7 @@ class CudaSession final : public Session {
  private:
   // How one convolution node runs, the same at every batch size.
   struct ConvChoice {
-    int algo = -1;        // cuDNN algorithm; -1: none (narrow only)
+    int algo = -1;        // cuDNN algorithm; -1: none (narrow or gemm)
     bool fused = false;   // ReLU conv through cudnnConvolutionBiasActivationForward
     bool narrow = false;  // ConvTranspose through LaunchNarrowDeconv, not cuDNN
     bool gemm = false;    // 1 x 1 Conv as one cuBLAS GEMM over the NHWC rows, then bias/act
@@ -67,7 +67,8 @@ class CudaSession final : public Session {
   // y[rows][K] = x[rows][C] * filter[K][C]^T of 1 x 1 conv node i at this batch size.
   absl::Status EnqueueGemm(std::size_t i, int batch, const void* x, const void* filter, void* y);
   // Times each way to run node i at the probe batch sizes (each of `algorithms` with fused or
-  // unfused bias + ReLU, the narrow deconvolution kernel) and leaves the fastest in `choice`.
+  // unfused bias + ReLU, the narrow deconvolution kernel, the GEMM) and leaves the fastest in
+  // `choice`.
   absl::Status ChooseConvPath(std::size_t i, const std::vector<int>& probes,
                               const std::vector<int>& algorithms, void* find_ws,
                               std::size_t find_bytes, ConvChoice& choice);
