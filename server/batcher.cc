@@ -9,9 +9,12 @@
 namespace dog::server {
 namespace {
 
+// Frames that may share a batch: the same thresholds. Whether a frame wants the orientation
+// plane does not split batches (Segment and Orient frames batch together); the batch decodes it
+// when any of its frames wants it (BatchOptions).
 bool SameOptions(const engine::FrameOptions& a, const engine::FrameOptions& b) {
   return a.occupancy_threshold == b.occupancy_threshold &&
-         a.decision_threshold == b.decision_threshold && a.want_orientation == b.want_orientation;
+         a.decision_threshold == b.decision_threshold;
 }
 
 }  // namespace
@@ -262,11 +265,15 @@ void Batcher::RunBatch(const std::string& device, engine::Session* session,
   }
   std::vector<const Grid*> grids;
   grids.reserve(live.size());
-  for (const auto& job : live) grids.push_back(job->grid.get());
+  engine::FrameOptions batch_options = live.front()->options;
+  for (const auto& job : live) {
+    grids.push_back(job->grid.get());
+    batch_options.want_orientation |= job->options.want_orientation;
+  }
   std::vector<engine::FrameResult> results;
   const SteadyTime infer_start = std::chrono::steady_clock::now();
   const absl::Status status =
-      session->RunFrames(std::span<const Grid* const>(grids), live.front()->options, results);
+      session->RunFrames(std::span<const Grid* const>(grids), batch_options, results);
   const double infer_us = MicrosBetween(infer_start, std::chrono::steady_clock::now());
   release();
   if (observer_ != nullptr) observer_->OnBatch(device, static_cast<int>(live.size()), infer_us);

@@ -52,7 +52,9 @@ struct BatchTiming {
 
 struct BatchJob {
   std::shared_ptr<const Grid> grid;  // validated, the model's rows x cols
-  engine::FrameOptions options;      // frames batch together only when their options are equal
+  // Frames batch together only when their thresholds are equal; a batch decodes the angles when
+  // any of its frames has want_orientation.
+  engine::FrameOptions options;
   std::chrono::system_clock::time_point deadline = std::chrono::system_clock::time_point::max();
   std::function<bool()> is_cancelled;   // thread-safe; null = never cancelled
   std::function<bool()> is_superseded;  // thread-safe; null = never (stream latest_wins)

@@ -102,14 +102,16 @@ absl::Status CnnServable::CheckRequest(v1::Task task, const v1::InferenceRequest
   return absl::OkStatus();
 }
 
-engine::FrameOptions CnnServable::OptionsFor(const v1::InferenceRequest& request) const {
+engine::FrameOptions CnnServable::OptionsFor(v1::Task task,
+                                             const v1::InferenceRequest& request) const {
   engine::FrameOptions options;
   // CheckRequest validated these.
   options.occupancy_threshold =
       wire::BaselineParamsFromProto(request.baseline(), baseline_defaults_)->occupancy_threshold;
   if (request.has_decision_threshold()) options.decision_threshold = request.decision_threshold();
-  // Decoded for Segment too, so that Segment and Orient frames share batches.
-  options.want_orientation = info_.orientation_heads();
+  // Only Orient reads the angles: a batch of Segment frames leaves them on the device (the
+  // batcher still batches both tasks together and decodes the angles when one frame wants them).
+  options.want_orientation = task == v1::TASK_ORIENT && info_.orientation_heads();
   return options;
 }
 
@@ -144,7 +146,7 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
   }
   auto job = std::make_unique<BatchJob>();
   job->grid = work.grid;
-  job->options = OptionsFor(*work.request);
+  job->options = OptionsFor(work.task, *work.request);
   job->deadline = work.deadline;
   job->is_cancelled = work.is_cancelled;
   job->is_superseded = work.is_superseded;

@@ -77,7 +77,7 @@ class CnnServable final : public Servable {
   void Enqueue(FrameWork work, FrameDone done, bool post_inline) const;
   absl::StatusOr<FrameResult> Postprocess(const FrameWork& work, engine::FrameResult frame,
                                           ServableTiming* timing) const;
-  engine::FrameOptions OptionsFor(const v1::InferenceRequest& request) const;
+  engine::FrameOptions OptionsFor(v1::Task task, const v1::InferenceRequest& request) const;
 
   v1::ModelInfo info_;
   std::shared_ptr<const engine::Model> model_;  // the first device's (engine_info)

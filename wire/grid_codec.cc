@@ -156,27 +156,35 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   geometry.cell_size_m = msg.cell_size_m();
   geometry.origin_x_m = msg.origin().x_m();
   geometry.origin_y_m = msg.origin().y_m();
-  // Every plane is decoded in full below (CheckPlane checked each one's presence and size).
+  // CheckPlane checked each plane's presence, size and UINT8 map, so decoding cannot fail below.
   absl::StatusOr<Grid> grid = Grid::CreateForOverwrite(geometry);
   if (!grid.ok()) return grid.status();
-
-  // A UINT8 plane's values lie within its map's range, which validation then need not rescan.
-  KnownBounds known;
-  std::array<WirePlaneView, kNumChannels> views;
-  for (int c = 0; c < kNumChannels; ++c) {
-    const auto channel = static_cast<Channel>(c);
-    const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
-    const WirePlaneView& view = views[c] = ViewOf(*PlaneOf(msg, channel));
-    if (absl::Status s = DecodePlane(view, field, grid->plane(channel)); !s.ok()) return s;
-    if (view.dtype == PlaneDtype::kUint8) known[c] = Uint8DecodedBounds(view.scale, view.offset);
-  }
   grid->timestamp_us = msg.timestamp_us();
   grid->frame_index = msg.frame_index();
   grid->source_id = msg.source_id();
   grid->ego.x_m = msg.ego_pose().x_m();
   grid->ego.y_m = msg.ego_pose().y_m();
   grid->ego.yaw_rad = msg.ego_pose().yaw_rad();
-  if (absl::Status s = ValidateGrid(*grid, validation, "grid.", known); !s.ok()) return s;
+
+  std::array<WirePlaneView, kNumChannels> views;
+  for (int c = 0; c < kNumChannels; ++c) views[c] = ViewOf(*PlaneOf(msg, static_cast<Channel>(c)));
+  // With kYes, the UINT8 planes are decoded only when the host first reads them: the backend
+  // uploads their bytes, and a Segment frame's host work reads only the velocities of the
+  // object cells (Grid::value). The other planes are decoded now.
+  const auto lazy = [&](int c) {
+    return keep == KeepWirePlanes::kYes && views[c].dtype == PlaneDtype::kUint8;
+  };
+  // A UINT8 plane's values lie within its map's range, which validation then need not rescan.
+  KnownBounds known;
+  for (int c = 0; c < kNumChannels; ++c) {
+    const auto channel = static_cast<Channel>(c);
+    if (views[c].dtype == PlaneDtype::kUint8) {
+      known[c] = Uint8DecodedBounds(views[c].scale, views[c].offset);
+    }
+    if (lazy(c)) continue;
+    const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
+    if (absl::Status s = DecodePlane(views[c], field, grid->plane(channel)); !s.ok()) return s;
+  }
   if (keep == KeepWirePlanes::kYes) {
     auto wire = std::make_shared<WirePlanes>();
     bool any = false;
@@ -188,7 +196,31 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
       wire->bytes[c] = std::string(views[c].data);
       any = true;
     }
-    if (any) grid->set_wire_planes(std::move(wire));
+    if (any) {
+      grid->set_wire_planes(std::move(wire));
+      // After every eager plane is written: a mutable plane() would decode pending planes.
+      for (int c = 0; c < kNumChannels; ++c) {
+        if (lazy(c)) grid->DecodeOnFirstRead(static_cast<Channel>(c));
+      }
+    }
+  }
+  // Two pending UINT8 masses: their sum is checked on the bytes, after every other check passed
+  // (so errors keep ValidateGrid's order), and validation decodes neither. A grid that fails is
+  // checked in full, which decodes pending planes to name the first error.
+  constexpr int kOcc = static_cast<int>(Channel::kOccMass);
+  constexpr int kFree = static_cast<int>(Channel::kFreeMass);
+  const bool masses_on_bytes = lazy(kOcc) && lazy(kFree);
+  if (absl::Status s = ValidateGrid(*grid, validation, "grid.", known,
+                                    masses_on_bytes ? MassSum::kChecked : MassSum::kCheck);
+      !s.ok()) {
+    return s;
+  }
+  if (masses_on_bytes) {
+    if (absl::Status s =
+            CheckUint8MassSum(views[kOcc], views[kFree], geometry.cols, validation, "grid.");
+        !s.ok()) {
+      return s;
+    }
   }
   return grid;
 }

@@ -16,6 +16,7 @@
 #include <cstring>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/baseline/nuss_baseline.h"
@@ -137,15 +138,18 @@ void BM_GridFromProto(benchmark::State& state) {
 }
 
 // What dogserve does for a model whose backend uploads the wire planes (cuda): GridFromProto
-// keeping a copy of the UINT8 / FLOAT16 bytes (wire::KeepWirePlanes::kYes).
-void BM_GridFromProtoKeepingWirePlanes(benchmark::State& state) {
+// keeping them, UINT8 planes decoded only when read, then the reads of a Segment frame's host
+// work (the velocities, by ExtractObjects).
+void BM_GridFromProtoForDevice(benchmark::State& state) {
+  const dog::PlaneDtype dtype = DtypeArg(state);
   dog::v1::InferenceRequest request;
-  request.ParseFromString(RequestBytes(DtypeArg(state)));
+  request.ParseFromString(RequestBytes(dtype));
   for (auto _ : state) {
     absl::StatusOr<dog::Grid> grid =
         dog::wire::GridFromProto(request.grid(), {}, dog::wire::KeepWirePlanes::kYes);
     if (!grid.ok()) state.SkipWithError(grid.status().ToString().c_str());
-    benchmark::DoNotOptimize(grid);
+    benchmark::DoNotOptimize(grid->plane(dog::Channel::kVelX).data());
+    benchmark::DoNotOptimize(std::as_const(*grid).plane(dog::Channel::kVelY).data());
   }
 }
 
@@ -212,7 +216,7 @@ void Dtypes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_MemcpyPlanes)->Apply(Dtypes);
 BENCHMARK(BM_ParseRequest)->Apply(Dtypes);
 BENCHMARK(BM_GridFromProto)->Apply(Dtypes);
-BENCHMARK(BM_GridFromProtoKeepingWirePlanes)->Apply(Dtypes);
+BENCHMARK(BM_GridFromProtoForDevice)->Apply(Dtypes);
 BENCHMARK(BM_ValidateGrid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClusterDynamicCells)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ExtractObjects)->Unit(benchmark::kMillisecond);

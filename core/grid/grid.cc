@@ -1,6 +1,11 @@
 #include "core/grid/grid.h"
 
+#include <atomic>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <mutex>
+#include <string>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -66,13 +71,90 @@ absl::StatusOr<Grid> Grid::CreateForOverwrite(const GridGeometry& geometry) {
 }
 
 Grid::Grid(const GridGeometry& geometry, bool zero) : geometry_(geometry) {
-  for (auto& plane : planes_) {
+  for (auto& plane : planes_.values) {
     if (zero) {
       plane.assign(geometry_.cell_count(), 0.0f);
     } else {
       plane.resize(geometry_.cell_count());
     }
   }
+}
+
+struct Grid::Pending {
+  std::mutex mu;
+  std::array<std::atomic<bool>, kNumChannels> waiting{};
+};
+
+Grid::Planes::Planes() = default;
+Grid::Planes::~Planes() = default;
+Grid::Planes::Planes(Planes&& other) noexcept = default;
+Grid::Planes& Grid::Planes::operator=(Planes&& other) noexcept = default;
+
+Grid::Planes::Planes(const Planes& other) : wire(other.wire) {
+  other.MaterializeAll();
+  values = other.values;
+}
+
+Grid::Planes& Grid::Planes::operator=(const Planes& other) {
+  if (this != &other) {
+    other.MaterializeAll();
+    values = other.values;
+    wire = other.wire;
+    pending.reset();
+  }
+  return *this;
+}
+
+void Grid::Planes::MaterializeSlow(Channel c) const {
+  const int i = static_cast<int>(c);
+  if (!pending->waiting[i].load(std::memory_order_acquire)) return;
+  std::lock_guard<std::mutex> lock(pending->mu);
+  if (!pending->waiting[i].load(std::memory_order_relaxed)) return;
+  const WirePlaneView view{wire->dtype[i], wire->bytes[i], wire->scale[i], wire->offset[i]};
+  // DecodeOnFirstRead's precondition: the decoder checked this plane, so it cannot fail.
+  const absl::Status decoded = DecodePlane(view, ChannelName(c), values[i]);
+  if (!decoded.ok()) {
+    std::fprintf(stderr, "Grid: pending plane %s failed to decode: %s\n",
+                 std::string(ChannelName(c)).c_str(), std::string(decoded.message()).c_str());
+    std::abort();
+  }
+  pending->waiting[i].store(false, std::memory_order_release);
+}
+
+void Grid::Planes::MaterializeAll() const {
+  if (pending == nullptr) return;
+  for (int c = 0; c < kNumChannels; ++c) MaterializeSlow(static_cast<Channel>(c));
+}
+
+void Grid::Planes::PrepareForWrite() {
+  MaterializeAll();
+  pending.reset();
+  wire.reset();
+}
+
+void Grid::DecodeOnFirstRead(Channel c) {
+  if (planes_.pending == nullptr) planes_.pending = std::make_unique<Pending>();
+  planes_.pending->waiting[static_cast<int>(c)].store(true, std::memory_order_release);
+}
+
+float Grid::value(Channel c, std::size_t cell) const {
+  const int i = static_cast<int>(c);
+  if (planes_.pending != nullptr && planes_.pending->waiting[i].load(std::memory_order_acquire)) {
+    const WirePlanes& wire = *planes_.wire;
+    if (wire.dtype[i] == PlaneDtype::kFloat16) {
+      const auto* half = reinterpret_cast<const unsigned char*>(wire.bytes[i].data()) + 2 * cell;
+      return HalfToFloat(static_cast<uint16_t>(half[0] | (half[1] << 8)));
+    }
+    // UINT8: the plane decoder's formula, compiled as it is (this target's -ffp-contract=off).
+    const auto q = static_cast<unsigned char>(wire.bytes[i][cell]);
+    return wire.offset[i] + wire.scale[i] * static_cast<float>(q);
+  }
+  return planes_.values[i][cell];
+}
+
+bool Grid::is_pending(Channel c) const {
+  return planes_.pending != nullptr &&
+         planes_.pending->waiting[static_cast<int>(c)].load(std::memory_order_acquire);
 }
 
 }  // namespace dog

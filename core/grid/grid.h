@@ -87,19 +87,27 @@ class Grid {
   int cols() const { return geometry_.cols; }
   std::size_t cell_count() const { return geometry_.cell_count(); }
 
-  // Mutable access to the planes drops wire_planes(): they could no longer match.
+  // Mutable access to the planes decodes any plane still pending (DecodeOnFirstRead) and drops
+  // wire_planes(): they could no longer match.
   std::span<float> plane(Channel c) {
-    DropWirePlanes();
-    return planes_[static_cast<int>(c)];
+    planes_.PrepareForWrite();
+    return planes_.values[static_cast<int>(c)];
   }
-  std::span<const float> plane(Channel c) const { return planes_[static_cast<int>(c)]; }
+  // Thread-safe; decodes the plane first when it is still pending (DecodeOnFirstRead).
+  std::span<const float> plane(Channel c) const {
+    planes_.Materialize(c);
+    return planes_.values[static_cast<int>(c)];
+  }
   float& at(Channel c, int row, int col) {
-    DropWirePlanes();
-    return planes_[static_cast<int>(c)][static_cast<std::size_t>(row) * geometry_.cols + col];
+    return plane(c)[static_cast<std::size_t>(row) * geometry_.cols + col];
   }
   float at(Channel c, int row, int col) const {
-    return planes_[static_cast<int>(c)][static_cast<std::size_t>(row) * geometry_.cols + col];
+    return plane(c)[static_cast<std::size_t>(row) * geometry_.cols + col];
   }
+  // The value of one cell, without decoding a pending plane (DecodeOnFirstRead): the same float
+  // that plane(c)[cell] reads. Thread-safe. For readers of a few cells of a plane (the
+  // velocities of an object's cells). Precondition: cell < cell_count().
+  float value(Channel c, std::size_t cell) const;
 
   // Frame identity; not interpreted by core.
   int64_t timestamp_us = 0;
@@ -107,14 +115,21 @@ class Grid {
   std::string source_id;
   EgoPose ego;
 
-  // The wire planes this grid was decoded from, or null. Non-null only while every plane still
-  // holds exactly what DecodePlane makes of them: the decoder attaches them after decoding, and
-  // every mutable access to a plane (plane(), at()) drops them.
-  const WirePlanes* wire_planes() const { return wire_planes_.get(); }
+  // The wire planes this grid was decoded from, or null. Non-null only while every plane holds
+  // (or, pending, will hold) exactly what DecodePlane makes of them: the decoder attaches them,
+  // and every mutable access to a plane (plane(), at()) drops them.
+  const WirePlanes* wire_planes() const { return planes_.wire.get(); }
   // For decoders, after the planes are written. Precondition: `planes` decode to the planes.
   void set_wire_planes(std::shared_ptr<const WirePlanes> planes) {
-    wire_planes_ = std::move(planes);
+    planes_.wire = std::move(planes);
   }
+  // For decoders: channel c is decoded from wire_planes() when it is first read, not now (a
+  // backend that uploads the wire bytes may leave most planes unread on the host). Precondition:
+  // set_wire_planes() was called and DecodePlane accepts wire_planes()'s channel c for this
+  // grid's size (checked by the decoder), so the later decode cannot fail.
+  void DecodeOnFirstRead(Channel c);
+  // Whether channel c is still waiting to be decoded (tests).
+  bool is_pending(Channel c) const;
 
   // Moves the grid origin (keeps cell contents); used by producers that track the ego vehicle.
   void set_origin(double origin_x_m, double origin_y_m) {
@@ -146,13 +161,32 @@ class Grid {
     }
   };
 
-  void DropWirePlanes() {
-    if (wire_planes_ != nullptr) wire_planes_.reset();
-  }
+  // The plane values, the wire planes they came from and which are still to be decoded from
+  // them. Copying decodes the source's pending planes first, so a copy never shares them.
+  struct Pending;  // grid.cc: a mutex and a flag per channel
+  struct Planes {
+    Planes();
+    ~Planes();
+    Planes(const Planes& other);
+    Planes& operator=(const Planes& other);
+    Planes(Planes&& other) noexcept;
+    Planes& operator=(Planes&& other) noexcept;
+
+    void Materialize(Channel c) const {
+      if (pending != nullptr) MaterializeSlow(c);
+    }
+    void MaterializeAll() const;
+    void PrepareForWrite();  // MaterializeAll, then drop `wire`
+    void MaterializeSlow(Channel c) const;
+
+    // Written by const Materialize: a pending plane is filled once, under Pending's mutex.
+    mutable std::array<std::vector<float, DefaultInitAllocator<float>>, kNumChannels> values;
+    std::shared_ptr<const WirePlanes> wire;
+    std::unique_ptr<Pending> pending;  // null when no plane is pending
+  };
 
   GridGeometry geometry_;
-  std::array<std::vector<float, DefaultInitAllocator<float>>, kNumChannels> planes_;
-  std::shared_ptr<const WirePlanes> wire_planes_;
+  Planes planes_;
 };
 
 // Per-cell classes, numerically identical to dog.v1.CellClass.

@@ -1,10 +1,12 @@
 #include "core/grid/validate.h"
 
 #include <algorithm>
+#include <array>
 #include <cfloat>
 #include <charconv>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <span>
 #include <string>
@@ -58,10 +60,12 @@ std::string FormatValue(float value) {
   return std::string(buffer, result.ptr);
 }
 
-std::string CellName(const Grid& grid, std::size_t index) {
-  const auto cols = static_cast<std::size_t>(grid.cols());
-  return absl::StrCat("cell (row ", index / cols, ", col ", index % cols, ")");
+std::string CellName(int cols, std::size_t index) {
+  const auto n = static_cast<std::size_t>(cols);
+  return absl::StrCat("cell (row ", index / n, ", col ", index % n, ")");
 }
+
+std::string CellName(const Grid& grid, std::size_t index) { return CellName(grid.cols(), index); }
 
 std::string FieldName(std::string_view prefix, Channel channel) {
   return absl::StrCat(Sv(prefix), Sv(ChannelName(channel)));
@@ -95,19 +99,34 @@ bool AllChannelsInside(const Grid& grid, const ValidationOptions& options,
   return true;
 }
 
+absl::Status MassSumError(std::string_view field_prefix, std::size_t cell, int cols, float occ,
+                          float free_mass, const ValidationOptions& options) {
+  return absl::InvalidArgumentError(absl::StrCat(
+      FieldName(field_prefix, Channel::kOccMass), " + ",
+      FieldName(field_prefix, Channel::kFreeMass), ": ", CellName(cols, cell), " sums to ",
+      FormatValue(occ + free_mass), " (", FormatValue(occ), " + ", FormatValue(free_mass),
+      "); expected m(O) + m(F) <= 1 (tolerance ", FormatValue(options.mass_tolerance), ")"));
+}
+
 absl::Status CheckMassSum(const Grid& grid, const ValidationOptions& options,
                           std::string_view field_prefix) {
   const std::span<const float> occ = grid.plane(Channel::kOccMass);
   const std::span<const float> free_mass = grid.plane(Channel::kFreeMass);
   if (auto i = FirstSumAbove(occ, free_mass, 1.0f + options.mass_tolerance)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(FieldName(field_prefix, Channel::kOccMass), " + ",
-                     FieldName(field_prefix, Channel::kFreeMass), ": ", CellName(grid, *i),
-                     " sums to ", FormatValue(occ[*i] + free_mass[*i]), " (", FormatValue(occ[*i]),
-                     " + ", FormatValue(free_mass[*i]), "); expected m(O) + m(F) <= 1 (tolerance ",
-                     FormatValue(options.mass_tolerance), ")"));
+    return MassSumError(field_prefix, *i, grid.cols(), occ[*i], free_mass[*i], options);
   }
   return absl::OkStatus();
+}
+
+// The 256 values DecodePlane gives the bytes of a UINT8 plane.
+std::array<float, 256> Uint8Values(const WirePlaneView& plane) {
+  std::string bytes(256, '\0');
+  for (int q = 0; q < 256; ++q) bytes[q] = static_cast<char>(q);
+  std::array<float, 256> values;
+  const WirePlaneView all{PlaneDtype::kUint8, bytes, plane.scale, plane.offset};
+  // The map passed DecodePlane's checks on the real plane (precondition), so this cannot fail.
+  DecodePlane(all, "", values).IgnoreError();
+  return values;
 }
 
 // Every check in the documented order (finiteness of all channels first), naming the first
@@ -158,9 +177,39 @@ absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
 }
 
 absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
-                          std::string_view field_prefix, const KnownBounds& known) {
+                          std::string_view field_prefix, const KnownBounds& known,
+                          MassSum mass_sum) {
   if (!AllChannelsInside(grid, options, known)) return NameTheError(grid, options, field_prefix);
+  if (mass_sum == MassSum::kChecked) return absl::OkStatus();
   return CheckMassSum(grid, options, field_prefix);
+}
+
+absl::Status CheckUint8MassSum(const WirePlaneView& occ, const WirePlaneView& free_mass, int cols,
+                               const ValidationOptions& options, std::string_view field_prefix) {
+  const std::array<float, 256> occ_values = Uint8Values(occ);
+  const std::array<float, 256> free_values = Uint8Values(free_mass);
+  const float hi = 1.0f + options.mass_tolerance;
+  // Decoding is nondecreasing in the byte (scale > 0) and so is a float sum in each term: for an
+  // m(O) byte a, the m(F) bytes whose sum exceeds hi are exactly those >= first_bad[a] (256:
+  // none). One table lookup per cell instead of decoding two planes.
+  std::array<uint16_t, 256> first_bad;
+  for (int a = 0; a < 256; ++a) {
+    int b = 0;
+    while (b < 256 && !(occ_values[a] + free_values[b] > hi)) ++b;
+    first_bad[a] = static_cast<uint16_t>(b);
+  }
+  const auto* o = reinterpret_cast<const unsigned char*>(occ.data.data());
+  const auto* f = reinterpret_cast<const unsigned char*>(free_mass.data.data());
+  const std::size_t n = occ.data.size();
+  int bad = 0;
+  for (std::size_t i = 0; i < n; ++i) bad |= static_cast<int>(f[i] >= first_bad[o[i]]);
+  if (bad == 0) return absl::OkStatus();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (f[i] >= first_bad[o[i]]) {
+      return MassSumError(field_prefix, i, cols, occ_values[o[i]], free_values[f[i]], options);
+    }
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace dog

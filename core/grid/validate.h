@@ -33,8 +33,17 @@ absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options = {
 // overload above, provided the intervals hold: a range check that a channel's interval already
 // satisfies is not repeated cell by cell (the m(O) + m(F) check always is).
 using KnownBounds = std::array<std::optional<ValueBounds>, kNumChannels>;
+// Whether ValidateGrid checks m(O) + m(F) <= 1, or the caller already has (CheckUint8MassSum).
+enum class MassSum { kCheck, kChecked };
 absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
-                          std::string_view field_prefix, const KnownBounds& known);
+                          std::string_view field_prefix, const KnownBounds& known,
+                          MassSum mass_sum = MassSum::kCheck);
+
+// ValidateGrid's m(O) + m(F) <= 1 check, on two UINT8 wire planes of a grid with `cols` columns,
+// with the values DecodePlane gives them (bit for bit) and the same error, without decoding the
+// planes. Precondition: both planes passed DecodePlane's checks (size, scale > 0, finite offset).
+absl::Status CheckUint8MassSum(const WirePlaneView& occ, const WirePlaneView& free_mass, int cols,
+                               const ValidationOptions& options, std::string_view field_prefix);
 
 }  // namespace dog
 

@@ -68,8 +68,6 @@ std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint
   Require(cluster_ids.size() == grid.cell_count(), "ExtractObjects",
           "cluster_ids.size() == grid.cell_count()");
   const int cols = grid.cols();
-  const auto vx = grid.plane(Channel::kVelX);
-  const auto vy = grid.plane(Channel::kVelY);
 
   // Objects in order of their first cell; cells are visited in ascending (row-major) order.
   std::vector<Accumulator> acc;
@@ -86,8 +84,9 @@ std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint
     a.object.cells.push_back(cell);
     a.sum_col += cell % cols;
     a.sum_row += cell / cols;
-    a.sum_vx += vx[i];
-    a.sum_vy += vy[i];
+    // Per cell: a velocity plane still in wire form (Grid::DecodeOnFirstRead) stays undecoded.
+    a.sum_vx += grid.value(Channel::kVelX, i);
+    a.sum_vy += grid.value(Channel::kVelY, i);
   });
 
   std::vector<DynamicObject> objects;

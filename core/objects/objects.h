@@ -55,7 +55,8 @@ absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& ge
                                                           const ClusterParams& params);
 
 // Objects from a cluster-id plane: hull, centroid, count, mean velocity, velocity heading.
-// `grid` supplies geometry and velocities. One object per distinct non-zero id, sorted by id
+// `grid` supplies geometry and the velocities of the object cells (read cell by cell, so planes
+// pending decode stay pending). One object per distinct non-zero id, sorted by id
 // (which keeps the ids given); hull as core/objects/hull.h (1 vertex for one cell, 2 for cells on
 // a line); score 0 and heading_cnn_rad empty (callers fill them). Precondition (aborts):
 // cluster_ids.size() == grid.cell_count().

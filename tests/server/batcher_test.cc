@@ -33,16 +33,18 @@ class GatedSession final : public engine::Session {
     bool hold = false;
     int running = 0;
     std::vector<int> batches;
+    std::vector<bool> orientation;  // per batch: FrameOptions::want_orientation
   };
   explicit GatedSession(Shared* shared) : shared_(shared) {}
 
   absl::Status Run(std::span<const float>, int, std::vector<engine::Tensor>&) override {
     return absl::UnimplementedError("frame path only");
   }
-  absl::Status RunFrames(std::span<const Grid* const> grids, const engine::FrameOptions&,
+  absl::Status RunFrames(std::span<const Grid* const> grids, const engine::FrameOptions& options,
                          std::vector<engine::FrameResult>& results) override {
     std::unique_lock<std::mutex> lock(shared_->mu);
     shared_->batches.push_back(static_cast<int>(grids.size()));
+    shared_->orientation.push_back(options.want_orientation);
     ++shared_->running;
     shared_->cv.notify_all();
     shared_->cv.wait(lock, [&] { return !shared_->hold; });
@@ -77,11 +79,12 @@ class BatcherTest : public ::testing::Test {
     batcher_ = std::make_unique<Batcher>(options, std::move(devices), nullptr);
   }
 
-  std::future<Answer> Submit(ExpectedFrame expected = {}) {
+  std::future<Answer> Submit(ExpectedFrame expected = {}, bool want_orientation = false) {
     auto promise = std::make_shared<std::promise<Answer>>();
     std::future<Answer> answer = promise->get_future();
     auto job = std::make_unique<BatchJob>();
     job->grid = grid_;
+    job->options.want_orientation = want_orientation;
     job->expected = std::move(expected);
     job->done = [promise](absl::Status s, engine::FrameResult, BatchTiming t) {
       promise->set_value({std::move(s), t});
@@ -102,6 +105,10 @@ class BatcherTest : public ::testing::Test {
   std::vector<int> Batches() {
     std::lock_guard<std::mutex> lock(shared_.mu);
     return shared_.batches;
+  }
+  std::vector<bool> Orientation() {
+    std::lock_guard<std::mutex> lock(shared_.mu);
+    return shared_.orientation;
   }
 
   static constexpr int kLongDelayUs = 20'000'000;  // far beyond any wait a test allows
@@ -134,6 +141,23 @@ TEST_F(BatcherTest, AnAnnouncedFrameIsWaitedForAndJoinsTheBatch) {
   EXPECT_EQ(first.get().timing.batch_size, 2);
   EXPECT_EQ(joined.get().timing.batch_size, 2);
   EXPECT_THAT(Batches(), ElementsAre(2));
+}
+
+// Segment frames (no angles) and Orient frames (angles) share a batch, which then decodes the
+// angles; a batch of frames that do not want them leaves them on the device.
+TEST_F(BatcherTest, FramesWantingOrientationShareBatchesAndTheBatchDecodesIt) {
+  Start(/*sessions=*/1, kLongDelayUs, /*wait_when_idle=*/false);
+  ExpectedFrame orient = batcher_->Expect();
+  std::future<Answer> segment = Submit({}, /*want_orientation=*/false);
+  std::future<Answer> joined = Submit(std::move(orient), /*want_orientation=*/true);
+  ASSERT_EQ(segment.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  ASSERT_EQ(joined.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  EXPECT_EQ(segment.get().timing.batch_size, 2);
+  EXPECT_EQ(joined.get().timing.batch_size, 2);
+  std::future<Answer> alone = Submit({}, /*want_orientation=*/false);
+  ASSERT_EQ(alone.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  EXPECT_THAT(Batches(), ElementsAre(2, 1));
+  EXPECT_THAT(Orientation(), ElementsAre(true, false));
 }
 
 TEST_F(BatcherTest, AnAbandonedAnnouncementEndsTheWait) {

@@ -1,6 +1,8 @@
 #include "wire/grid_codec.h"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <string>
@@ -79,6 +81,35 @@ TEST(GridCodecTest, KeptWirePlanesHoldTheBytesTheyWereDecodedFrom) {
     ASSERT_TRUE(kept.ok()) << kept.status();
     const WirePlanes* wire = kept->wire_planes();
     ASSERT_NE(wire, nullptr);
+    if (dtype == PlaneDtype::kUint8) {
+      // Validation checked the masses on their bytes: every UINT8 plane waits for a reader.
+      EXPECT_TRUE(kept->is_pending(Channel::kOccMass));
+      EXPECT_TRUE(kept->is_pending(Channel::kFreeMass));
+      EXPECT_TRUE(kept->is_pending(Channel::kVelX));
+      EXPECT_TRUE(kept->is_pending(Channel::kVarVy));
+      EXPECT_FALSE(kept->is_pending(Channel::kCovVxy));  // FLOAT32
+    } else {
+      for (int c = 0; c < kNumChannels; ++c)
+        EXPECT_FALSE(kept->is_pending(static_cast<Channel>(c)));
+    }
+    // Pending or not, every cell and plane reads as the eager decoder's, bit for bit; reading a
+    // cell decodes nothing.
+    const Grid eager = *GridFromProto(msg);
+    for (int c = 0; c < kNumChannels; ++c) {
+      const auto ch = static_cast<Channel>(c);
+      const bool pending = kept->is_pending(ch);
+      for (std::size_t i = 0; i < kept->cell_count(); i += 7) {
+        ASSERT_EQ(std::bit_cast<uint32_t>(kept->value(ch, i)),
+                  std::bit_cast<uint32_t>(eager.plane(ch)[i]))
+            << c << " " << i;
+      }
+      EXPECT_EQ(kept->is_pending(ch), pending);
+    }
+    for (int c = 0; c < kNumChannels; ++c) {
+      const auto a = kept->plane(static_cast<Channel>(c));
+      const auto b = eager.plane(static_cast<Channel>(c));
+      EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << c;
+    }
     for (int c = 0; c < kNumChannels; ++c) {
       const auto ch = static_cast<Channel>(c);
       SCOPED_TRACE(ChannelName(ch));
@@ -98,6 +129,35 @@ TEST(GridCodecTest, KeptWirePlanesHoldTheBytesTheyWereDecodedFrom) {
   }
   // All FLOAT32: nothing to keep.
   EXPECT_EQ(GridFromProto(GridToProto(grid), {}, KeepWirePlanes::kYes)->wire_planes(), nullptr);
+}
+
+// A grid kept for an uploading backend is refused exactly as the eager decoder refuses it, though
+// its UINT8 masses are checked on their bytes.
+TEST(GridCodecTest, KeptWirePlanesAreValidatedLikeDecodedOnes) {
+  Grid grid = Demo();
+  grid.at(Channel::kOccMass, 7, 9) = 0.8f;
+  grid.at(Channel::kFreeMass, 7, 9) = 0.6f;  // sum 1.4
+  grid.at(Channel::kOccMass, 8, 1) = 0.9f;
+  grid.at(Channel::kFreeMass, 8, 1) = 0.9f;  // a later offender, not named
+  const v1::DogGrid bad_sum = GridToProto(grid, PlaneDtype::kUint8);
+  const absl::Status eager = GridFromProto(bad_sum).status();
+  ASSERT_EQ(eager.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(eager.message()), ::testing::HasSubstr("cell (row 7, col 9) sums to"));
+  EXPECT_EQ(GridFromProto(bad_sum, {}, KeepWirePlanes::kYes).status(), eager);
+
+  // A mass map reaching beyond [0, 1] makes validation read (and so decode) that plane.
+  v1::DogGrid wide = GridToProto(Demo(), PlaneDtype::kUint8);
+  wide.mutable_occ_mass()->set_scale(2.0f / 255.0f);
+  const absl::Status wide_eager = GridFromProto(wide).status();
+  EXPECT_EQ(wide_eager.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(GridFromProto(wide, {}, KeepWirePlanes::kYes).status(), wide_eager);
+
+  // One UINT8 mass next to a FLOAT32 one: the sum is checked on the decoded planes.
+  v1::DogGrid mixed = bad_sum;
+  SetPlane(grid.plane(Channel::kFreeMass), PlaneDtype::kFloat32, mixed.mutable_free_mass());
+  const absl::Status mixed_eager = GridFromProto(mixed).status();
+  EXPECT_EQ(mixed_eager.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(GridFromProto(mixed, {}, KeepWirePlanes::kYes).status(), mixed_eager);
 }
 
 TEST(GridCodecTest, ByteCountMessageNamesFieldShapeAndDtype) {

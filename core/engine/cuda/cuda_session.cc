@@ -315,14 +315,27 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
   DOG_CUDA_RETURN_IF_ERROR(
       cudaMemcpyAsync(frame_in_.get(), in, RawOffset() + used, cudaMemcpyHostToDevice, st));
   DOG_CUDA_RETURN_IF_ERROR(cudaGraphLaunch(plans_[batch - 1].frame_graph.get(), st));
-  DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(pinned_out_.get(), frame_out_.get(),
-                                           FrameOutputBytes(batch), cudaMemcpyDeviceToHost, st));
+  // frame_out_ holds the batch's probabilities, then its angles, then its labels. The angles
+  // (4 bytes a cell) come back only when the frames want them.
+  const bool orient = options.want_orientation && info.sin_output >= 0;
+  const std::size_t plane_bytes = batch * cells * sizeof(float);
+  const std::size_t labels_at = 2 * plane_bytes;
+  if (orient) {
+    DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(pinned_out_.get(), frame_out_.get(),
+                                             FrameOutputBytes(batch), cudaMemcpyDeviceToHost, st));
+  } else {
+    DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(pinned_out_.get(), frame_out_.get(), plane_bytes,
+                                             cudaMemcpyDeviceToHost, st));
+    DOG_CUDA_RETURN_IF_ERROR(
+        cudaMemcpyAsync(static_cast<unsigned char*>(pinned_out_.get()) + labels_at,
+                        static_cast<const unsigned char*>(frame_out_.get()) + labels_at,
+                        batch * cells, cudaMemcpyDeviceToHost, st));
+  }
   DOG_CUDA_RETURN_IF_ERROR(cudaStreamSynchronize(st));
   const auto* out = static_cast<const unsigned char*>(pinned_out_.get());
   const float* prob = reinterpret_cast<const float*>(out);
-  const float* angle = reinterpret_cast<const float*>(out + batch * cells * sizeof(float));
-  const unsigned char* labels = out + 2 * batch * cells * sizeof(float);
-  const bool orient = options.want_orientation && info.sin_output >= 0;
+  const float* angle = reinterpret_cast<const float*>(out + plane_bytes);
+  const unsigned char* labels = out + labels_at;
   results.resize(batch);
   for (int b = 0; b < batch; ++b) {
     FrameResult& r = results[b];

@@ -4,8 +4,10 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <thread>
 #include <tuple>
 #include <utility>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
@@ -143,6 +145,102 @@ TEST(GridWirePlanes, SharedByCopiesAndDroppedByEveryMutableAccess) {
   Grid b = copy;
   std::ignore = b.plane(Channel::kOccMass);  // a mutable span may be written through
   EXPECT_EQ(b.wire_planes(), nullptr);
+}
+
+// A grid whose channel kVelX is pending: UINT8 bytes q = cell index % 256, map 0.5 q - 3.
+Grid PendingVelX(int rows, int cols) {
+  Grid g = *Grid::CreateForOverwrite(Geometry(rows, cols));
+  for (int c = 0; c < kNumChannels; ++c) {
+    if (c != static_cast<int>(Channel::kVelX)) {
+      for (float& v : g.plane(static_cast<Channel>(c))) v = 0.25f;
+    }
+  }
+  auto wire = std::make_shared<WirePlanes>();
+  wire->dtype.fill(PlaneDtype::kFloat32);
+  const int x = static_cast<int>(Channel::kVelX);
+  wire->dtype[x] = PlaneDtype::kUint8;
+  wire->scale[x] = 0.5f;
+  wire->offset[x] = -3.0f;
+  for (std::size_t i = 0; i < g.cell_count(); ++i)
+    wire->bytes[x].push_back(static_cast<char>(i % 256));
+  g.set_wire_planes(std::move(wire));
+  g.DecodeOnFirstRead(Channel::kVelX);
+  return g;
+}
+
+float ExpectedVelX(std::size_t i) { return -3.0f + 0.5f * static_cast<float>(i % 256); }
+
+TEST(GridPendingPlanes, DecodedOnFirstReadAndOnlyThen) {
+  const Grid g = PendingVelX(20, 30);
+  EXPECT_TRUE(g.is_pending(Channel::kVelX));
+  EXPECT_EQ(g.plane(Channel::kOccMass)[0], 0.25f);  // other planes do not decode it
+  EXPECT_TRUE(g.is_pending(Channel::kVelX));
+  // One cell at a time: the pending plane's values, and it stays pending.
+  for (std::size_t i = 0; i < g.cell_count(); ++i)
+    ASSERT_EQ(g.value(Channel::kVelX, i), ExpectedVelX(i));
+  EXPECT_EQ(g.value(Channel::kOccMass, 5), 0.25f);
+  EXPECT_TRUE(g.is_pending(Channel::kVelX));
+  const std::span<const float> vx = g.plane(Channel::kVelX);
+  EXPECT_FALSE(g.is_pending(Channel::kVelX));
+  for (std::size_t i = 0; i < vx.size(); ++i) ASSERT_EQ(vx[i], ExpectedVelX(i)) << i;
+  EXPECT_EQ(g.at(Channel::kVelX, 1, 2), ExpectedVelX(32));
+  EXPECT_NE(g.wire_planes(), nullptr);  // reading keeps the wire planes
+}
+
+TEST(GridPendingPlanes, Float16CellsReadAsTheirPlane) {
+  Grid g = *Grid::Create(Geometry(3, 4));
+  auto wire = std::make_shared<WirePlanes>();
+  wire->dtype.fill(PlaneDtype::kFloat32);
+  const int y = static_cast<int>(Channel::kVelY);
+  wire->dtype[y] = PlaneDtype::kFloat16;
+  std::vector<float> want;
+  for (std::size_t i = 0; i < g.cell_count(); ++i) {
+    want.push_back(HalfToFloat(FloatToHalf(-7.3f + 1.37f * static_cast<float>(i))));
+  }
+  wire->bytes[y] = EncodePlane(want, PlaneDtype::kFloat16);
+  g.set_wire_planes(std::move(wire));
+  g.DecodeOnFirstRead(Channel::kVelY);
+  const Grid& read = g;
+  for (std::size_t i = 0; i < g.cell_count(); ++i)
+    EXPECT_EQ(read.value(Channel::kVelY, i), want[i]);
+  EXPECT_TRUE(read.is_pending(Channel::kVelY));
+  for (std::size_t i = 0; i < g.cell_count(); ++i)
+    EXPECT_EQ(read.plane(Channel::kVelY)[i], want[i]);
+}
+
+TEST(GridPendingPlanes, CopiesAndWritesDecodeFirst) {
+  Grid g = PendingVelX(20, 30);
+  const Grid copy = g;  // the copy never shares pending state
+  EXPECT_FALSE(g.is_pending(Channel::kVelX));
+  EXPECT_FALSE(copy.is_pending(Channel::kVelX));
+  EXPECT_EQ(copy.plane(Channel::kVelX)[300], ExpectedVelX(300));
+  Grid h = PendingVelX(20, 30);
+  h.plane(Channel::kOccMass)[0] = 0.5f;  // a write decodes what is pending and drops the wire
+  EXPECT_FALSE(h.is_pending(Channel::kVelX));
+  EXPECT_EQ(h.wire_planes(), nullptr);
+  EXPECT_EQ(h.plane(Channel::kVelX)[299], ExpectedVelX(299));
+  Grid moved = PendingVelX(20, 30);
+  const Grid target = std::move(moved);  // a move keeps it pending
+  EXPECT_TRUE(target.is_pending(Channel::kVelX));
+  EXPECT_EQ(target.plane(Channel::kVelX)[5], ExpectedVelX(5));
+}
+
+TEST(GridPendingPlanes, ConcurrentFirstReadsAgree) {
+  const Grid g = PendingVelX(300, 300);
+  std::vector<std::thread> readers;
+  std::vector<float> sums(8, 0.0f);
+  for (int t = 0; t < 8; ++t) {
+    readers.emplace_back([&g, &sums, t] {
+      float sum = 0.0f;
+      for (float v : g.plane(Channel::kVelX)) sum += v;
+      sums[t] = sum;
+    });
+  }
+  for (std::thread& r : readers) r.join();
+  for (float s : sums) EXPECT_EQ(s, sums[0]);
+  float want = 0.0f;
+  for (std::size_t i = 0; i < g.cell_count(); ++i) want += ExpectedVelX(i);
+  EXPECT_EQ(sums[0], want);
 }
 
 TEST(ChannelName, WireNames) {

@@ -1,7 +1,10 @@
 #include "core/grid/validate.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
+#include <random>
 #include <string>
 #include <tuple>
 
@@ -184,6 +187,61 @@ TEST(ValidateGridWithKnownBounds, ErrorsKeepTheDocumentedOrder) {
   EXPECT_THAT(Message(ValidateGrid(grid, {}, "grid.", known)),
               HasSubstr("grid.var_vy: cell (row 3, col 4) is nan"));
   EXPECT_TRUE(ValidateGrid(ValidGrid(), {}, "grid.", known).ok());
+}
+
+// CheckUint8MassSum decides and words every grid as ValidateGrid does on the decoded masses. Maps
+// of 1/255 per step put many sums right at 1 + tolerance, where a table off by one would differ.
+TEST(CheckUint8MassSum, AgreesWithTheCheckOnDecodedPlanes) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> byte(0, 255);
+  std::uniform_real_distribution<float> unit(0.0f, 1.0f);
+  const int rows = 24;
+  const int cols = 31;
+  int rejected = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    // Maps within [0, 1]: the masses' range checks pass, only the sum can fail.
+    const float occ_offset = trial % 4 == 0 ? 0.0f : 0.2f * unit(rng);
+    const float free_offset = trial % 4 == 0 ? 0.0f : 0.2f * unit(rng);
+    const float occ_scale =
+        trial % 4 == 0 ? 1.0f / 255.0f : (1.0f - occ_offset) / 255.0f * unit(rng);
+    const float free_scale =
+        trial % 4 == 0 ? 1.0f / 255.0f : (1.0f - free_offset) / 255.0f * unit(rng) + 1e-6f;
+    std::string occ_bytes(rows * cols, '\0');
+    std::string free_bytes(rows * cols, '\0');
+    for (std::size_t i = 0; i < occ_bytes.size(); ++i) {
+      const int a = byte(rng);
+      occ_bytes[i] = static_cast<char>(a);
+      // Mostly complementary bytes (sums near 1), some random.
+      const int b = trial % 3 == 0 ? byte(rng) : std::clamp(255 - a + byte(rng) % 3 - 1, 0, 255);
+      free_bytes[i] = static_cast<char>(b);
+    }
+    const WirePlaneView occ{PlaneDtype::kUint8, occ_bytes, occ_scale + 1e-7f, occ_offset};
+    const WirePlaneView free_mass{PlaneDtype::kUint8, free_bytes, free_scale, free_offset};
+    Grid grid = ValidGrid(rows, cols);
+    ASSERT_TRUE(DecodePlane(occ, "occ", grid.plane(Channel::kOccMass)).ok());
+    ASSERT_TRUE(DecodePlane(free_mass, "free", grid.plane(Channel::kFreeMass)).ok());
+    const absl::Status want = ValidateGrid(grid);
+    const absl::Status got = CheckUint8MassSum(occ, free_mass, cols, {}, "grid.");
+    ASSERT_EQ(got, want) << "trial " << trial;
+    if (!want.ok()) {
+      ++rejected;
+      EXPECT_THAT(Message(want), HasSubstr("expected m(O) + m(F) <= 1"));
+    }
+  }
+  // Both outcomes were exercised.
+  EXPECT_GT(rejected, 50);
+  EXPECT_LT(rejected, 350);
+}
+
+TEST(ValidateGridWithKnownBounds, MassSumCheckedByTheCallerIsNotRepeated) {
+  Grid grid = ValidGrid();
+  grid.at(Channel::kOccMass, 1, 1) = 0.9f;
+  grid.at(Channel::kFreeMass, 1, 1) = 0.9f;
+  EXPECT_FALSE(ValidateGrid(grid, {}, "grid.", KnownBounds{}).ok());
+  EXPECT_TRUE(ValidateGrid(grid, {}, "grid.", KnownBounds{}, MassSum::kChecked).ok());
+  // The range checks still run.
+  grid.at(Channel::kVarVx, 0, 0) = -1.0f;
+  EXPECT_FALSE(ValidateGrid(grid, {}, "grid.", KnownBounds{}, MassSum::kChecked).ok());
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 #include "core/objects/objects.h"
 
 #include <cmath>
+#include <memory>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "core/baseline/nuss_baseline.h"
@@ -155,6 +157,48 @@ TEST(ObjectsPipelineTest, DemoSceneVehiclesBecomeObjects) {
       EXPECT_NEAR(std::remainder(o.heading_velocity_rad - heading, 2 * kPi), 0.0, 0.05);
     }
     EXPECT_EQ(matches, 1) << "box at " << box.row0 << "," << box.col0;
+  }
+}
+
+// A grid whose velocities are still in wire form (what dogserve holds for a cuda model) gives the
+// objects of its decoded twin, and ExtractObjects leaves those planes undecoded.
+TEST(ExtractObjectsTest, PendingVelocitiesGiveTheDecodedAnswerAndStayPending) {
+  const testing::GridBuilder scene = testing::MakeDemoScene(160, 200, 11);
+  const Grid decoded_source = scene.Build();
+  Grid pending = decoded_source;
+  Grid decoded = decoded_source;
+  auto wire = std::make_shared<WirePlanes>();
+  wire->dtype.fill(PlaneDtype::kFloat32);
+  for (Channel ch : {Channel::kVelX, Channel::kVelY}) {
+    const int c = static_cast<int>(ch);
+    const AffineMap map = Uint8RangeFor(-20.0f, 20.0f);
+    wire->dtype[c] = PlaneDtype::kUint8;
+    wire->scale[c] = map.scale;
+    wire->offset[c] = map.offset;
+    wire->bytes[c] =
+        EncodePlane(decoded_source.plane(ch), PlaneDtype::kUint8, map.scale, map.offset);
+    const WirePlaneView view{PlaneDtype::kUint8, wire->bytes[c], map.scale, map.offset};
+    ASSERT_TRUE(DecodePlane(view, "v", decoded.plane(ch)).ok());
+  }
+  pending.set_wire_planes(std::move(wire));
+  pending.DecodeOnFirstRead(Channel::kVelX);
+  pending.DecodeOnFirstRead(Channel::kVelY);
+
+  std::vector<uint8_t> labels(decoded.cell_count());
+  ASSERT_TRUE(ClassifyBaseline(decoded, {}, labels).ok());
+  const std::vector<uint32_t> ids = *ClusterDynamicCells(decoded.geometry(), labels, {});
+  const Grid& reader = pending;
+  const std::vector<DynamicObject> got = ExtractObjects(reader, ids);
+  EXPECT_TRUE(reader.is_pending(Channel::kVelX));
+  EXPECT_TRUE(reader.is_pending(Channel::kVelY));
+  const std::vector<DynamicObject> want = ExtractObjects(decoded, ids);
+  ASSERT_EQ(got.size(), want.size());
+  ASSERT_FALSE(want.empty());
+  for (std::size_t k = 0; k < want.size(); ++k) {
+    EXPECT_EQ(got[k].cells, want[k].cells);
+    EXPECT_EQ(got[k].mean_vx, want[k].mean_vx);
+    EXPECT_EQ(got[k].mean_vy, want[k].mean_vy);
+    EXPECT_EQ(got[k].heading_velocity_rad, want[k].heading_velocity_rad);
   }
 }
 

@@ -62,6 +62,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
 
   bool all_decoded = true;
   dog::KnownBounds known;  // what GridFromProto tells validation about UINT8 planes
+  std::vector<dog::WirePlaneView> mass_views;  // m(O), m(F) as decoded
   for (int c = 0; c < dog::kNumChannels; ++c) {
     const auto channel = static_cast<dog::Channel>(c);
     size_t take = payload.size();
@@ -81,6 +82,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       continue;
     }
     Check(view.data.size() == plane_bytes);
+    if (channel == dog::Channel::kOccMass || channel == dog::Channel::kFreeMass) {
+      mass_views.push_back(view);
+    }
     if (dtype == dog::PlaneDtype::kUint8) {
       // Every decoded value lies within the bounds validation may rely on.
       const dog::ValueBounds bounds = dog::Uint8DecodedBounds(scale, offset);
@@ -104,6 +108,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // Skipping the scans the UINT8 bounds prove changes nothing, message included.
   const absl::Status with_known = dog::ValidateGrid(grid, {}, "grid.", known);
   Check(with_known.code() == valid.code() && with_known.message() == valid.message());
+  // The mass sum checked on two UINT8 planes' bytes decides and words it as on their floats
+  // (GridFromProto runs it after the other checks passed, for grids a cuda model keeps in wire
+  // form).
+  if (dtype == dog::PlaneDtype::kUint8 && mass_views.size() == 2 &&
+      dog::ValidateGrid(grid, {}, "grid.", known, dog::MassSum::kChecked).ok()) {
+    const absl::Status on_bytes =
+        dog::CheckUint8MassSum(mass_views[0], mass_views[1], cols, {}, "grid.");
+    Check(on_bytes.code() == valid.code() && on_bytes.message() == valid.message());
+  }
   if (!valid.ok()) {
     Check(valid.code() == absl::StatusCode::kInvalidArgument);
     return 0;
