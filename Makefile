@@ -5,7 +5,8 @@ JOBS ?= $(shell nproc)
 PRESET ?= default
 ARGS ?=
 
-.PHONY: all deps configure build run test test-asan test-asan-all test-tsan fuzz clean format
+.PHONY: all deps configure build run test test-asan test-asan-all test-tsan test-tsan-grpc fuzz clean \
+	format
 
 all: build
 
@@ -51,6 +52,16 @@ test-tsan: deps
 	@test -f build/tsan/build.ninja || cmake --preset tsan
 	cmake --build build/tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -LE '^(grpc|e2e|python|deploy)$$' $(ARGS)
+
+# test-tsan-grpc: the gRPC-based tests (label grpc) under ThreadSanitizer, with abseil and gRPC
+# rebuilt with -fsanitize=thread from Debian's sources (scripts/build-tsan-grpc.sh: about 20 min
+# once, into TSAN_DEPS) and loaded in place of Debian's, so gRPC's synchronisation is visible.
+TSAN_DEPS ?= build/tsan-deps
+test-tsan-grpc: deps
+	@test -f $(TSAN_DEPS)/.grpc-done || bash scripts/build-tsan-grpc.sh $(TSAN_DEPS)
+	@test -f build/tsan/build.ninja || cmake --preset tsan
+	cmake --build build/tsan -j $(JOBS)
+	LD_LIBRARY_PATH=$(abspath $(TSAN_DEPS))/lib ctest --preset tsan -j $(JOBS) -L '^grpc$$' $(ARGS)
 
 # libFuzzer campaigns: every target for FUZZ_TIME seconds (scripts/fuzz.sh --help).
 FUZZ_TIME ?= 300

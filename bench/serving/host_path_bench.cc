@@ -137,19 +137,23 @@ void BM_GridFromProto(benchmark::State& state) {
   state.counters["x_memcpy"] = per_frame_s / memcpy_s;
 }
 
-// What dogserve does for a model whose backend uploads the wire planes (cuda): GridFromProto
-// keeping them, UINT8 planes decoded only when read, then the reads of a Segment frame's host
-// work (the velocities, by ExtractObjects).
+// A cuda model's decode stage in dogserve and the grid reads of its post stage: GridFromProto
+// keeping the wire planes (a UINT8 plane is then not decoded: validation reads the masses' bytes),
+// then ExtractObjects, which reads the velocities of the object cells only (Grid::value). Compare
+// with BM_GridFromProto + BM_ExtractObjects, the same work on eagerly decoded planes.
 void BM_GridFromProtoForDevice(benchmark::State& state) {
   const dog::PlaneDtype dtype = DtypeArg(state);
   dog::v1::InferenceRequest request;
   request.ParseFromString(RequestBytes(dtype));
+  const Frame& frame = SimulatedFrame();
+  const std::vector<uint32_t> ids =
+      *dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, dog::ClusterParams{});
   for (auto _ : state) {
     absl::StatusOr<dog::Grid> grid =
         dog::wire::GridFromProto(request.grid(), {}, dog::wire::KeepWirePlanes::kYes);
     if (!grid.ok()) state.SkipWithError(grid.status().ToString().c_str());
-    benchmark::DoNotOptimize(grid->plane(dog::Channel::kVelX).data());
-    benchmark::DoNotOptimize(std::as_const(*grid).plane(dog::Channel::kVelY).data());
+    std::vector<dog::DynamicObject> objects = dog::ExtractObjects(std::as_const(*grid), ids);
+    benchmark::DoNotOptimize(objects);
   }
 }
 
