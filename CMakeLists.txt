@@ -20,6 +20,8 @@ option(DOG_BUILD_TESTS "Build the tests" ON)
 option(DOG_BUILD_BENCHMARKS "Build the benchmarks" OFF)
 option(DOG_BUILD_FUZZERS "Build libFuzzer targets (needs clang); otherwise fuzz targets build as corpus replayers" OFF)
 set(DOG_SANITIZE "" CACHE STRING "Sanitizers: '', 'address,undefined' or 'thread'")
+set(DOG_TSAN_LIBRARY_DIR "" CACHE PATH
+    "With DOG_SANITIZE=thread: abseil and gRPC built with TSan (scripts/build-tsan-grpc.sh)")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 include(DogDependencies)
@@ -28,6 +30,16 @@ include(DogHelpers)
 if(DOG_SANITIZE)
   add_compile_options(-fsanitize=${DOG_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${DOG_SANITIZE})
+endif()
+# The TSan-built abseil and gRPC replace Debian's in this build's binaries only: their folder
+# goes into each binary's DT_RPATH (searched before the system's folders, also for the libraries
+# the binary loads), not into LD_LIBRARY_PATH, which would also reach Python's grpcio in the
+# tests, which is not built for TSan.
+if(DOG_TSAN_LIBRARY_DIR)
+  if(NOT DOG_SANITIZE STREQUAL "thread")
+    message(FATAL_ERROR "DOG_TSAN_LIBRARY_DIR needs DOG_SANITIZE=thread")
+  endif()
+  add_link_options(-Wl,--disable-new-dtags -Wl,-rpath,${DOG_TSAN_LIBRARY_DIR})
 endif()
 # Fuzzing: every object file carries libFuzzer's coverage instrumentation, so a fuzz target sees
 # the edges of the library code it drives, not only those of its own file; the fuzz executables

@@ -53,15 +53,17 @@ test-tsan: deps
 	cmake --build build/tsan -j $(JOBS)
 	ctest --preset tsan -j $(JOBS) -LE '^(grpc|e2e|python|deploy)$$' $(ARGS)
 
-# test-tsan-grpc: the gRPC-based tests (label grpc) under ThreadSanitizer, with abseil and gRPC
-# rebuilt with -fsanitize=thread from Debian's sources (scripts/build-tsan-grpc.sh: about 20 min
-# once, into TSAN_DEPS) and loaded in place of Debian's, so gRPC's synchronisation is visible.
+# test-tsan-grpc: the tests that run gRPC (labels grpc, e2e, python, deploy) under ThreadSanitizer,
+# with abseil and gRPC rebuilt with -fsanitize=thread from Debian's sources
+# (scripts/build-tsan-grpc.sh: about 25 min once, into TSAN_DEPS) and linked into the tsan build
+# in place of Debian's, so gRPC's synchronisation is visible. deploy.docker is left out: it checks
+# the release image's package list against the libraries the build's binaries load.
 TSAN_DEPS ?= build/tsan-deps
 test-tsan-grpc: deps
 	@test -f $(TSAN_DEPS)/.grpc-done || bash scripts/build-tsan-grpc.sh $(TSAN_DEPS)
-	@test -f build/tsan/build.ninja || cmake --preset tsan
+	cmake --preset tsan -DDOG_TSAN_LIBRARY_DIR=$(abspath $(TSAN_DEPS))/lib
 	cmake --build build/tsan -j $(JOBS)
-	LD_LIBRARY_PATH=$(abspath $(TSAN_DEPS))/lib ctest --preset tsan -j $(JOBS) -L '^grpc$$' $(ARGS)
+	ctest --preset tsan -j $(JOBS) -L '^(grpc|e2e|python|deploy)$$' -E '^deploy\.docker$$' $(ARGS)
 
 # libFuzzer campaigns: every target for FUZZ_TIME seconds (scripts/fuzz.sh --help).
 FUZZ_TIME ?= 300
