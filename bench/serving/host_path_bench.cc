@@ -137,20 +137,21 @@ void BM_GridFromProto(benchmark::State& state) {
   state.counters["x_memcpy"] = per_frame_s / memcpy_s;
 }
 
-// A cuda model's decode stage in dogserve and the grid reads of its post stage: GridFromProto
-// keeping the wire planes (a UINT8 plane is then not decoded: validation reads the masses' bytes),
-// then ExtractObjects, which reads the velocities of the object cells only (Grid::value). Compare
-// with BM_GridFromProto + BM_ExtractObjects, the same work on eagerly decoded planes.
-void BM_GridFromProtoForDevice(benchmark::State& state) {
+// The grid work of a Segment frame in dogserve: GridFromProto, then ExtractObjects on the
+// frame's clusters. keep:1 is a cuda model's path (KeepWirePlanes::kYes: a UINT8 plane is then
+// not decoded, validation reads the masses' bytes and ExtractObjects the velocities of the
+// object cells only, Grid::value); keep:0 the eager path of the cpu backend and the baseline.
+void BM_DecodeAndObjects(benchmark::State& state) {
   const dog::PlaneDtype dtype = DtypeArg(state);
+  const auto keep =
+      state.range(1) != 0 ? dog::wire::KeepWirePlanes::kYes : dog::wire::KeepWirePlanes::kNo;
   dog::v1::InferenceRequest request;
   request.ParseFromString(RequestBytes(dtype));
   const Frame& frame = SimulatedFrame();
   const std::vector<uint32_t> ids =
       *dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, dog::ClusterParams{});
   for (auto _ : state) {
-    absl::StatusOr<dog::Grid> grid =
-        dog::wire::GridFromProto(request.grid(), {}, dog::wire::KeepWirePlanes::kYes);
+    absl::StatusOr<dog::Grid> grid = dog::wire::GridFromProto(request.grid(), {}, keep);
     if (!grid.ok()) state.SkipWithError(grid.status().ToString().c_str());
     std::vector<dog::DynamicObject> objects = dog::ExtractObjects(std::as_const(*grid), ids);
     benchmark::DoNotOptimize(objects);
@@ -220,7 +221,10 @@ void Dtypes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_MemcpyPlanes)->Apply(Dtypes);
 BENCHMARK(BM_ParseRequest)->Apply(Dtypes);
 BENCHMARK(BM_GridFromProto)->Apply(Dtypes);
-BENCHMARK(BM_GridFromProtoForDevice)->Apply(Dtypes);
+BENCHMARK(BM_DecodeAndObjects)
+    ->ArgNames({"dtype", "keep"})
+    ->ArgsProduct({{3, 2, 1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ValidateGrid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClusterDynamicCells)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ExtractObjects)->Unit(benchmark::kMillisecond);
