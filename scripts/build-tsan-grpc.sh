@@ -14,15 +14,23 @@
 # Protobuf, OpenSSL, c-ares and re2 stay uninstrumented: they hold no synchronisation that
 # orders our threads (uninstrumented code is never reported, only not checked).
 #
-# Usage: scripts/build-tsan-grpc.sh [PREFIX]      (default build/tsan-deps; about 40 min on
-# 2 cores). Needs deb-src entries for apt (`apt-get source`) and libprotoc-dev (gRPC generates
-# its reflection service with its own plugin); re-running skips finished steps.
+# Usage: scripts/build-tsan-grpc.sh [PREFIX]      (default build/tsan-deps; about 25 min on
+# 2 cores). Needs deb-src entries for apt (`apt-get source`); installs libprotoc-dev when it is
+# missing; re-running skips finished steps.
 set -euo pipefail
 
 prefix=$(realpath -m "${1:-build/tsan-deps}")
 work="$prefix/src"
 jobs=${JOBS:-$(nproc)}
 mkdir -p "$work" "$prefix/lib"
+
+# gRPC generates its reflection service's code with its own plugin, which links libprotoc.
+if ! dpkg-query -W -f='${Status}' libprotoc-dev 2>/dev/null | grep -q 'install ok installed'; then
+  sudo_cmd=()
+  [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends \
+    libprotoc-dev
+fi
 
 source_version() { dpkg-query -W -f '${source:Version}' "$1"; }
 absl_version=$(source_version libabsl-dev)
