@@ -11,7 +11,7 @@ namespace {
 
 // Frames that may share a batch: the same thresholds. Whether a frame wants the orientation
 // plane does not split batches (Segment and Orient frames batch together); the batch decodes it
-// when any of its frames wants it (BatchOptions).
+// when any of its frames wants it (RunBatch).
 bool SameOptions(const engine::FrameOptions& a, const engine::FrameOptions& b) {
   return a.occupancy_threshold == b.occupancy_threshold &&
          a.decision_threshold == b.decision_threshold;
