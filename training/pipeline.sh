@@ -11,7 +11,10 @@
 # ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set:
 # bf16 autocast on CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL
 # (set: train, evaluate and export the ARCHS concurrently, one log per arch under $WORK/runs),
-# ROTATION_STEP (rotation invariance on every n-th test frame; 0: skip).
+# ROTATION_STEP (rotation invariance on every n-th test frame; 0: skip), RESIDENT (set: training
+# frames held in device memory, batches assembled there), STOP_AFTER (seconds of training in this
+# invocation; the run stops with a resumable checkpoint and running the pipeline again with the
+# same WORK continues it, then evaluates and exports once training is finished).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -46,6 +49,11 @@ ROTATION_STEP=${ROTATION_STEP:-5}
 export PYTHONPATH="$here${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
 
 step() { printf '\n== %s (%s)\n' "$1" "$(date +%T)"; }
+# Whether the run folder $1 holds a finished training (history.json written by dogtrain.train).
+finished() {
+  [[ -f $1/history.json ]] && "$PYTHON" -c 'import json, sys
+sys.exit(0 if json.load(open(sys.argv[1])).get("finished") else 1)' "$1/history.json"
+}
 
 mkdir -p "$WORK"
 if [[ ! -f $WORK/recordings/manifest.json ]]; then
@@ -56,7 +64,8 @@ if [[ ! -f $WORK/recordings/manifest.json ]]; then
 fi
 if [[ ! -f $WORK/shards/manifest.json ]]; then
   step "shard recordings into NPY"
-  "$BIN/dogctl" dataset --manifest "$WORK/recordings/manifest.json" --out "$WORK/shards"
+  "$BIN/dogctl" dataset --manifest "$WORK/recordings/manifest.json" --out "$WORK/shards" \
+    --threads "$SIM_THREADS"
 fi
 
 model_pipeline() {
@@ -64,11 +73,20 @@ model_pipeline() {
   [[ $arch == alex_* ]] && width=$ALEX_WIDTH
   local rotations=()
   [[ $ROTATION_STEP != 0 ]] && rotations=(--rotations --rotation-frame-step "$ROTATION_STEP")
-  step "train $arch (width $width, fc $FC_SIZE, encoding $ENCODING, t=$RANGE, weight $WEIGHT)"
-  "$PYTHON" -m dogtrain.train --data "$WORK/shards" --out "$run" --arch "$arch" --heads \
-    --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
-    --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
-    --time-budget-s "$TIME_BUDGET" --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp}
+  if ! finished "$run"; then
+    local resume=()
+    [[ -f $run/checkpoint.pt ]] && resume=(--resume "$run/checkpoint.pt")
+    step "train $arch (width $width, fc $FC_SIZE, encoding $ENCODING, t=$RANGE, weight $WEIGHT)"
+    "$PYTHON" -m dogtrain.train --data "$WORK/shards" --out "$run" --arch "$arch" --heads \
+      --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
+      --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
+      --time-budget-s "$TIME_BUDGET" --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp} \
+      ${RESIDENT:+--resident} --stop-after-s "${STOP_AFTER:-0}" "${resume[@]}"
+    if ! finished "$run"; then
+      echo "$arch: training not finished yet; run the pipeline again with WORK=$WORK to go on"
+      return 0
+    fi
+  fi
   step "evaluate $arch on the test split"
   "$PYTHON" -m dogtrain.evaluate --data "$WORK/shards" --checkpoint "$run/checkpoint.pt" \
     --out "$run/eval" --device "$DEVICE" "${rotations[@]}"

@@ -1,9 +1,13 @@
 // dogctl dataset: recordings -> NPY shards for training (layout: dataset_shard.h).
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "absl/strings/numbers.h"
@@ -61,11 +65,49 @@ absl::StatusOr<std::string> ReadText(const std::string& path) {
   return text.str();
 }
 
+// Writes one shard per input on `threads` worker threads. The shards come back in input order;
+// on failure the error of the first failing input (in input order) and nothing else. Shards
+// are independent files, so a worker only shares the progress counter.
+absl::StatusOr<std::vector<ShardInfo>> WriteShards(const std::vector<ShardSpec>& specs,
+                                                   int threads, ProgressReporter& progress) {
+  std::vector<absl::StatusOr<ShardInfo>> results(specs.size(),
+                                                 absl::CancelledError("not written"));
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::mutex progress_mu;
+  uint64_t done = 0;
+  auto work = [&] {
+    for (size_t i = next++; i < specs.size() && !failed; i = next++) {
+      results[i] = WriteShard(specs[i], [&] {
+        std::lock_guard<std::mutex> lock(progress_mu);
+        progress.Update(++done);
+      });
+      if (!results[i].ok()) failed = true;
+    }
+  };
+  {
+    std::vector<std::jthread> workers;
+    for (int t = 1; t < threads; ++t) workers.emplace_back(work);
+    work();
+  }
+  progress.Finish(done);
+  std::vector<ShardInfo> shards;
+  for (auto& r : results) {
+    if (!r.ok() && !absl::IsCancelled(r.status())) return r.status();
+  }
+  for (auto& r : results) {
+    if (!r.ok()) return r.status();
+    shards.push_back(*std::move(r));
+  }
+  return shards;
+}
+
 }  // namespace
 
 int RunDatasetCommand(std::span<const std::string> args) {
   std::string manifest, out, encodings, ranges, split = "train";
   double occupancy = kDefaultOccupancyThreshold;
+  int64_t threads = std::max(1u, std::thread::hardware_concurrency());
   FlagParser parser(
       "dogctl dataset",
       "Turns recordings with ground truth into the NPY shards that training/dogtrain reads: one "
@@ -87,6 +129,8 @@ int RunDatasetCommand(std::span<const std::string> args) {
                    &ranges);
   parser.AddDouble("occupancy-threshold", "P", "BetP(O) from which occupied.npy is 1", &occupancy,
                    0.0, 1.0);
+  parser.AddInt("threads", "N", "Recordings sharded in parallel (default: the CPU count)",
+                &threads, 1, 256);
   const SplitArgs split_args = SplitPositionals(args, {});
   if (absl::Status s = parser.Parse(split_args.flags); !s.ok()) return ReportUsageError(parser, s);
   if (parser.help_requested()) {
@@ -125,11 +169,9 @@ int RunDatasetCommand(std::span<const std::string> args) {
     total += *frames;
   }
   if (absl::Status s = EnsureDirectory(out); !s.ok()) return Fail(s);
-  ProgressReporter progress(stderr, IsTerminal(stderr), "dataset", total);
-  uint64_t done = 0;
-  std::vector<ShardInfo> shards;
+  std::vector<ShardSpec> specs;
   for (const DatasetInput& input : *inputs) {
-    ShardSpec spec;
+    ShardSpec& spec = specs.emplace_back();
     spec.recording = input.path;
     spec.folder = JoinPath(out, input.name);
     spec.name = input.name;
@@ -139,19 +181,19 @@ int RunDatasetCommand(std::span<const std::string> args) {
     spec.seed = input.seed;
     spec.occupancy_threshold = static_cast<float>(occupancy);
     spec.encodings = *encoding_list;
-    auto shard = WriteShard(spec, [&] { progress.Update(++done); });
-    if (!shard.ok()) return Fail(shard.status());
-    shards.push_back(*std::move(shard));
   }
-  progress.Finish(done);
+  ProgressReporter progress(stderr, IsTerminal(stderr), "dataset", total);
+  auto shards = WriteShards(specs, static_cast<int>(std::min<int64_t>(threads, specs.size())),
+                            progress);
+  if (!shards.ok()) return Fail(shards.status());
   if (absl::Status s = io::WriteFileAtomic(
           JoinPath(out, "manifest.json"),
-          DatasetManifestJson(shards, *encoding_list, static_cast<float>(occupancy), manifest));
+          DatasetManifestJson(*shards, *encoding_list, static_cast<float>(occupancy), manifest));
       !s.ok()) {
     return Fail(s);
   }
-  std::printf("wrote %s: %zu recordings, %llu frames\n", out.c_str(), shards.size(),
-              static_cast<unsigned long long>(done));
+  std::printf("wrote %s: %zu recordings, %llu frames\n", out.c_str(), shards->size(),
+              static_cast<unsigned long long>(total));
   return 0;
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """`dogctl dataset --encoding 1,2,3,4,5 --range 20,7.5` against training/dogtrain/encoding.py: for
 every combination and range, encoding.encode(planes.npy, K, T, discretize=True) * 255 must equal
-input_cK_tT.npy exactly (every byte), and the shard must load through dogtrain.data.
+input_cK_tT.npy exactly (every byte), and the shard must load through dogtrain.data. Then three
+recordings sharded with --threads 3 must give the same files, byte for byte, as --threads 1.
 
   dataset_encoding_e2e.py --dogctl BIN --make-recording BIN --training DIR
 """
@@ -59,6 +60,25 @@ def main():
                 assert len(np.unique(cpp)) > 2, f"{name}: degenerate encoding"
                 checked += 1
         print(f"{checked} encoded inputs equal dogtrain.encoding byte for byte")
+
+        recs = [os.path.join(tmp, f"r{k}.dogrec") for k in range(3)]
+        for k, path in enumerate(recs):
+            dog_e2e.run([a.make_recording, "--out", path, "--frames", str(FRAMES), "--rows",
+                         str(ROWS), "--cols", str(COLS), "--seed", str(20 + k)])
+        outs = {}
+        for threads in (1, 3):
+            outs[threads] = os.path.join(tmp, f"threads{threads}")
+            dog_e2e.run([a.dogctl, "dataset", *recs, "--split", "train", "--out",
+                         outs[threads], "--encoding", "2", "--threads", str(threads)],
+                        timeout_s=60)
+        files = sorted(os.path.relpath(os.path.join(d, f), outs[1])
+                       for d, _, fs in os.walk(outs[1]) for f in fs)
+        assert len(files) == 1 + 3 * 6, files  # manifest + per shard 4 arrays, input, meta
+        for rel in files:
+            with open(os.path.join(outs[1], rel), "rb") as x, \
+                    open(os.path.join(outs[3], rel), "rb") as y:
+                assert x.read() == y.read(), f"{rel} differs between --threads 1 and 3"
+        print(f"--threads 3 wrote the same {len(files)} files as --threads 1")
 
 
 if __name__ == "__main__":

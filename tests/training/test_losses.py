@@ -23,6 +23,16 @@ class LossTest(unittest.TestCase):
         self.assertEqual(float(loss), 0.0)
         loss.backward()
 
+    def test_equals_the_weighted_mean_over_valid_cells(self):
+        gen = torch.Generator().manual_seed(4)
+        logits = torch.randn(2, 2, 5, 7, generator=gen)
+        target = torch.randint(0, 2, (2, 5, 7), generator=gen)
+        target[0, :2] = 255
+        want = torch.nn.functional.cross_entropy(logits, target, weight=torch.tensor([1.0, 40.0]),
+                                                 ignore_index=255)
+        got = losses.weighted_segmentation_loss(logits, target, dynamic_weight=40.0)
+        self.assertAlmostEqual(float(got), float(want), places=5)
+
     def test_orientation_loss_only_on_dynamic_cells(self):
         heading = torch.tensor([[0.0, 1.0]])
         sin_pred = torch.tensor([[0.0, 5.0]], requires_grad=True)

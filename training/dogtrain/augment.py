@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from . import channels as ch
+from . import encoding
 
 
 @functools.lru_cache(maxsize=64)
@@ -58,16 +59,7 @@ def rotate_frame(planes, labels=None, heading=None, angle=0.0, window=None):
         return np.where(inside, out, fill).astype(plane.dtype)
 
     out = gather(np.asarray(planes), 0.0).astype(np.float32)
-    cos_a, sin_a = math.cos(angle), math.sin(angle)
-    vx, vy = out[ch.VEL_X].copy(), out[ch.VEL_Y].copy()
-    out[ch.VEL_X] = cos_a * vx - sin_a * vy
-    out[ch.VEL_Y] = sin_a * vx + cos_a * vy
-    a, d, b = out[ch.VAR_VX].copy(), out[ch.VAR_VY].copy(), out[ch.COV_VXY].copy()
-    # R S R^T for S = [[a, b], [b, d]].
-    cc, ss, cs = cos_a * cos_a, sin_a * sin_a, cos_a * sin_a
-    out[ch.VAR_VX] = np.maximum(cc * a - 2 * cs * b + ss * d, 0.0)
-    out[ch.VAR_VY] = np.maximum(ss * a + 2 * cs * b + cc * d, 0.0)
-    out[ch.COV_VXY] = cs * (a - d) + (cc - ss) * b
+    rotate_vectors(out, math.cos(angle), math.sin(angle), channel_axis=0)
 
     out_labels = gather(labels, ch.FREE_OR_UNKNOWN) if labels is not None else None
     out_heading = None
@@ -78,6 +70,26 @@ def rotate_frame(planes, labels=None, heading=None, angle=0.0, window=None):
             wrapped = np.where(out_labels == ch.DYNAMIC, wrapped, 0.0)
         out_heading = wrapped.astype(heading.dtype)
     return out, out_labels, out_heading
+
+
+def rotate_vectors(planes, cos_a, sin_a, channel_axis):
+    """In place: v -> R v and S -> R S R^T (S = [[var_vx, cov], [cov, var_vy]]) for float32
+    planes (NumPy array or PyTorch tensor) whose channels lie along `channel_axis`. cos_a and
+    sin_a are scalars or broadcast against one channel plane (per-sample angles of a batch)."""
+    def channel(c):
+        index = [slice(None)] * planes.ndim
+        index[channel_axis] = c
+        return tuple(index)
+
+    vx, vy = planes[channel(ch.VEL_X)] * 1, planes[channel(ch.VEL_Y)] * 1
+    planes[channel(ch.VEL_X)] = cos_a * vx - sin_a * vy
+    planes[channel(ch.VEL_Y)] = sin_a * vx + cos_a * vy
+    a, d, b = (planes[channel(c)] * 1 for c in (ch.VAR_VX, ch.VAR_VY, ch.COV_VXY))
+    cc, ss, cs = cos_a * cos_a, sin_a * sin_a, cos_a * sin_a
+    maximum = encoding.array_ops(planes).maximum
+    planes[channel(ch.VAR_VX)] = maximum(cc * a - 2 * cs * b + ss * d, 0.0)
+    planes[channel(ch.VAR_VY)] = maximum(ss * a + 2 * cs * b + cc * d, 0.0)
+    planes[channel(ch.COV_VXY)] = cs * (a - d) + (cc - ss) * b
 
 
 def rotation_angles(step_deg=10):

@@ -105,7 +105,7 @@ recordings; exported to `model.onnx` with the metadata of docs/model-format.md.
 | input | thesis combination {cfg['encoding']}, range [−{cfg['range_t']:g}, {cfg['range_t']:g}], 8-bit: {not cfg['no_discretize']} |
 | loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
 | optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg.get('iterations_done', cfg['iters'])} iterations (of {cfg['iters']}{time_budget(cfg)}), batch {cfg['batch']}, batch norm in training (folded into the convolutions at export): {cfg.get('batch_norm', False)} |
-| augmentation | crops {cfg['crop'] or 'none'}, rotation in 10° steps: {cfg['rotate']}, zoom: {cfg['zoom'] or 'off'} |
+| augmentation | crops {cfg['crop'] or 'none'}, rotation in 10° steps: {cfg['rotate']}, zoom: {cfg['zoom'] or 'off'}, batches assembled on the device: {cfg.get('resident', False)} |
 | seed / device | {cfg['seed']} / {cfg['device']}{(' — ' + args.trained_on) if args.trained_on else ''} |
 | data | {training_data(args.model)} (training splits: {cfg['splits']}) |
 

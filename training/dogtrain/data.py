@@ -101,20 +101,26 @@ class DogDataset(Dataset):
 
     def __getitem__(self, item):
         s, i = self.index[item]
-        shard = self.shards[s]
-        # Memory-mapped views: only the cells a crop or rotation reads are loaded and converted.
-        planes, labels, heading = shard.planes[i], shard.labels[i], shard.heading[i]
         rng = self._rng(item)
-        if self.zoom:
-            planes, labels, heading = zoom_frame(planes, labels, heading, self.zoom)
-        rows, cols = labels.shape
+        rows, cols = self.shards[s].labels.shape[1:]  # zoom keeps the frame size
         window = None
         if self.crop:
             h, w = min(self.crop, rows), min(self.crop, cols)
             window = (rng.randrange(0, rows - h + 1), rng.randrange(0, cols - w + 1), h, w)
-        if self.rotate:
-            planes, labels, heading = augment.rotate_frame(planes, labels, heading,
-                                                           rng.choice(self.angles), window)
+        angle = rng.choice(self.angles) if self.rotate else None
+        return self.sample(s, i, angle, window)
+
+    def sample(self, s, i, angle=None, window=None):
+        """Frame i of shard s, zoomed when the dataset zooms, rotated by `angle` (radians; None:
+        not rotated) and cut to `window` = (row0, col0, rows, cols) (None: the whole frame)."""
+        shard = self.shards[s]
+        # Memory-mapped views: only the cells a crop or rotation reads are loaded and converted.
+        planes, labels, heading = shard.planes[i], shard.labels[i], shard.heading[i]
+        if self.zoom:
+            planes, labels, heading = zoom_frame(planes, labels, heading, self.zoom)
+        if angle is not None:
+            planes, labels, heading = augment.rotate_frame(planes, labels, heading, angle,
+                                                           window)
         elif window is not None:
             r0, c0, h, w = window
             sl = (slice(r0, r0 + h), slice(c0, c0 + w))

@@ -9,9 +9,14 @@ def weighted_segmentation_loss(logits, target, dynamic_weight=40.0, ignore_index
     ignore_index. The dynamic class is weighted by `dynamic_weight`, static by 1; the loss is
     normalised by the summed weights so its scale does not depend on image size."""
     weight = torch.tensor([1.0, float(dynamic_weight)], device=logits.device, dtype=logits.dtype)
-    if not bool((target != ignore_index).any()):
-        return logits.sum() * 0.0  # nothing to learn from (e.g. a crop without occupied cells)
-    return F.cross_entropy(logits, target.long(), weight=weight, ignore_index=ignore_index)
+    target = target.long()
+    valid = target != ignore_index
+    per_cell = F.cross_entropy(logits, target, weight=weight, ignore_index=ignore_index,
+                               reduction="none")
+    # sum(w_i l_i) / sum(w_i), as the "mean" reduction, but 0 (not NaN) when nothing is valid
+    # (e.g. a crop without occupied cells) and without reading the mask back to the host.
+    total_weight = (weight[torch.where(valid, target, 0)] * valid).sum()
+    return per_cell.sum() / total_weight.clamp(min=torch.finfo(logits.dtype).tiny)
 
 
 def orientation_loss(sin_pred, cos_pred, heading, dynamic_mask):

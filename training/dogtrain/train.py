@@ -4,6 +4,11 @@
 
 Seeded and reproducible (same seed, same data, same device -> same weights on the CPU); prints
 progress; writes checkpoint.pt, history.json and learning_curve.png into --out.
+
+Long runs can be cut into slices: --stop-after-s ends this invocation early with a checkpoint
+(optimizer state, iteration, training time and history included) and --resume continues from it,
+with the iteration count, the time budget and the learning-rate policy carried over. The
+checkpoint is also rewritten every --checkpoint-every-s seconds, so a killed run keeps its work.
 """
 import argparse
 import json
@@ -15,7 +20,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
-from . import data, losses, nets, plots
+from . import data, losses, nets, plots, resident
 
 
 def parse_args(argv=None):
@@ -58,6 +63,16 @@ def parse_args(argv=None):
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--resident", action="store_true",
+                   help="hold the training frames in device memory and assemble the batches "
+                        "there (crops and rotations as the data loaders make them; needs --crop)")
+    p.add_argument("--resume", default="",
+                   help="checkpoint of an unfinished run (--stop-after-s) to continue")
+    p.add_argument("--stop-after-s", type=float, default=0.0,
+                   help="end this invocation after this many seconds of training with a "
+                        "resumable checkpoint; 0: run to the end")
+    p.add_argument("--checkpoint-every-s", type=float, default=120.0,
+                   help="rewrite checkpoint.pt this often during training; 0: only at the end")
     p.add_argument("--amp", action="store_true", help="bf16 autocast on CUDA")
     p.add_argument("--log-every", type=int, default=50)
     return p.parse_args(argv)
@@ -100,16 +115,48 @@ def learning_rate(args, fraction):
     return args.lr / 10.0
 
 
+def batches(args, device, seed):
+    """An iterable of epochs, each an iterable of training batches."""
+    shards = data.open_splits(args.data.split(","), args.splits.split(","))
+    if args.resident:
+        if args.zoom:
+            raise ValueError("--resident: zoom is not supported; leave out --zoom or --resident")
+        frames = resident.ResidentFrames(shards, device, args.encoding, args.range_t,
+                                         not args.no_discretize, crop=args.crop,
+                                         rotate=args.rotate, seed=seed)
+        print(f"{len(frames)} training frames resident on {device}", flush=True)
+        while True:
+            yield frames.epoch(args.batch)
+    dataset = data.DogDataset(shards, args.encoding, args.range_t, not args.no_discretize,
+                              crop=args.crop or None, rotate=args.rotate, zoom=args.zoom or None,
+                              seed=seed)
+    gen = torch.Generator().manual_seed(seed)
+    loader = DataLoader(dataset, batch_size=args.batch, shuffle=True, drop_last=True,
+                        num_workers=args.workers, generator=gen, persistent_workers=args.workers > 0)
+    while True:
+        yield loader
+
+
+def new_window(device):
+    """Running sums since the last log line, kept on the device (no host sync per step)."""
+    return {k: torch.zeros((), device=device, dtype=torch.float64 if k in ("loss", "seg", "ori")
+                           else torch.int64) for k in ("loss", "seg", "ori", "tp", "fp", "fn", "tn")}
+
+
+def save_checkpoint(args, net, opt, it, elapsed, history, finished):
+    config = {k: v for k, v in vars(args).items()}
+    config["iterations_done"] = it
+    config["training_seconds"] = elapsed
+    path = os.path.join(args.out, "checkpoint.pt")
+    torch.save({"model": net.state_dict(), "config": config, "optimizer": opt.state_dict(),
+                "history": history, "finished": finished}, path + ".tmp")
+    os.replace(path + ".tmp", path)
+    return config
+
+
 def train(args):
     seed_everything(args.seed)
     os.makedirs(args.out, exist_ok=True)
-    shards = data.open_splits(args.data.split(","), args.splits.split(","))
-    dataset = data.DogDataset(shards, args.encoding, args.range_t, not args.no_discretize,
-                              crop=args.crop or None, rotate=args.rotate, zoom=args.zoom or None,
-                              seed=args.seed)
-    gen = torch.Generator().manual_seed(args.seed)
-    loader = DataLoader(dataset, batch_size=args.batch, shuffle=True, drop_last=True,
-                        num_workers=args.workers, generator=gen, persistent_workers=args.workers > 0)
     torch.backends.cudnn.benchmark = args.device.startswith("cuda")
     net = make_net(args).to(args.device)
     if args.init:
@@ -118,15 +165,34 @@ def train(args):
         opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     else:
         opt = torch.optim.SGD(net.parameters(), lr=args.lr, momentum=0.99, weight_decay=5e-4)
-    history, it, start = [], 0, time.time()
-    window = {"loss": 0.0, "seg": 0.0, "ori": 0.0, "tp": 0, "fp": 0, "fn": 0, "tn": 0, "n": 0}
+    history, it, done_before = [], 0, 0.0
+    if args.resume:
+        state = torch.load(args.resume, map_location=args.device)
+        if "optimizer" not in state:
+            raise ValueError(f"--resume {args.resume}: no optimizer state; expected a checkpoint "
+                             "written by this version of dogtrain.train")
+        net.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimizer"])
+        history = state["history"]
+        it = state["config"]["iterations_done"]
+        done_before = state["config"]["training_seconds"]
+        print(f"resumed {args.resume} at iteration {it} ({done_before:.0f} s trained)", flush=True)
+    # A resumed slice draws a different but reproducible sample order.
+    epochs = batches(args, args.device, args.seed + it)
+    start = time.time()
+    last_save = start
+    elapsed = lambda: done_before + time.time() - start  # noqa: E731 (training seconds so far)
+    window, window_n = new_window(args.device), 0
     net.train()
-    done = False
-    while not done:
-        for batch in loader:
-            fraction = progress(args, it, time.time() - start)
+    stopped = finished = False
+    while not (stopped or finished):
+        for batch in next(epochs):
+            fraction = progress(args, it, elapsed())
             if fraction >= 1.0:
-                done = True
+                finished = True
+                break
+            if args.stop_after_s and time.time() - start >= args.stop_after_s:
+                stopped = True
                 break
             lr = learning_rate(args, fraction)
             for g in opt.param_groups:
@@ -156,44 +222,47 @@ def train(args):
             with torch.no_grad():
                 pred = out["score"].argmax(1) == 1
                 truth = target == 1
-                window["tp"] += int((pred & truth & occ).sum())
-                window["fp"] += int((pred & ~truth & occ).sum())
-                window["fn"] += int((~pred & truth & occ).sum())
-                window["tn"] += int((~pred & ~truth & occ).sum())
-            window["loss"] += float(loss)
-            window["seg"] += float(seg)
-            window["ori"] += float(ori)
-            window["n"] += 1
+                window["tp"] += (pred & truth & occ).sum()
+                window["fp"] += (pred & ~truth & occ).sum()
+                window["fn"] += (~pred & truth & occ).sum()
+                window["tn"] += (~pred & ~truth & occ).sum()
+                window["loss"] += loss.detach()
+                window["seg"] += seg.detach()
+                window["ori"] += ori.detach()
+            window_n += 1
             it += 1
             if it % args.log_every == 0 or it == args.iters:
-                elapsed = time.time() - start
-                history.append(summarise(window, it, elapsed))
+                history.append(summarise(window, window_n, it, elapsed()))
                 h = history[-1]
-                fraction = progress(args, it, elapsed)
-                eta = elapsed / max(fraction, 1e-9) * (1.0 - fraction)
+                fraction = progress(args, it, h["seconds"])
+                eta = h["seconds"] / max(fraction, 1e-9) * (1.0 - fraction)
                 print(f"iter {it}/{args.iters} loss {h['loss']:.4f} acc {h['accuracy']:.4f} "
                       f"prec {h['precision']:.4f} rec {h['recall']:.4f} "
                       f"lr {lr:.2e} eta {max(eta, 0.0):.0f}s", flush=True)
-                window = {k: 0 if isinstance(v, int) else 0.0 for k, v in window.items()}
-    if window["n"]:  # the iterations since the last log line (a time budget ended the run)
-        history.append(summarise(window, it, time.time() - start))
-    config = {k: v for k, v in vars(args).items()}
-    config["iterations_done"] = it
-    torch.save({"model": net.state_dict(), "config": config}, os.path.join(args.out, "checkpoint.pt"))
+                window, window_n = new_window(args.device), 0
+            if args.checkpoint_every_s and time.time() - last_save >= args.checkpoint_every_s:
+                save_checkpoint(args, net, opt, it, elapsed(), history, False)
+                last_save = time.time()
+    if window_n:  # the iterations since the last log line (a time budget ended the run)
+        history.append(summarise(window, window_n, it, elapsed()))
+    config = save_checkpoint(args, net, opt, it, elapsed(), history, finished)
     with open(os.path.join(args.out, "history.json"), "w", encoding="utf-8") as f:
-        json.dump({"config": config, "history": history}, f, indent=1)
+        json.dump({"config": config, "history": history, "finished": finished}, f, indent=1)
     plots.learning_curve(history, os.path.join(args.out, "learning_curve.png"),
                          title=f"{args.arch} (encoding {args.encoding}, t={args.range_t})")
+    if stopped:
+        print(f"stopped at iteration {it} after {elapsed():.0f} s of training; continue with "
+              f"--resume {os.path.join(args.out, 'checkpoint.pt')}", flush=True)
     return net, history
 
 
-def summarise(w, it, elapsed):
-    n = max(w["n"], 1)
-    tp, fp, fn, tn = w["tp"], w["fp"], w["fn"], w["tn"]
+def summarise(w, n, it, elapsed):
+    n = max(n, 1)
+    tp, fp, fn, tn = (int(w[k]) for k in ("tp", "fp", "fn", "tn"))
     total = max(tp + fp + fn + tn, 1)
-    return {"iter": it, "seconds": elapsed, "loss": w["loss"] / n, "seg_loss": w["seg"] / n,
-            "orientation_loss": w["ori"] / n, "accuracy": (tp + tn) / total,
-            "precision": tp / (tp + fp) if tp + fp else 0.0,
+    return {"iter": it, "seconds": elapsed, "loss": float(w["loss"]) / n,
+            "seg_loss": float(w["seg"]) / n, "orientation_loss": float(w["ori"]) / n,
+            "accuracy": (tp + tn) / total, "precision": tp / (tp + fp) if tp + fp else 0.0,
             "recall": tp / (tp + fn) if tp + fn else 0.0}
 
 
