@@ -141,13 +141,7 @@ float Grid::value(Channel c, std::size_t cell) const {
   const int i = static_cast<int>(c);
   if (planes_.pending != nullptr && planes_.pending->waiting[i].load(std::memory_order_acquire)) {
     const WirePlanes& wire = *planes_.wire;
-    if (wire.dtype[i] == PlaneDtype::kFloat16) {
-      const auto* half = reinterpret_cast<const unsigned char*>(wire.bytes[i].data()) + 2 * cell;
-      return HalfToFloat(static_cast<uint16_t>(half[0] | (half[1] << 8)));
-    }
-    // UINT8: the plane decoder's formula, compiled as it is (this target's -ffp-contract=off).
-    const auto q = static_cast<unsigned char>(wire.bytes[i][cell]);
-    return wire.offset[i] + wire.scale[i] * static_cast<float>(q);
+    return DecodeCell({wire.dtype[i], wire.bytes[i], wire.scale[i], wire.offset[i]}, cell);
   }
   return planes_.values[i][cell];
 }

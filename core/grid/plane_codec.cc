@@ -80,9 +80,15 @@ DOG_VECTOR_CLONES void DecodeFloat16(const unsigned char* __restrict src, std::s
   for (std::size_t i = 0; i < n; ++i) out[i] = HalfToFloatImpl(LoadLe16(src + 2 * i));
 }
 
+// The UINT8 map, compiled as this target compiles it (-ffp-contract=off: no fused multiply-add),
+// for the plane loop and for single cells alike.
+inline float Uint8Value(unsigned char q, float scale, float offset) {
+  return offset + scale * static_cast<float>(q);
+}
+
 DOG_VECTOR_CLONES void DecodeUint8(const unsigned char* __restrict src, std::size_t n, float scale,
                                    float offset, float* __restrict out) {
-  for (std::size_t i = 0; i < n; ++i) out[i] = offset + scale * static_cast<float>(src[i]);
+  for (std::size_t i = 0; i < n; ++i) out[i] = Uint8Value(src[i], scale, offset);
 }
 
 DOG_VECTOR_CLONES void EncodeFloat16(const float* __restrict values, std::size_t n,
@@ -208,6 +214,21 @@ absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, int
       break;  // rejected above
   }
   return absl::OkStatus();
+}
+
+float DecodeCell(const WirePlaneView& plane, std::size_t cell) {
+  const auto* src = reinterpret_cast<const unsigned char*>(plane.data.data());
+  switch (plane.dtype) {
+    case PlaneDtype::kFloat32:
+      return BitsFloat(LoadLe32(src + 4 * cell));
+    case PlaneDtype::kFloat16:
+      return HalfToFloatImpl(LoadLe16(src + 2 * cell));
+    case PlaneDtype::kUint8:
+      return Uint8Value(src[cell], plane.scale, plane.offset);
+    case PlaneDtype::kUnspecified:
+      break;
+  }
+  return std::numeric_limits<float>::quiet_NaN();
 }
 
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale,

@@ -47,6 +47,11 @@ absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, std
 absl::Status DecodePlane(const WirePlaneView& plane, std::string_view field, int rows, int cols,
                          std::span<float> out);
 
+// Cell `cell` of a plane that DecodePlane accepts (known dtype, enough bytes, valid UINT8 map;
+// none of it re-checked here): the value DecodePlane writes there, bit for bit. NaN for an
+// unknown dtype. Thread-safe.
+float DecodeCell(const WirePlaneView& plane, std::size_t cell);
+
 // Encodes `values` as dtype. FLOAT16 rounds to nearest even (overflow -> +-inf). UINT8 uses
 // q = round((v - offset) / scale) clamped to [0, 255] (ties to even; NaN -> 0); `scale` and
 // `offset` must be set by the caller (see Uint8RangeFor). Returns the raw little-endian bytes;

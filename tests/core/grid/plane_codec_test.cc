@@ -326,6 +326,34 @@ TEST(Uint8DecodedBounds, HoldEveryDecodedValue) {
   EXPECT_EQ(Uint8DecodedBounds(FLT_MAX, 0.0f).hi, std::numeric_limits<float>::infinity());
 }
 
+// One cell at a time reads what the plane decoder writes, bit for bit, for every dtype (UINT8
+// with maps whose products round, FLOAT16 over every pattern, FLOAT32 with NaN payloads).
+TEST(DecodeCell, EqualsThePlaneDecoderBitForBit) {
+  std::mt19937 rng(11);
+  std::vector<WirePlaneView> planes;
+  std::string u8(256, '\0'), f16(2 * 65536, '\0'), f32(4 * 1000, '\0');
+  for (int q = 0; q < 256; ++q) u8[q] = static_cast<char>(q);
+  for (int h = 0; h < 65536; ++h) {
+    f16[2 * h] = static_cast<char>(h & 0xff);
+    f16[2 * h + 1] = static_cast<char>(h >> 8);
+  }
+  for (char& b : f32) b = static_cast<char>(rng());
+  for (float scale : {1.0f / 255, 0.1f, 7.3e-3f, 3.0e5f}) {
+    planes.push_back({PlaneDtype::kUint8, u8, scale, -1.7f});
+  }
+  planes.push_back({PlaneDtype::kFloat16, f16});
+  planes.push_back({PlaneDtype::kFloat32, f32});
+  for (const WirePlaneView& plane : planes) {
+    std::vector<float> decoded(plane.data.size() / DtypeSize(plane.dtype));
+    ASSERT_TRUE(DecodePlane(plane, "p", decoded).ok());
+    for (std::size_t i = 0; i < decoded.size(); ++i) {
+      ASSERT_EQ(std::bit_cast<uint32_t>(DecodeCell(plane, i)), std::bit_cast<uint32_t>(decoded[i]))
+          << DtypeName(plane.dtype) << " cell " << i;
+    }
+  }
+  EXPECT_TRUE(std::isnan(DecodeCell({PlaneDtype::kUnspecified, u8}, 0)));
+}
+
 TEST(DecodePlane, ByteCountMessageWithShape) {
   const std::string bytes(600 * 600 * 4 - 4, '\0');
   std::vector<float> out(600 * 600);
