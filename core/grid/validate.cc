@@ -119,11 +119,16 @@ absl::Status CheckMassSum(const Grid& grid, const ValidationOptions& options,
 }
 
 // The 256 values DecodePlane gives the bytes of a UINT8 plane.
-std::array<float, 256> Uint8Values(const WirePlaneView& plane) {
-  std::string bytes(256, '\0');
+constexpr std::array<char, 256> kEveryByte = [] {
+  std::array<char, 256> bytes{};
   for (int q = 0; q < 256; ++q) bytes[q] = static_cast<char>(q);
+  return bytes;
+}();
+
+std::array<float, 256> Uint8Values(const WirePlaneView& plane) {
   std::array<float, 256> values;
-  const WirePlaneView all{PlaneDtype::kUint8, bytes, plane.scale, plane.offset};
+  const WirePlaneView all{PlaneDtype::kUint8, std::string_view(kEveryByte.data(), 256),
+                          plane.scale, plane.offset};
   // The map passed DecodePlane's checks on the real plane (precondition), so this cannot fail.
   DecodePlane(all, "", values).IgnoreError();
   return values;
@@ -191,11 +196,12 @@ absl::Status CheckUint8MassSum(const WirePlaneView& occ, const WirePlaneView& fr
   const float hi = 1.0f + options.mass_tolerance;
   // Decoding is nondecreasing in the byte (scale > 0) and so is a float sum in each term: for an
   // m(O) byte a, the m(F) bytes whose sum exceeds hi are exactly those >= first_bad[a] (256:
-  // none). One table lookup per cell instead of decoding two planes.
+  // none). One table lookup per cell instead of decoding two planes. first_bad does not grow
+  // with a (the m(O) value does not fall), so one walk down from 256 fills it: 512 steps at most.
   std::array<uint16_t, 256> first_bad;
+  int b = 256;
   for (int a = 0; a < 256; ++a) {
-    int b = 0;
-    while (b < 256 && !(occ_values[a] + free_values[b] > hi)) ++b;
+    while (b > 0 && occ_values[a] + free_values[b - 1] > hi) --b;
     first_bad[a] = static_cast<uint16_t>(b);
   }
   const auto* o = reinterpret_cast<const unsigned char*>(occ.data.data());
