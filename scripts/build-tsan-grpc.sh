@@ -54,13 +54,15 @@ fetch() {  # fetch PACKAGE VERSION: unpacks the Debian source (patches applied) 
   echo "$dir"
 }
 
+# Both builds: instrumented, C++17 and shared, as Debian's packages are.
+configure=(-G Ninja -DCMAKE_BUILD_TYPE=None -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags"
+  -DCMAKE_CXX_STANDARD=17 -DBUILD_SHARED_LIBS=ON)
+
 if [[ ! -f "$prefix/.absl-done" ]]; then
   src=$(fetch abseil "$absl_version")
   # The options of Debian's debian/rules: C++17, shared (sonames carry the LTS date).
-  cmake -S "$src" -B "$work/absl-build" -G Ninja -DCMAKE_BUILD_TYPE=None \
-    -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_CXX_STANDARD=17 \
-    -DBUILD_SHARED_LIBS=ON -DBUILD_TESTING=OFF -DCMAKE_INSTALL_PREFIX="$prefix" \
-    -DCMAKE_INSTALL_LIBDIR=lib >/dev/null
+  cmake -S "$src" -B "$work/absl-build" "${configure[@]}" -DBUILD_TESTING=OFF \
+    -DCMAKE_INSTALL_PREFIX="$prefix" -DCMAKE_INSTALL_LIBDIR=lib >/dev/null
   cmake --build "$work/absl-build" -j "$jobs"
   cmake --install "$work/absl-build" >/dev/null
   touch "$prefix/.absl-done"
@@ -69,9 +71,8 @@ fi
 if [[ ! -f "$prefix/.grpc-done" ]]; then
   src=$(fetch grpc "$grpc_version")
   # Debian's providers (system protobuf, c-ares, re2, OpenSSL, zlib), abseil from $prefix.
-  cmake -S "$src" -B "$work/grpc-build" -G Ninja -DCMAKE_BUILD_TYPE=None \
-    -DCMAKE_C_FLAGS="$flags" -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_CXX_STANDARD=17 \
-    -DBUILD_SHARED_LIBS=ON -DgRPC_BUILD_TESTS=OFF -DCMAKE_PREFIX_PATH="$prefix" \
+  cmake -S "$src" -B "$work/grpc-build" "${configure[@]}" -DgRPC_BUILD_TESTS=OFF \
+    -DCMAKE_PREFIX_PATH="$prefix" \
     -DgRPC_ABSL_PROVIDER=package -DgRPC_CARES_PROVIDER=package \
     -DgRPC_PROTOBUF_PROVIDER=package -DgRPC_RE2_PROVIDER=package \
     -DgRPC_SSL_PROVIDER=package -DgRPC_ZLIB_PROVIDER=package \
