@@ -68,10 +68,9 @@ absl::StatusOr<std::string> ReadText(const std::string& path) {
 // Writes one shard per input on `threads` worker threads. The shards come back in input order;
 // on failure the error of the first failing input (in input order) and nothing else. Shards
 // are independent files, so a worker only shares the progress counter.
-absl::StatusOr<std::vector<ShardInfo>> WriteShards(const std::vector<ShardSpec>& specs,
-                                                   int threads, ProgressReporter& progress) {
-  std::vector<absl::StatusOr<ShardInfo>> results(specs.size(),
-                                                 absl::CancelledError("not written"));
+absl::StatusOr<std::vector<ShardInfo>> WriteShards(const std::vector<ShardSpec>& specs, int threads,
+                                                   ProgressReporter& progress) {
+  std::vector<absl::StatusOr<ShardInfo>> results(specs.size(), absl::CancelledError("not written"));
   std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
   std::mutex progress_mu;
@@ -129,8 +128,8 @@ int RunDatasetCommand(std::span<const std::string> args) {
                    &ranges);
   parser.AddDouble("occupancy-threshold", "P", "BetP(O) from which occupied.npy is 1", &occupancy,
                    0.0, 1.0);
-  parser.AddInt("threads", "N", "Recordings sharded in parallel (default: the CPU count)",
-                &threads, 1, 256);
+  parser.AddInt("threads", "N", "Recordings sharded in parallel (default: the CPU count)", &threads,
+                1, 256);
   const SplitArgs split_args = SplitPositionals(args, {});
   if (absl::Status s = parser.Parse(split_args.flags); !s.ok()) return ReportUsageError(parser, s);
   if (parser.help_requested()) {
@@ -183,8 +182,8 @@ int RunDatasetCommand(std::span<const std::string> args) {
     spec.encodings = *encoding_list;
   }
   ProgressReporter progress(stderr, IsTerminal(stderr), "dataset", total);
-  auto shards = WriteShards(specs, static_cast<int>(std::min<int64_t>(threads, specs.size())),
-                            progress);
+  auto shards =
+      WriteShards(specs, static_cast<int>(std::min<int64_t>(threads, specs.size())), progress);
   if (!shards.ok()) return Fail(shards.status());
   if (absl::Status s = io::WriteFileAtomic(
           JoinPath(out, "manifest.json"),

@@ -127,8 +127,8 @@ constexpr std::array<char, 256> kEveryByte = [] {
 
 std::array<float, 256> Uint8Values(const WirePlaneView& plane) {
   std::array<float, 256> values;
-  const WirePlaneView all{PlaneDtype::kUint8, std::string_view(kEveryByte.data(), 256),
-                          plane.scale, plane.offset};
+  const WirePlaneView all{PlaneDtype::kUint8, std::string_view(kEveryByte.data(), 256), plane.scale,
+                          plane.offset};
   // The map passed DecodePlane's checks on the real plane (precondition), so this cannot fail.
   DecodePlane(all, "", values).IgnoreError();
   return values;
