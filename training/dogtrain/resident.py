@@ -36,19 +36,23 @@ class ResidentFrames:
         self.rows, self.cols, self.crop = rows, cols, crop
         self.combination, self.range_t, self.discretize = combination, range_t, discretize
         self.rotate = rotate
+        def on_device(arrays, to_cells):
+            return torch.cat([to_cells(torch.from_numpy(np.array(a)).to(self.device))
+                              for a in arrays])
+
         # Channels last: a gathered cell reads its 7 values from one place.
-        self.planes = torch.cat([
-            torch.from_numpy(np.array(s.planes)).to(self.device)
-            .permute(0, 2, 3, 1).reshape(len(s), rows * cols, ch.NUM_CHANNELS)
-            for s in shards])
-        self.labels = torch.cat([torch.from_numpy(np.array(s.labels))
-                                 .to(self.device).reshape(len(s), -1) for s in shards])
-        self.heading = torch.cat([torch.from_numpy(np.array(s.heading))
-                                  .to(self.device).reshape(len(s), -1) for s in shards])
+        self.planes = on_device((s.planes for s in shards), lambda t: t.permute(0, 2, 3, 1)
+                                .reshape(t.shape[0], rows * cols, ch.NUM_CHANNELS))
+        self.labels = on_device((s.labels for s in shards), lambda t: t.reshape(t.shape[0], -1))
+        self.heading = on_device((s.heading for s in shards), lambda t: t.reshape(t.shape[0], -1))
         self.angles = augment.rotation_angles()
         self.sources = torch.stack([
             torch.from_numpy(augment.source_indices(rows, cols, a).astype(np.int32))
             for a in self.angles]).to(self.device) if rotate else None
+        # Per batch only indexed, never rebuilt.
+        self._angle_values = torch.tensor(self.angles, dtype=torch.float64, device=self.device)
+        self._cos, self._sin = self._angle_values.cos().float(), self._angle_values.sin().float()
+        self._offsets = torch.arange(crop, device=self.device)
         self.generator = torch.Generator().manual_seed(seed)
         self._order, self._next = torch.empty(0, dtype=torch.long), 0
 
@@ -77,10 +81,10 @@ class ResidentFrames:
         """The batch of crops [r0, r0 + crop) x [c0, c0 + crop) of `frames`, each rotated by
         angles[angle_index] about the grid centre (ignored without rotation). All arguments are
         1-D integer tensors of the batch size."""
-        dev, n = self.device, self.crop
+        dev = self.device
         frames, angle_index = frames.to(dev), angle_index.to(dev)
-        rr = r0.to(dev)[:, None, None] + torch.arange(n, device=dev)[None, :, None]
-        cc = c0.to(dev)[:, None, None] + torch.arange(n, device=dev)[None, None, :]
+        rr = r0.to(dev)[:, None, None] + self._offsets[None, :, None]
+        cc = c0.to(dev)[:, None, None] + self._offsets[None, None, :]
         if self.rotate:
             source = self.sources[angle_index[:, None, None], rr, cc].long()
         else:
@@ -93,11 +97,10 @@ class ResidentFrames:
         labels = torch.where(inside, self.labels[f, source], ch.FREE_OR_UNKNOWN)
         heading = torch.where(inside, self.heading[f, source], 0.0)
         if self.rotate:
-            angle = torch.tensor(self.angles, dtype=torch.float64, device=dev)[angle_index]
-            angle = angle[:, None, None]
-            augment.rotate_vectors(planes, angle.cos().float(), angle.sin().float(),
+            per_sample = angle_index[:, None, None]
+            augment.rotate_vectors(planes, self._cos[per_sample], self._sin[per_sample],
                                    channel_axis=1)
-            turned = heading.double() + angle
+            turned = heading.double() + self._angle_values[per_sample]
             heading = torch.where(labels == ch.DYNAMIC, torch.atan2(turned.sin(), turned.cos()),
                                   0.0).to(self.heading.dtype)
         occupied = encoding.pignistic_occupancy(planes[:, ch.OCC_MASS], planes[:, ch.FREE_MASS]) \
