@@ -1,8 +1,10 @@
 """PNG figures: learning curves and ROC curves (matplotlib, headless)."""
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 
 
 def learning_curve(history, path, title=""):
@@ -54,5 +56,37 @@ def rotation_figure(per_angle, path, title="accuracy over rotations of the test 
     ax.grid(alpha=0.3)
     ax.set_title(title)
     fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def error_map_figure(occupied, truth, pred, path, title="", margin=10):
+    """One frame's decisions on occupied cells: grey occupied, green true positive, red false
+    positive, blue false negative (bool arrays [H, W], row 0 at the top), cropped to the occupied
+    cells' bounding box plus `margin` cells; the axes count cells of the whole grid."""
+    rows, cols = np.nonzero(occupied)
+    r0, c0 = (max(int(rows.min()) - margin, 0), max(int(cols.min()) - margin, 0)) if rows.size \
+        else (0, 0)
+    r1, c1 = (min(int(rows.max()) + margin + 1, occupied.shape[0]),
+              min(int(cols.max()) + margin + 1, occupied.shape[1])) if rows.size \
+        else occupied.shape
+    occupied, truth, pred = (a[r0:r1, c0:c1] for a in (occupied, truth, pred))
+    image = np.ones(occupied.shape + (3,), np.float32)
+    image[occupied] = (0.75, 0.75, 0.75)
+    image[truth & pred] = (0.1, 0.65, 0.1)
+    image[pred & ~truth] = (0.85, 0.1, 0.1)
+    image[truth & ~pred] = (0.1, 0.3, 0.9)
+    height, width = occupied.shape
+    fig, ax = plt.subplots(figsize=(9, min(max(2.0, 7.5 * height / max(width, 1)), 9) + 1.4),
+                           dpi=100)
+    ax.imshow(image, interpolation="nearest", extent=(c0 - 0.5, c1 - 0.5, r1 - 0.5, r0 - 0.5))
+    ax.set_xlabel("column (cells)")
+    ax.set_ylabel("row (cells)")
+    handles = [Patch(color=c, label=t) for c, t in (
+        ((0.75, 0.75, 0.75), "occupied"), ((0.1, 0.65, 0.1), "true positive"),
+        ((0.85, 0.1, 0.1), "false positive"), ((0.1, 0.3, 0.9), "false negative"))]
+    fig.legend(handles=handles, loc="lower center", ncol=4, frameon=False)
+    ax.set_title(title)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path)
     plt.close(fig)
