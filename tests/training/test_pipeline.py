@@ -6,7 +6,7 @@ import unittest
 import onnx
 
 import shards
-from dogtrain import card, evaluate, export, train
+from dogtrain import card, error_analysis, evaluate, export, train
 
 
 class PipelineTest(unittest.TestCase):
@@ -27,6 +27,18 @@ class PipelineTest(unittest.TestCase):
             self.assertIn("cnn", report["overall"])
             self.assertGreater(report["overall"]["occupied_cells"], 0)
             self.assertTrue(0.0 <= report["cnn_threshold"] <= 1.0)
+            # The error analysis counts the same confusion as evaluate, at the report's threshold.
+            errors = error_analysis.main([
+                "--data", data, "--checkpoint", os.path.join(run, "checkpoint.pt"), "--report",
+                os.path.join(run, "eval", "report.json"), "--out", os.path.join(run, "errors"),
+                "--device", "cpu"])
+            self.assertEqual(errors["cnn_threshold"], report["cnn_threshold"])
+            for method, key in (("cnn", "cnn"), ("baseline", "baseline")):
+                ours, theirs = errors["overall"][method], report["overall"][key]
+                self.assertEqual((ours["true_positives"], ours["false_positives"]["count"],
+                                  ours["false_negatives"]["count"]),
+                                 (theirs["tp"], theirs["fp"], theirs["fn"]), method)
+            self.assertTrue(os.path.exists(os.path.join(run, "errors", "errors.png")))
             model_dir = os.path.join(tmp, "models", "alex_fcn32s", "1")
             export.main(["--checkpoint", os.path.join(run, "checkpoint.pt"), "--out", model_dir,
                          "--rows", "60", "--cols", "90", "--metrics",

@@ -145,7 +145,9 @@ def main(argv=None):
     predict = None
     if args.checkpoint:
         net, cfg = evaluate.load_net(args.checkpoint, args.device)
-        predict = lambda planes: evaluate.predict(net, cfg, planes, args.device)[0] >= threshold  # noqa: E731
+
+        def predict(planes):
+            return evaluate.predict(net, cfg, planes, args.device)[0] >= threshold
     try:
         shards = data.open_split(args.data, args.split)
     except (OSError, ValueError) as e:
