@@ -111,7 +111,8 @@ int RunDatasetCommand(std::span<const std::string> args) {
       "dogctl dataset",
       "Turns recordings with ground truth into the NPY shards that training/dogtrain reads: one "
       "folder per recording (planes.npy float16 [N,7,H,W], labels.npy, heading.npy, "
-      "occupied.npy, meta.json, optional input_c{K}_t{T}.npy uint8 [N,3,H,W]) and "
+      "occupied.npy, meta.json, objects.json (ground-truth objects per frame), optional "
+      "input_c{K}_t{T}.npy uint8 [N,3,H,W]) and "
       "manifest.json. Usage: dogctl dataset RECORDINGS... --out DIR, or dogctl dataset "
       "--manifest MANIFEST.json --out DIR (splits from the simulator's dataset manifest).");
   parser.AddString("manifest", "MANIFEST.json",

@@ -1,7 +1,9 @@
 #include "client/dogctl/dataset_shard.h"
 
+#include <cctype>
 #include <cmath>
 #include <optional>
+#include <string_view>
 #include <utility>
 
 #include "absl/strings/str_cat.h"
@@ -10,6 +12,8 @@
 #include "client/dogctl/truth_planes.h"
 #include "core/grid/derived.h"
 #include "core/grid/plane_codec.h"
+#include "dog/v1/grid.pb.h"
+#include "dog/v1/ground_truth.pb.h"
 #include "nlohmann/json.hpp"
 #include "wire/grid_codec.h"
 
@@ -108,6 +112,36 @@ absl::Status WriteFrame(const ShardSpec& spec, Grid& grid, const TruthPlanes& tr
   return absl::OkStatus();
 }
 
+// "car", "pedestrian", ...: the proto enum name without its OBJECT_CLASS_ prefix, lower case.
+std::string ObjectClassName(v1::ObjectClass c) {
+  std::string name = v1::ObjectClass_Name(c);
+  constexpr std::string_view kPrefix = "OBJECT_CLASS_";
+  if (name.starts_with(kPrefix)) name.erase(0, kPrefix.size());
+  for (char& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return name;
+}
+
+// One frame's ground-truth objects for objects.json, their footprints in cell coordinates of
+// that frame's grid: (row, col) with the centre of cell (r, c) at (r, c), i.e.
+// col = (x - origin.x) / cell - 0.5 and row = (origin.y - y) / cell - 0.5.
+nlohmann::json FrameObjectsJson(const v1::DogGrid& grid, const v1::GroundTruth& truth,
+                                uint64_t frame_index) {
+  const double cell = grid.cell_size_m(), ox = grid.origin().x_m(), oy = grid.origin().y_m();
+  nlohmann::json objects = nlohmann::json::array();
+  for (const v1::GroundTruthObject& o : truth.objects()) {
+    nlohmann::json footprint = nlohmann::json::array();
+    for (const v1::Point2D& p : o.footprint()) {
+      footprint.push_back({(oy - p.y_m()) / cell - 0.5, (p.x_m() - ox) / cell - 0.5});
+    }
+    objects.push_back({{"id", o.id()},
+                       {"class", ObjectClassName(o.object_class())},
+                       {"moving", o.moving()},
+                       {"speed_mps", std::hypot(o.velocity().vx_mps(), o.velocity().vy_mps())},
+                       {"footprint_cells", footprint}});
+  }
+  return {{"frame_index", frame_index}, {"objects", objects}};
+}
+
 nlohmann::json MetaJson(const ShardSpec& spec, const ShardInfo& info) {
   nlohmann::json encodings = nlohmann::json::array();
   for (const InputEncoding& e : spec.encodings) {
@@ -155,6 +189,7 @@ absl::StatusOr<ShardInfo> WriteShard(const ShardSpec& spec, const std::function<
   if (absl::Status s = EnsureDirectory(spec.folder); !s.ok()) return s;
 
   std::optional<Streams> streams;
+  nlohmann::json frame_objects = nlohmann::json::array();
   while (true) {
     auto raw = source->Next();
     if (!raw.ok()) return raw.status();
@@ -185,10 +220,17 @@ absl::StatusOr<ShardInfo> WriteShard(const ShardSpec& spec, const std::function<
     if (!truth.ok())
       return absl::DataLossError(absl::StrCat(where, ": ", truth.status().message()));
     if (absl::Status s = WriteFrame(spec, *grid, *truth, *streams); !s.ok()) return s;
+    frame_objects.push_back(FrameObjectsJson(frame->grid, *frame->truth, frame->frame_index));
     ++info.frames;
     if (on_frame) on_frame();
   }
   if (absl::Status s = streams->Close(); !s.ok()) return s;
+  if (absl::Status s =
+          io::WriteFileAtomic(JoinPath(spec.folder, "objects.json"),
+                              nlohmann::json{{"frames", frame_objects}}.dump(1) + "\n");
+      !s.ok()) {
+    return s;
+  }
   if (absl::Status s = io::WriteFileAtomic(JoinPath(spec.folder, "meta.json"),
                                            MetaJson(spec, info).dump(2) + "\n");
       !s.ok()) {

@@ -6,6 +6,9 @@
 //   input_c{K}_t{T}.npy uint8 [N, 3, H, W]  optional: thesis encoding K with range T, 8-bit
 //                                       discretised (value k stands for k / 255)
 //   meta.json    name, split, scenario, seed, frames, rows, cols, cell_size_m, ...
+//   objects.json {"frames": [{"frame_index", "objects": [{"id", "class", "moving", "speed_mps",
+//                "footprint_cells": [[row, col], ...]}]}]}  the ground-truth objects per frame,
+//                footprints in that frame's cell coordinates (cell (r, c) centred at (r, c))
 // Occupancy and encodings are computed from the float16-rounded planes, i.e. from exactly the
 // numbers planes.npy holds, so that Python recomputing them from planes.npy gets the same result.
 // Every file is written atomically.

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """`dogctl dataset --encoding 1,2,3,4,5 --range 20,7.5` against training/dogtrain/encoding.py: for
 every combination and range, encoding.encode(planes.npy, K, T, discretize=True) * 255 must equal
-input_cK_tT.npy exactly (every byte), and the shard must load through dogtrain.data. Then three
+input_cK_tT.npy exactly (every byte), and the shard must load through dogtrain.data, its
+objects.json placing every dynamic cell on a moving object's footprint. Then three
 recordings sharded with --threads 3 must give the same files, byte for byte, as --threads 1.
 
   dataset_encoding_e2e.py --dogctl BIN --make-recording BIN --training DIR
@@ -61,6 +62,23 @@ def main():
                 checked += 1
         print(f"{checked} encoded inputs equal dogtrain.encoding byte for byte")
 
+        # objects.json: every frame's ground-truth objects, footprints in cell coordinates; each
+        # dynamic cell lies on a moving object's footprint (within one cell).
+        from dogtrain import error_analysis  # noqa: E402
+        objects = shard.objects
+        assert objects is not None and len(objects) == FRAMES, objects
+        labels = np.asarray(shard.labels)
+        for i, frame in enumerate(objects):
+            moving = [o for o in frame if o["moving"]]
+            assert moving and all(o["class"] == "car" and o["speed_mps"] > 0 for o in moving), frame
+            for r, c in np.argwhere(labels[i] == 2):
+                d = min(error_analysis.polygon_distance((r, c), o["footprint_cells"])
+                        for o in moving)
+                assert d <= 1.0, f"frame {i}: dynamic cell ({r}, {c}) is {d:.2f} cells from " \
+                    f"every moving footprint"
+        print(f"objects.json: {sum(map(len, objects))} objects over {FRAMES} frames, every "
+              "dynamic cell on a moving footprint")
+
         recs = [os.path.join(tmp, f"r{k}.dogrec") for k in range(3)]
         for k, path in enumerate(recs):
             dog_e2e.run([a.make_recording, "--out", path, "--frames", str(FRAMES), "--rows",
@@ -73,7 +91,7 @@ def main():
                         timeout_s=60)
         files = sorted(os.path.relpath(os.path.join(d, f), outs[1])
                        for d, _, fs in os.walk(outs[1]) for f in fs)
-        assert len(files) == 1 + 3 * 6, files  # manifest + per shard 4 arrays, input, meta
+        assert len(files) == 1 + 3 * 7, files  # manifest + per shard 4 arrays, input, meta, objects
         for rel in files:
             with open(os.path.join(outs[1], rel), "rb") as x, \
                     open(os.path.join(outs[3], rel), "rb") as y:

@@ -1,4 +1,5 @@
 """The dataset reader: splits over several dataset directories, items, crops and padding."""
+import json
 import os
 import tempfile
 import unittest
@@ -8,6 +9,27 @@ import numpy as np
 import shards
 from dogtrain import channels as ch
 from dogtrain import data, encoding
+
+
+class ShardObjectsTest(unittest.TestCase):
+    def test_objects_json_is_optional_and_must_cover_every_frame(self):
+        with tempfile.TemporaryDirectory() as root:
+            shards.write_dataset(root, frames=2)
+            (shard,) = data.open_split(root, "test")
+            self.assertIsNone(shard.objects)
+            car = {"id": 1, "class": "car", "moving": True, "speed_mps": 5.0,
+                   "footprint_cells": [[1, 1], [1, 3], [3, 3], [3, 1]]}
+            path = os.path.join(shard.folder, "objects.json")
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump({"frames": [{"frame_index": 0, "objects": [car]},
+                                      {"frame_index": 1, "objects": []}]}, f)
+            (shard,) = data.open_split(root, "test")
+            self.assertEqual(shard.objects, [[car], []])
+            with open(path, "w", encoding="utf-8") as f:
+                json.dump({"frames": [{"frame_index": 0, "objects": []}]}, f)
+            (shard,) = data.open_split(root, "test")
+            with self.assertRaisesRegex(ValueError, "1 frames, expected 2"):
+                shard.objects
 
 
 class DataTest(unittest.TestCase):

@@ -58,6 +58,45 @@ class FrameErrorsTest(unittest.TestCase):
         self.assertIsNone(summary["false_negatives"]["median_speed_mps"])
 
 
+class AttributionTest(unittest.TestCase):
+    def test_polygon_distance_is_zero_inside_and_euclidean_outside(self):
+        square = [[10, 10], [10, 14], [14, 14], [14, 10]]
+        self.assertEqual(error_analysis.polygon_distance((12, 12), square), 0.0)
+        self.assertAlmostEqual(error_analysis.polygon_distance((12, 20), square), 6.0)
+        self.assertAlmostEqual(error_analysis.polygon_distance((17, 18), square), 5.0)
+        self.assertEqual(error_analysis.polygon_distance((0, 0), []), np.inf)
+
+    def test_blobs_go_to_the_nearest_object_within_reach(self):
+        fp = np.zeros((40, 60), bool)
+        fp[5:7, 5:7] = True      # 4 cells on a standing pedestrian
+        fp[30, 30:33] = True     # 3 cells 2 cells beside a moving car
+        fp[20, 55] = True        # 1 cell far from both
+        objects = [
+            {"id": 1, "class": "pedestrian", "moving": False, "speed_mps": 0.0,
+             "footprint_cells": [[4, 4], [4, 8], [8, 8], [8, 4]]},
+            {"id": 2, "class": "car", "moving": True, "speed_mps": 9.0,
+             "footprint_cells": [[32, 25], [32, 40], [36, 40], [36, 25]]},
+        ]
+        cells = error_analysis.attribute_false_positives(fp, objects, near_cells=5.0)
+        self.assertEqual(cells, {"standing pedestrian": 4, "moving car": 3, "no object": 1})
+        self.assertEqual(error_analysis.attribute_false_positives(fp, [], 5.0), {"no object": 8})
+        self.assertEqual(error_analysis.attribute_false_positives(np.zeros_like(fp), objects,
+                                                                  5.0), {})
+
+    def test_summary_shares_of_the_attribution(self):
+        labels, occupied, speed = frame_with_object()
+        pred = labels == ch.DYNAMIC
+        pred[30:32, 40:42] = True  # 4 false positives on a standing cyclist
+        objects = [{"id": 7, "class": "cyclist", "moving": False, "speed_mps": 0.1,
+                    "footprint_cells": [[29, 39], [29, 43], [33, 43], [33, 39]]}]
+        errors = error_analysis.frame_errors(pred, labels, occupied, speed, objects, 20.0)
+        near = error_analysis.summarize([errors])["false_positives"]["by_nearest_object"]
+        self.assertEqual(near, {"standing cyclist": {"cells": 4, "share": 1.0}})
+        without = error_analysis.summarize([error_analysis.frame_errors(pred, labels, occupied,
+                                                                        speed)])
+        self.assertNotIn("by_nearest_object", without["false_positives"])
+
+
 class ErrorAnalysisCommandTest(unittest.TestCase):
     def test_writes_the_report_and_the_picture(self):
         with tempfile.TemporaryDirectory() as root:

@@ -7,6 +7,7 @@ A dataset directory holds `manifest.json` (see `load_manifest`) and one folder p
   heading.npy  float16 [N, H, W]     ground-truth heading of dynamic cells (radians), 0 elsewhere
   occupied.npy uint8   [N, H, W]     1 where BetP(O) >= the dataset's occupancy threshold
   meta.json    recording name, scenario, seed, split, frames, rows, cols, cell_size_m
+  objects.json optional: the ground-truth objects per frame (`Shard.objects`)
 Splits come from the simulator's manifest: by scenario and seed, never by frames.
 """
 import json
@@ -49,6 +50,22 @@ class Shard:
 
     def __len__(self):
         return self.planes.shape[0]
+
+    @property
+    def objects(self):
+        """The ground-truth objects per frame from objects.json (dogctl dataset), or None when the
+        shard has none: a list of frames, each a list of {id, class, moving, speed_mps,
+        footprint_cells: [[row, col], ...]} (cell (r, c) centred at (r, c))."""
+        if not hasattr(self, "_objects"):
+            path = os.path.join(self.folder, "objects.json")
+            self._objects = None
+            if os.path.exists(path):
+                with open(path, encoding="utf-8") as f:
+                    frames = json.load(f)["frames"]
+                if len(frames) != len(self):
+                    raise ValueError(f"{path}: {len(frames)} frames, expected {len(self)}")
+                self._objects = [fr["objects"] for fr in frames]
+        return self._objects
 
 
 def open_split(root, split):
