@@ -11,7 +11,7 @@ def learning_curve(history, path, title=""):
     if not history:
         return
     it = [h["iter"] for h in history]
-    fig, ax1 = plt.subplots(figsize=(7, 4), dpi=100)
+    fig, ax1 = plt.subplots(figsize=(7, 4.3), dpi=100)
     ax1.plot(it, [h["loss"] for h in history], color="tab:red", label="loss")
     ax1.set_xlabel("iteration")
     ax1.set_ylabel("loss", color="tab:red")
@@ -21,9 +21,11 @@ def learning_curve(history, path, title=""):
         ax2.plot(it, [h[key] for h in history], color=color, label=key)
     ax2.set_ylim(0, 1)
     ax2.set_ylabel("on occupied cells")
-    fig.legend(loc="lower right")
+    lines = ax1.get_legend_handles_labels()[0] + ax2.get_legend_handles_labels()[0]
+    fig.legend(lines, [line.get_label() for line in lines], loc="lower center", ncol=4,
+               frameon=False)
     ax1.set_title(title or "learning curve")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path)
     plt.close(fig)
 
