@@ -11,10 +11,12 @@
 # ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set:
 # bf16 autocast on CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL
 # (set: train, evaluate and export the ARCHS concurrently, one log per arch under $WORK/runs),
-# ROTATION_STEP (rotation invariance on every n-th test frame; 0: skip), RESIDENT (set: training
-# frames held in device memory, batches assembled there), STOP_AFTER (seconds of training in this
-# invocation; the run stops with a resumable checkpoint and running the pipeline again with the
-# same WORK continues it, then evaluates and exports once training is finished).
+# ROTATION_STEP (rotation invariance on every n-th test frame; 0: skip), ERROR_FRAME_STEP (where
+# the false positives are, dogtrain.error_analysis on every n-th test frame; 0: skip), RESIDENT
+# (set: training frames held in device memory, batches assembled there), STOP_AFTER (seconds of
+# training in this invocation; the run stops with a resumable checkpoint and running the
+# pipeline again with the same WORK continues it, then evaluates and exports once training is
+# finished).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -46,6 +48,7 @@ WORKERS=${WORKERS:-8}
 VERSION=${VERSION:-1}
 TIME_BUDGET=${TIME_BUDGET:-0}
 ROTATION_STEP=${ROTATION_STEP:-5}
+ERROR_FRAME_STEP=${ERROR_FRAME_STEP:-8}
 export PYTHONPATH="$here${PYTHONPATH:+:$PYTHONPATH}" PYTHONUNBUFFERED=1
 
 step() { printf '\n== %s (%s)\n' "$1" "$(date +%T)"; }
@@ -90,6 +93,12 @@ model_pipeline() {
   step "evaluate $arch on the test split"
   "$PYTHON" -m dogtrain.evaluate --data "$WORK/shards" --checkpoint "$run/checkpoint.pt" \
     --out "$run/eval" --device "$DEVICE" "${rotations[@]}"
+  if [[ $ERROR_FRAME_STEP != 0 ]]; then
+    step "where the false positives of $arch are (every ${ERROR_FRAME_STEP}th test frame)"
+    "$PYTHON" -m dogtrain.error_analysis --data "$WORK/shards" --checkpoint "$run/checkpoint.pt" \
+      --report "$run/eval/report.json" --frame-step "$ERROR_FRAME_STEP" --out "$run/errors" \
+      --device "$DEVICE"
+  fi
   step "export $arch"
   "$PYTHON" -m dogtrain.export --checkpoint "$run/checkpoint.pt" --out "$out" --rows "$ROWS" \
     --cols "$COLS" --metrics "$run/eval/report.json" \

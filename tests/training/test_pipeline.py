@@ -59,6 +59,10 @@ class PipelineTest(unittest.TestCase):
                 text = f.read()
             self.assertIn("Nuss baseline", text)
             self.assertTrue(os.path.exists(os.path.join(model_dir, "roc.png")))
+            # The error analysis of the run goes into the card, with its picture.
+            self.assertIn("## Where the false positives are", text)
+            self.assertIn(f"| all | {errors['overall']['cnn']['false_positives']['count']} |", text)
+            self.assertTrue(os.path.exists(os.path.join(model_dir, "errors.png")))
 
 
 if __name__ == "__main__":

@@ -73,6 +73,41 @@ def rotation_section(rotation):
             f"{rotation['accuracy_range_pp']:.2f} percentage points.\n\n![rotation](rotation.png)")
 
 
+def errors_section(errors):
+    """The CNN's false positives from dogtrain.error_analysis (errors.json), or "" without it."""
+    if not errors or "cnn" not in errors.get("overall", {}):
+        return ""
+    scopes = [("all", errors["overall"])] + sorted(errors["per_scenario"].items())
+    bins = errors["overall"]["cnn"]["false_positives"]["by_distance"]
+    heads = [(f"< {b['to_cells']:g}" if not b["from_cells"] else
+              f"{b['from_cells']:g}–{b['to_cells']:g}") if b["to_cells"] else
+             f"≥ {b['from_cells']:g}" for b in bins]
+    lines = ["| scope | false positives | " + " | ".join(heads) + " | median speed |",
+             "|---" * (len(heads) + 3) + "|"]
+    near_lines = []
+    for scope, methods in scopes:
+        fp = methods.get("cnn", {}).get("false_positives")
+        if not fp:
+            continue
+        lines.append(f"| {scope} | {fp['count']} | " + " | ".join(
+            f"{100 * b['share']:.0f} %" for b in fp["by_distance"]) +
+            f" | {num(fp['median_speed_mps'], '{:.2f} m/s')} |")
+        if fp.get("by_nearest_object"):
+            near_lines.append(f"| {scope} | " + ", ".join(
+                f"{key} {100 * v['share']:.0f} %" for key, v in fp["by_nearest_object"].items())
+                + " |")
+    step = errors.get("frame_step", 1)
+    text = (f"## Where the false positives are\n\n`dogtrain.error_analysis` on every {step}th "
+            f"frame of the {errors.get('split', 'test')} split at the decision threshold: the "
+            "false-positive cells by their distance, in cells, to the nearest ground-truth "
+            "dynamic cell, and the DOG's median speed on them.\n\n" + "\n".join(lines) + "\n")
+    if near_lines:
+        text += (f"\nBy the ground-truth object nearest to each blob (within "
+                 f"{errors.get('near_m', 3):g} m; else \"no object\"):\n\n| scope | share of the "
+                 "false-positive cells |\n|---|---|\n" + "\n".join(near_lines) + "\n")
+    return text + "\n![false positives](errors.png)\n"
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--run", required=True)
@@ -84,9 +119,14 @@ def main(argv=None):
         hist = json.load(f)
     with open(os.path.join(args.run, "eval", "report.json"), encoding="utf-8") as f:
         report = json.load(f)
+    errors = None
+    errors_path = os.path.join(args.run, "errors", "errors.json")
+    if os.path.exists(errors_path):
+        with open(errors_path, encoding="utf-8") as f:
+            errors = json.load(f)
     cfg = hist["config"]
     for name in ("learning_curve.png", os.path.join("eval", "roc.png"),
-                 os.path.join("eval", "rotation.png")):
+                 os.path.join("eval", "rotation.png"), os.path.join("errors", "errors.png")):
         src = os.path.join(args.run, name)
         if os.path.exists(src):
             shutil.copy(src, os.path.join(args.model, os.path.basename(name)))
@@ -129,6 +169,7 @@ Heading error per ground-truth object (absolute difference to the truth):
 
 {rotation_section(report.get('rotation'))}
 
+{errors_section(errors)}
 ![ROC](roc.png)
 
 ![learning curve](learning_curve.png)
