@@ -87,7 +87,9 @@ std::function<absl::Status(absl::string_view, ServerConfig*)> StringKey(Field fi
 const std::vector<Key>& Keys() {
   // Built once; immutable afterwards.
   static const std::vector<Key> keys = {
-      {"listen", "gRPC listen address host:port (port 0: any free port)",
+      {"listen",
+       "gRPC listen address host:port (port 0: any free port), or unix:PATH for a Unix domain "
+       "socket (clients on the same host)",
        StringKey([](ServerConfig* c) -> std::string& { return c->listen; })},
       {"metrics-listen", "Prometheus endpoint host:port, served at /metrics (\"\": off)",
        StringKey([](ServerConfig* c) -> std::string& { return c->metrics_listen; })},
@@ -279,7 +281,9 @@ absl::Status CheckRange(absl::string_view key, double value, double lo, double h
 }  // namespace
 
 absl::Status CheckConfig(const ServerConfig& c) {
-  if (c.listen.empty()) return absl::InvalidArgumentError("listen: expected host:port, got \"\"");
+  if (c.listen.empty()) {
+    return absl::InvalidArgumentError("listen: expected host:port or unix:PATH, got \"\"");
+  }
   absl::Status s = CheckRange("workers", c.workers, 1, 256);
   if (s.ok()) s = CheckRange("queue-size", c.queue_size, 1, 100000);
   if (s.ok()) s = CheckRange("max-queue-wait-ms", c.max_queue_wait_ms, 0, 60000);

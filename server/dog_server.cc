@@ -47,7 +47,12 @@ void StderrLog(const std::string& line) {
 
 }  // namespace
 
+bool IsUnixSocketAddress(const std::string& address) {
+  return address.starts_with("unix:") || address.starts_with("unix-abstract:");
+}
+
 std::string WithPort(const std::string& address, int port) {
+  if (IsUnixSocketAddress(address)) return address;
   const std::size_t colon = address.rfind(':');
   const std::string host = colon == std::string::npos ? address : address.substr(0, colon);
   return absl::StrCat(host, ":", port);
@@ -140,7 +145,7 @@ absl::Status DogServer::StartGrpc() {
     return absl::UnavailableError(
         absl::StrCat("cannot serve gRPC on ", config_.listen, " (address in use or invalid)"));
   }
-  port_ = bound_port;
+  port_ = IsUnixSocketAddress(config_.listen) ? 0 : bound_port;
   address_ = WithPort(config_.listen, bound_port);
   return absl::OkStatus();
 }

@@ -45,9 +45,9 @@ class DogServer {
   DogServer(const DogServer&) = delete;
   DogServer& operator=(const DogServer&) = delete;
 
-  // Bound gRPC port (the real one when the config asked for port 0).
+  // Bound gRPC port (the real one when the config asked for port 0); 0 on a Unix socket.
   int port() const { return port_; }
-  // "host:port" of the gRPC listener with the bound port.
+  // "host:port" of the gRPC listener with the bound port, or the "unix:PATH" it listens on.
   const std::string& address() const { return address_; }
   // Bound metrics port; 0 when the endpoint is disabled.
   int metrics_port() const { return metrics_port_; }
@@ -97,7 +97,12 @@ class DogServer {
   std::once_flag shutdown_once_;
 };
 
-// Replaces the port of "host:port" (IPv6 "[::]:port" too).
+// Whether `address` names a Unix domain socket ("unix:PATH", "unix-abstract:NAME"), which gRPC
+// serves for clients on the same host without the TCP loopback.
+bool IsUnixSocketAddress(const std::string& address);
+
+// Replaces the port of "host:port" (IPv6 "[::]:port" too); a Unix socket address is returned as
+// it is (it has no port).
 std::string WithPort(const std::string& address, int port);
 
 }  // namespace dog::server

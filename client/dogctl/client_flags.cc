@@ -6,7 +6,8 @@
 namespace dog::dogctl {
 
 void AddClientFlags(FlagParser& parser, ClientFlags* flags) {
-  parser.AddString("server", "ADDR", "gRPC target: host:port, ipv4:a:p,b:q or dns:///name:port",
+  parser.AddString("server", "ADDR",
+                   "gRPC target: host:port, ipv4:a:p,b:q, dns:///name:port or unix:PATH",
                    &flags->server);
   parser.AddInt("deadline-ms", "N", "Deadline of each unary call in milliseconds",
                 &flags->deadline_ms, 1, 3600 * 1000);

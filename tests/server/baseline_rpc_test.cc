@@ -1,8 +1,15 @@
 // Baseline RPC end to end through the client: results equal the core library bit for bit.
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <string>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "core/baseline/nuss_baseline.h"
 #include "core/objects/objects.h"
 #include "gtest/gtest.h"
@@ -181,6 +188,35 @@ TEST_F(BaselineRpcTest, TimingBreakdownIsFilled) {
                        t.postprocess_us() + t.encode_us();
   EXPECT_GE(t.total_us(), parts * 0.999);
   EXPECT_LT(t.total_us(), 60e6);
+}
+
+// A Unix domain socket listener (clients on the same host skip the TCP loopback) answers as the
+// TCP one does, also where a crashed earlier server left its socket file behind.
+class UnixSocketRpcTest : public ServerTest {};
+
+TEST_F(UnixSocketRpcTest, ServesOnAUnixSocketOverAStaleSocketFile) {
+  const std::string path = absl::StrCat(::testing::TempDir(), "/dog_uds_", getpid(), ".sock");
+  {  // a socket file with nobody listening, as a killed server leaves it
+    const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+    ASSERT_GE(fd, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    ASSERT_LT(path.size(), sizeof(addr.sun_path));
+    std::memcpy(addr.sun_path, path.c_str(), path.size() + 1);
+    ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)), 0);
+    close(fd);
+  }
+  ServerConfig config = TestConfig();
+  config.listen = "unix:" + path;
+  StartServer(config);
+  EXPECT_EQ(server().address(), config.listen);
+  EXPECT_EQ(server().port(), 0);
+  const Grid grid = dog::testing::MakeDemoGrid(64, 80, 5);
+  const absl::StatusOr<v1::InferenceResponse> r = client().Baseline(RequestFor(grid));
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->labels(), wire::LabelsToBytes(CoreLabels(grid, BaselineParams{})));
+  TearDown();
+  unlink(path.c_str());
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/baseline_servable.h"
+#include "server/dog_server.h"
 #include "server/inference_handler.h"
 #include "server/metrics.h"
 #include "server/model_registry.h"
@@ -23,6 +24,14 @@ namespace dog::server {
 namespace {
 
 using ::testing::HasSubstr;
+
+TEST(ListenAddressTest, BoundPortReplacesTheRequestedOneExceptOnUnixSockets) {
+  EXPECT_EQ(WithPort("0.0.0.0:0", 50051), "0.0.0.0:50051");
+  EXPECT_EQ(WithPort("[::]:0", 7), "[::]:7");
+  EXPECT_EQ(WithPort("unix:/run/dogserve/grpc.sock", 1), "unix:/run/dogserve/grpc.sock");
+  EXPECT_TRUE(IsUnixSocketAddress("unix-abstract:dogserve"));
+  EXPECT_FALSE(IsUnixSocketAddress("localhost:50051"));
+}
 
 TEST(StatusMapTest, CanonicalCodesKeepTheirNumberAndMessage) {
   for (int code = 0; code <= 16; ++code) {
