@@ -79,9 +79,8 @@ def errors_section(errors):
         return ""
     scopes = [("all", errors["overall"])] + sorted(errors["per_scenario"].items())
     bins = errors["overall"]["cnn"]["false_positives"]["by_distance"]
-    heads = [(f"< {b['to_cells']:g}" if not b["from_cells"] else
-              f"{b['from_cells']:g}–{b['to_cells']:g}") if b["to_cells"] else
-             f"≥ {b['from_cells']:g}" for b in bins]
+    from .error_analysis import bin_label  # torch only when a card has an error analysis
+    heads = [bin_label(b) for b in bins]
     lines = ["| scope | false positives | " + " | ".join(heads) + " | median speed |",
              "|---" * (len(heads) + 3) + "|"]
     near_lines = []

@@ -28,12 +28,20 @@ from . import data, encoding, evaluate, plots
 DISTANCE_EDGES_CELLS = (1.5, 3.0, 5.0, 10.0, 20.0, 50.0)
 
 
+def bin_label(b):
+    """"< 1.5", "1.5–3", ..., "≥ 50": the cell range of one `by_distance` bin."""
+    if b["to_cells"] is None:
+        return f"≥ {b['from_cells']:g}"
+    return f"< {b['to_cells']:g}" if not b["from_cells"] else \
+        f"{b['from_cells']:g}–{b['to_cells']:g}"
+
+
 def frame_errors(pred_dynamic, labels, occupied, speed, objects=None, near_cells=20.0):
     """One frame's errors on occupied cells. pred_dynamic, occupied: bool [H, W]; labels: the
     ground-truth classes; speed: the DOG's mean speed [H, W] in m/s. Distances are in cells, to
     the nearest ground-truth dynamic cell (infinite when the frame has none). With the frame's
-    ground-truth objects (`Shard.objects`), also the false positives by what they lie near
-    (attribute_false_positives)."""
+    ground-truth objects (`Shard.objects`), also the false positives by what they lie near, up
+    to `near_cells` cells away (attribute_false_positives)."""
     truth = (labels == ch.DYNAMIC) & occupied
     pred = pred_dynamic & occupied
     fp, fn = pred & ~truth, truth & ~pred
@@ -163,9 +171,8 @@ def analyse(shards, cnn_predict_dynamic, frame_step=1, near_m=3.0):
 
 def table(report):
     """Plain-text table: false positives per distance bin (share) and median speeds."""
-    head = ["scope", "method", "TP", "FP", "FN"] + [
-        f"<{b['to_cells']:g}" if b["to_cells"] else f">={b['from_cells']:g}"
-        for b in next(iter(report["overall"].values()))["false_positives"]["by_distance"]] + [
+    bins = next(iter(report["overall"].values()))["false_positives"]["by_distance"]
+    head = ["scope", "method", "TP", "FP", "FN"] + [bin_label(b) for b in bins] + [
         "FP v50", "FN v50"]
     rows = [head]
     scopes = [("(all)", report["overall"])] + sorted(report["per_scenario"].items())

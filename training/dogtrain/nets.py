@@ -8,7 +8,6 @@ stride and crops back). Every layer is padded so that feature maps are exactly H
 stride s, so the skip branches align without crops. Outputs: `score` [N, 2, H, W] logits
 (static, dynamic) and, with heads, `sin` and `cos` [N, 1, H, W] (linear regression outputs).
 """
-import math
 
 import torch
 from torch import nn
