@@ -1,5 +1,4 @@
 """Batches assembled on the device (dogtrain.resident) against DogDataset's CPU items."""
-import os
 import tempfile
 import unittest
 
