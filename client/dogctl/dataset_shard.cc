@@ -112,9 +112,11 @@ absl::Status WriteFrame(const ShardSpec& spec, Grid& grid, const TruthPlanes& tr
   return absl::OkStatus();
 }
 
-// "car", "pedestrian", ...: the proto enum name without its OBJECT_CLASS_ prefix, lower case.
+// "car", "pedestrian", ...: the proto enum name without its OBJECT_CLASS_ prefix, lower case;
+// "unknown" for a value this build does not know.
 std::string ObjectClassName(v1::ObjectClass c) {
   std::string name = v1::ObjectClass_Name(c);
+  if (name.empty()) return "unknown";
   constexpr std::string_view kPrefix = "OBJECT_CLASS_";
   if (name.starts_with(kPrefix)) name.erase(0, kPrefix.size());
   for (char& ch : name) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
