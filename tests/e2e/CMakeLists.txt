@@ -65,6 +65,13 @@ add_test(NAME e2e.train_export_engine
 set_tests_properties(e2e.train_export_engine PROPERTIES
   LABELS "e2e;training" TIMEOUT 400 FIXTURES_REQUIRED dog_python_stubs
   ENVIRONMENT "DOG_PY_GEN=${DOG_PY_GEN};PYTHONDONTWRITEBYTECODE=1")
+# Issue 5: training/pipeline.sh at toy sizes (simulate, shard, train, evaluate, error analysis,
+# export, card), each step's artefacts checked.
+add_test(NAME e2e.training_pipeline
+         COMMAND ${DOG_PYTHON3} ${_e2e}/training_pipeline_e2e.py --bin $<TARGET_FILE_DIR:dogsim>
+                 --source ${CMAKE_SOURCE_DIR})
+set_tests_properties(e2e.training_pipeline PROPERTIES
+  LABELS "e2e;training" TIMEOUT 300 ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 set_tests_properties(e2e.label e2e.eval_vs_dogtrain e2e.bench e2e.dataset_encoding
                      e2e.cnn_label_eval PROPERTIES
   LABELS e2e TIMEOUT 60 FIXTURES_REQUIRED dog_python_stubs

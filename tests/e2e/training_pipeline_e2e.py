@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""training/pipeline.sh end to end at toy sizes on the CPU: simulate, shard, train, evaluate, the
+error analysis, export and the card. Every step must leave its artefact: the shards (with
+objects.json), the run's checkpoint, history and reports, the exported model with its metadata
+and a card holding the test metrics, the error analysis and the pictures it names.
+
+  training_pipeline_e2e.py --bin DIR --source DIR
+"""
+
+import argparse
+import json
+import os
+import re
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import dog_e2e  # noqa: E402
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--bin", required=True, help="folder holding dogsim and dogctl")
+    p.add_argument("--source", required=True, help="the repository (training/pipeline.sh)")
+    a = p.parse_args()
+    with dog_e2e.temp_dir("dog_e2e_pipeline_") as work:
+        env = dict(os.environ, BIN=a.bin, WORK=work, MODELS=os.path.join(work, "models"),
+                   PYTHON=sys.executable, DEVICE="cpu", ARCHS="alex_fcn32s", ROWS="96", COLS="96",
+                   PARTICLES="20000", NEWBORN="2000", FRAMES="4", TRAIN_SEEDS="1", ITERS="4",
+                   BATCH="2", CROP="64", WORKERS="0", ROTATION_STEP="0", ALEX_WIDTH="8",
+                   FC_SIZE="16", ERROR_FRAME_STEP="2", VERSION="7", SIM_THREADS="2")
+        proc = dog_e2e.run(["bash", os.path.join(a.source, "training", "pipeline.sh")],
+                           timeout_s=240, env=env)
+        steps = re.findall(r"^== (\w+)", proc.stdout, re.M)
+        assert steps == ["simulate", "shard", "train", "evaluate", "where", "export", "done"], (
+            steps, proc.stdout[-2000:])
+
+        with open(os.path.join(work, "shards", "manifest.json"), encoding="utf-8") as f:
+            recordings = json.load(f)["recordings"]
+        assert len(recordings) == 15, recordings  # 5 families x (1 + 1 + 1) seeds
+        for r in recordings:
+            with open(os.path.join(work, "shards", r["name"], "objects.json"),
+                      encoding="utf-8") as f:
+                assert len(json.load(f)["frames"]) == 4, r["name"]
+
+        run = os.path.join(work, "runs", "alex_fcn32s")
+        for name in ("checkpoint.pt", "history.json", "learning_curve.png", "eval/report.json",
+                     "errors/errors.json", "errors/errors.png"):
+            assert os.path.exists(os.path.join(run, name)), f"pipeline left no {name}"
+        with open(os.path.join(run, "history.json"), encoding="utf-8") as f:
+            assert json.load(f)["finished"] is True
+        with open(os.path.join(run, "errors", "errors.json"), encoding="utf-8") as f:
+            errors = json.load(f)
+        with open(os.path.join(run, "eval", "report.json"), encoding="utf-8") as f:
+            report = json.load(f)
+        assert errors["cnn_threshold"] == report["cnn_threshold"], (errors["cnn_threshold"],
+                                                                    report["cnn_threshold"])
+
+        model = os.path.join(work, "models", "alex_fcn32s", "7")
+        assert os.path.getsize(os.path.join(model, "model.onnx")) > 0
+        with open(os.path.join(model, "model.md"), encoding="utf-8") as f:
+            card = f.read()
+        for section in ("## Recipe", "## Test split", "## Where the false positives are"):
+            assert section in card, f"card has no '{section}'"
+        for picture in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", card):
+            assert os.path.exists(os.path.join(model, picture)), f"card names missing {picture}"
+        print(f"pipeline.sh: {len(steps) - 1} steps, {len(recordings)} shards, model and card "
+              "with the error analysis")
+
+
+if __name__ == "__main__":
+    main()
