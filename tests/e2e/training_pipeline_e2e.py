@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
-"""training/pipeline.sh end to end at toy sizes on the CPU: simulate, shard, train, evaluate, the
-error analysis, export and the card. Every step must leave its artefact: the shards (with
+"""training/pipeline.sh end to end at toy sizes on the CPU, in two slices: the first stops after
+one iteration with a resumable checkpoint and exports nothing; the same command again continues
+the training, then evaluates, runs the error analysis, exports and writes the card. Every step
+must leave its artefact: the shards (with
 objects.json), the run's checkpoint, history and reports, the exported model with its metadata
 and a card holding the test metrics, the error analysis and the pictures it names.
 
@@ -28,11 +30,20 @@ def main():
                    PARTICLES="20000", NEWBORN="2000", FRAMES="4", TRAIN_SEEDS="1", ITERS="4",
                    BATCH="2", CROP="64", WORKERS="0", ROTATION_STEP="0", ALEX_WIDTH="8",
                    FC_SIZE="16", ERROR_FRAME_STEP="2", VERSION="7", SIM_THREADS="2")
-        proc = dog_e2e.run(["bash", os.path.join(a.source, "training", "pipeline.sh")],
-                           timeout_s=240, env=env)
+        pipeline = ["bash", os.path.join(a.source, "training", "pipeline.sh")]
+        # A first slice stops after its first iteration: a resumable checkpoint, nothing exported.
+        first = dog_e2e.run(pipeline, timeout_s=240, env=dict(env, STOP_AFTER="0.001"))
+        assert "training not finished yet" in first.stdout, first.stdout[-2000:]
+        assert not os.path.exists(os.path.join(work, "models")), "exported before finishing"
+        with open(os.path.join(work, "runs", "alex_fcn32s", "history.json"),
+                  encoding="utf-8") as f:
+            sliced = json.load(f)
+        assert sliced["finished"] is False and sliced["config"]["iterations_done"] < 4, sliced
+        # The same command again continues the training (no new data) and finishes the run.
+        proc = dog_e2e.run(pipeline, timeout_s=240, env=env)
         steps = re.findall(r"^== (\w+)", proc.stdout, re.M)
-        assert steps == ["simulate", "shard", "train", "evaluate", "where", "export", "done"], (
-            steps, proc.stdout[-2000:])
+        assert steps == ["train", "evaluate", "where", "export", "done"], (steps,
+                                                                           proc.stdout[-2000:])
 
         with open(os.path.join(work, "shards", "manifest.json"), encoding="utf-8") as f:
             recordings = json.load(f)["recordings"]
@@ -47,7 +58,9 @@ def main():
                      "errors/errors.json", "errors/errors.png"):
             assert os.path.exists(os.path.join(run, name)), f"pipeline left no {name}"
         with open(os.path.join(run, "history.json"), encoding="utf-8") as f:
-            assert json.load(f)["finished"] is True
+            history = json.load(f)
+        assert history["finished"] is True and history["config"]["iterations_done"] == 4, history
+        assert history["config"]["resume"].endswith("checkpoint.pt"), history["config"]
         with open(os.path.join(run, "errors", "errors.json"), encoding="utf-8") as f:
             errors = json.load(f)
         with open(os.path.join(run, "eval", "report.json"), encoding="utf-8") as f:
@@ -63,8 +76,8 @@ def main():
             assert section in card, f"card has no '{section}'"
         for picture in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", card):
             assert os.path.exists(os.path.join(model, picture)), f"card names missing {picture}"
-        print(f"pipeline.sh: {len(steps) - 1} steps, {len(recordings)} shards, model and card "
-              "with the error analysis")
+        print(f"pipeline.sh: stopped after {sliced['config']['iterations_done']} iteration(s), "
+              f"resumed to 4; {len(recordings)} shards, model and card with the error analysis")
 
 
 if __name__ == "__main__":
