@@ -145,8 +145,7 @@ class DogDataset(Dataset):
         planes = np.asarray(planes, dtype=np.float32)
         labels = np.asarray(labels)
         heading = np.asarray(heading, dtype=np.float32)
-        occupied = encoding.pignistic_occupancy(planes[ch.OCC_MASS], planes[ch.FREE_MASS]) >= \
-            ch.DEFAULT_OCCUPANCY_THRESHOLD
+        occupied = encoding.occupied_mask(planes)
         x = encoding.encode(planes, self.combination, self.range_t, self.discretize)
         x = encoding.pad_encoded(x, 32, self.padding)
         labels, heading, occupied = pad_to_stride(labels, heading, occupied, 32)

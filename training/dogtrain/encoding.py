@@ -43,6 +43,12 @@ def pignistic_occupancy(occ, free):
     return occ + 0.5 * (1.0 - occ - free)
 
 
+def occupied_mask(planes, threshold=ch.DEFAULT_OCCUPANCY_THRESHOLD):
+    """BetP(O) >= threshold per cell of raw planes [..., 7, H, W] (the cells evaluation counts)."""
+    return pignistic_occupancy(planes[..., ch.OCC_MASS, :, :],
+                               planes[..., ch.FREE_MASS, :, :]) >= threshold
+
+
 def mahalanobis_distance(vx, vy, var_vx, var_vy, cov):
     """m = sqrt(v^T Sigma^-1 v); 0 where Sigma is singular or not positive definite."""
     xp = array_ops(vx)

@@ -36,19 +36,26 @@ def bin_label(b):
         f"{b['from_cells']:g}–{b['to_cells']:g}"
 
 
-def frame_errors(pred_dynamic, labels, occupied, speed, objects=None, near_cells=20.0):
+def truth_distance(labels):
+    """Per cell, the distance in cells to the nearest ground-truth dynamic cell (infinite
+    everywhere when the frame has none)."""
+    if (labels == ch.DYNAMIC).any():
+        return ndimage.distance_transform_edt(labels != ch.DYNAMIC)
+    return np.full(labels.shape, np.inf)
+
+
+def frame_errors(pred_dynamic, labels, occupied, speed, objects=None, near_cells=20.0,
+                 distance=None):
     """One frame's errors on occupied cells. pred_dynamic, occupied: bool [H, W]; labels: the
-    ground-truth classes; speed: the DOG's mean speed [H, W] in m/s. Distances are in cells, to
-    the nearest ground-truth dynamic cell (infinite when the frame has none). With the frame's
-    ground-truth objects (`Shard.objects`), also the false positives by what they lie near, up
-    to `near_cells` cells away (attribute_false_positives)."""
+    ground-truth classes; speed: the DOG's mean speed [H, W] in m/s; distance: truth_distance
+    (labels), computed here when not given. With the frame's ground-truth objects
+    (`Shard.objects`), also the false positives by what they lie near, up to `near_cells` cells
+    away (attribute_false_positives)."""
     truth = (labels == ch.DYNAMIC) & occupied
     pred = pred_dynamic & occupied
     fp, fn = pred & ~truth, truth & ~pred
-    if (labels == ch.DYNAMIC).any():
-        distance = ndimage.distance_transform_edt(labels != ch.DYNAMIC)
-    else:
-        distance = np.full(labels.shape, np.inf)
+    if distance is None:
+        distance = truth_distance(labels)
     return {"tp": int((pred & truth).sum()), "fp_distance": distance[fp], "fp_speed": speed[fp],
             "fn_speed": speed[fn],
             "fp_near": None if objects is None else attribute_false_positives(fp, objects,
@@ -141,11 +148,12 @@ def analyse(shards, cnn_predict_dynamic, frame_step=1, near_m=3.0):
         objects = shard.objects
         near_cells = near_m / shard.meta.get("cell_size_m", 1.0)
         for i in range(0, len(shard), frame_step):
-            extra = {} if objects is None else {"objects": objects[i], "near_cells": near_cells}
             planes = np.asarray(shard.planes[i], np.float32)
             labels = np.asarray(shard.labels[i])
-            occupied = encoding.pignistic_occupancy(planes[ch.OCC_MASS], planes[ch.FREE_MASS]) >= \
-                ch.DEFAULT_OCCUPANCY_THRESHOLD
+            extra = {"distance": truth_distance(labels)}  # one transform for both methods
+            if objects is not None:
+                extra.update(objects=objects[i], near_cells=near_cells)
+            occupied = encoding.occupied_mask(planes)
             speed = np.hypot(planes[ch.VEL_X], planes[ch.VEL_Y])
             base = evaluate.baseline_scores(planes) >= evaluate.BASELINE_MAHALANOBIS_THRESHOLD
             methods["baseline"].append(frame_errors(base, labels, occupied, speed, **extra))

@@ -80,8 +80,7 @@ def collect(shards, predictor, rotation=0.0, frame_step=1, dynamic_threshold=0.5
             labels, heading = np.asarray(shard.labels[i]), np.asarray(shard.heading[i], np.float32)
             if rotation:
                 planes, labels, heading = augment.rotate_frame(planes, labels, heading, rotation)
-            occ = encoding.pignistic_occupancy(planes[ch.OCC_MASS], planes[ch.FREE_MASS]) >= \
-                ch.DEFAULT_OCCUPANCY_THRESHOLD
+            occ = encoding.occupied_mask(planes)
             entry = out[scenario]
             entry["truth"].append((labels == ch.DYNAMIC)[occ])
             entry["base"].append(baseline_scores(planes)[occ])

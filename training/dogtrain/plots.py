@@ -67,11 +67,10 @@ def error_map_figure(occupied, truth, pred, path, title="", margin=10):
     positive, blue false negative (bool arrays [H, W], row 0 at the top), cropped to the occupied
     cells' bounding box plus `margin` cells; the axes count cells of the whole grid."""
     rows, cols = np.nonzero(occupied)
-    r0, c0 = (max(int(rows.min()) - margin, 0), max(int(cols.min()) - margin, 0)) if rows.size \
-        else (0, 0)
-    r1, c1 = (min(int(rows.max()) + margin + 1, occupied.shape[0]),
-              min(int(cols.max()) + margin + 1, occupied.shape[1])) if rows.size \
-        else occupied.shape
+    (r0, c0), (r1, c1) = (0, 0), occupied.shape
+    if rows.size:
+        r0, c0 = max(int(rows.min()) - margin, 0), max(int(cols.min()) - margin, 0)
+        r1, c1 = min(int(rows.max()) + margin + 1, r1), min(int(cols.max()) + margin + 1, c1)
     occupied, truth, pred = (a[r0:r1, c0:c1] for a in (occupied, truth, pred))
     image = np.ones(occupied.shape + (3,), np.float32)
     image[occupied] = (0.75, 0.75, 0.75)

@@ -103,8 +103,7 @@ class ResidentFrames:
             turned = heading.double() + self._angle_values[per_sample]
             heading = torch.where(labels == ch.DYNAMIC, torch.atan2(turned.sin(), turned.cos()),
                                   0.0).to(self.heading.dtype)
-        occupied = encoding.pignistic_occupancy(planes[:, ch.OCC_MASS], planes[:, ch.FREE_MASS]) \
-            >= ch.DEFAULT_OCCUPANCY_THRESHOLD
+        occupied = encoding.occupied_mask(planes)
         dynamic = labels == ch.DYNAMIC
         return {"input": encoding.encode(planes, self.combination, self.range_t, self.discretize),
                 "target": dynamic.long(), "heading": heading.float(), "dynamic": dynamic,
