@@ -162,6 +162,27 @@ absl::StatusOr<v1::ListModelsResponse> DogClient::ListModels() const {
   return response;
 }
 
+absl::Status DogClient::RegisterSharedMemory(const std::string& name, const std::string& path,
+                                             uint64_t byte_size) const {
+  grpc::ClientContext context;
+  Prepare(&context);
+  v1::RegisterSharedMemoryRequest request;
+  request.set_name(name);
+  request.set_path(path);
+  request.set_byte_size(byte_size);
+  v1::RegisterSharedMemoryResponse response;
+  return FromGrpc(stub_->RegisterSharedMemory(&context, request, &response));
+}
+
+absl::Status DogClient::UnregisterSharedMemory(const std::string& name) const {
+  grpc::ClientContext context;
+  Prepare(&context);
+  v1::UnregisterSharedMemoryRequest request;
+  request.set_name(name);
+  v1::UnregisterSharedMemoryResponse response;
+  return FromGrpc(stub_->UnregisterSharedMemory(&context, request, &response));
+}
+
 absl::StatusOr<v1::ModelInfo> DogClient::GetModelInfo(const std::string& name,
                                                       const std::string& version) const {
   grpc::ClientContext context;

@@ -5,6 +5,7 @@
 #define DOG_CLIENT_DOG_CLIENT_H_
 
 #include <chrono>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,6 +58,11 @@ class DogClient {
   absl::StatusOr<v1::ListModelsResponse> ListModels() const;
   absl::StatusOr<v1::ModelInfo> GetModelInfo(const std::string& name,
                                              const std::string& version = "") const;
+  // Registers the sealed memfd at `path` (/proc/<pid>/fd/<fd>) under `name` with the server
+  // (shared memory: docs/shared-memory.md; SharedMemoryRegion does this for its own regions).
+  absl::Status RegisterSharedMemory(const std::string& name, const std::string& path,
+                                    uint64_t byte_size) const;
+  absl::Status UnregisterSharedMemory(const std::string& name) const;
   // Blocks until the channel is connected or `timeout` passes.
   bool WaitForConnected(std::chrono::milliseconds timeout) const;
 

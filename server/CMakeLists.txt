@@ -19,13 +19,15 @@ add_library(dog_server
   model_manager.cc
   model_registry.cc
   registry_setup.cc
+  shared_memory_frame.cc
+  shared_memory_registry.cc
   status_map.cc
   stream_reactor.cc
   tls_credentials.cc
   worker_pool.cc)
 target_include_directories(dog_server PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dog_server
-  PUBLIC dog_wire dog_proto dog_core_grid dog_core_baseline dog_core_objects dog_core_engine
+  PUBLIC dog_wire dog_proto dog_core_io dog_core_grid dog_core_baseline dog_core_objects dog_core_engine
          gRPC::grpc++ prometheus-cpp::core prometheus-cpp::pull
          absl::status absl::statusor absl::any_invocable Threads::Threads
   PRIVATE gRPC::grpc++_reflection yaml-cpp absl::strings absl::str_format)

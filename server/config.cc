@@ -160,6 +160,9 @@ const std::vector<Key>& Keys() {
        StringKey([](ServerConfig* c) -> std::string& { return c->admin_token_file; })},
       {"reflection", "serve gRPC server reflection (true/false)",
        BoolKey("reflection", [](ServerConfig* c) -> bool& { return c->reflection; })},
+      {"shared-memory",
+       "accept RegisterSharedMemory from Unix-socket and loopback clients (true/false)",
+       BoolKey("shared-memory", [](ServerConfig* c) -> bool& { return c->shared_memory; })},
   };
   return keys;
 }

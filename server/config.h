@@ -32,6 +32,7 @@
 //   inference-token-file: FILE      --inference-token-file (bearer tokens, one per line)
 //   admin-token-file: FILE          --admin-token-file (tokens for dog.v1.DogAdmin)
 //   reflection: true                --reflection (server reflection on/off)
+//   shared-memory: false            --shared-memory (RegisterSharedMemory from local peers)
 #ifndef DOG_SERVER_CONFIG_H_
 #define DOG_SERVER_CONFIG_H_
 
@@ -82,6 +83,8 @@ struct ServerConfig {
   std::string inference_token_file;
   std::string admin_token_file;
   bool reflection = true;
+  // Accept RegisterSharedMemory from Unix-socket and loopback peers (docs/shared-memory.md).
+  bool shared_memory = false;
 
   // The --config file this config was read from ("" when none); SIGHUP and ReloadConfig re-read
   // it. Not a key.

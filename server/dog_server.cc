@@ -90,7 +90,9 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
       [pool](absl::AnyInvocable<void() &&> task) { pool->Submit(std::move(task)); }, server->log_);
   // Every configured model is loaded and warmed up before the port opens.
   server->manager_->ApplyConfig(config);
-  server->handler_ = std::make_unique<InferenceHandler>(*server->registry_, *server->metrics_);
+  if (config.shared_memory) server->shared_memory_ = std::make_unique<SharedMemoryRegistry>();
+  server->handler_ = std::make_unique<InferenceHandler>(*server->registry_, *server->metrics_,
+                                                        server->shared_memory_.get());
   if (absl::Status s = server->StartGrpc(); !s.ok()) return s;
 
   if (!config.metrics_listen.empty()) {
@@ -119,6 +121,7 @@ absl::Status DogServer::StartGrpc() {
   deps.auth = auth_.get();
   deps.stream_window = config_.stream_window;
   deps.max_queue_wait = std::chrono::milliseconds(config_.max_queue_wait_ms);
+  deps.shared_memory = shared_memory_.get();
   service_ = std::make_unique<InferenceService>(deps);
   AdminDeps admin;
   admin.manager = manager_.get();

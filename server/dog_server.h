@@ -25,6 +25,7 @@
 #include "server/metrics.h"
 #include "server/model_manager.h"
 #include "server/model_registry.h"
+#include "server/shared_memory_registry.h"
 #include "server/worker_pool.h"
 
 namespace dog::server {
@@ -81,6 +82,7 @@ class DogServer {
   std::unique_ptr<WorkerPool> lifecycle_;  // one thread: admin operations
   std::unique_ptr<Authorizer> auth_;
   std::unique_ptr<ModelManager> manager_;
+  std::unique_ptr<SharedMemoryRegistry> shared_memory_;  // null: shared-memory off
   std::unique_ptr<InferenceHandler> handler_;
   std::unique_ptr<InferenceService> service_;
   std::unique_ptr<AdminService> admin_;

@@ -108,10 +108,19 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
     return fail(absl::InvalidArgumentError("grid: required field is missing"),
                 RejectReason::kInvalidGrid);
   }
+  SharedMemoryInputs inputs(shared_memory_);
+  const auto resolve = [&inputs](const v1::SharedMemoryRef& ref, uint64_t length,
+                                 std::string_view field) { return inputs(ref, length, field); };
+  const wire::SharedMemoryResolver resolver(resolve);
   absl::StatusOr<Grid> grid = wire::GridFromProto(
       request.grid(), ValidationOptions{},
-      (*servable)->keeps_wire_planes() ? wire::KeepWirePlanes::kYes : wire::KeepWirePlanes::kNo);
+      (*servable)->keeps_wire_planes() ? wire::KeepWirePlanes::kYes : wire::KeepWirePlanes::kNo,
+      &resolver);
   if (!grid.ok()) return fail(grid.status(), RejectReason::kInvalidGrid);
+  // Checked on the validated grid size, before any model work.
+  absl::StatusOr<SharedMemoryOutput> output =
+      PrepareSharedMemoryOutput(shared_memory_, task, request);
+  if (!output.ok()) return fail(output.status(), RejectReason::kInvalidParameters);
   const double decode_us = clock.LapUs();
 
   FrameWork work;
@@ -125,13 +134,13 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
   std::shared_ptr<const Servable> held = *servable;
   const Servable& target = *held;
   // `held` keeps the servable alive until the frame is answered, even when it is unloaded.
-  target.Submit(
-      std::move(work),
-      [this, task, rpc, &request, received, started, decode_us, held = std::move(held), response,
-       done = std::move(done)](absl::StatusOr<FrameResult> result, ServableTiming stages) mutable {
-        Finish(task, rpc, request, received, started, decode_us, std::move(held), std::move(result),
-               stages, response, std::move(done));
-      });
+  target.Submit(std::move(work),
+                [this, task, rpc, &request, received, started, decode_us, held = std::move(held),
+                 output = *std::move(output), response, done = std::move(done)](
+                    absl::StatusOr<FrameResult> result, ServableTiming stages) mutable {
+                  Finish(task, rpc, request, received, started, decode_us, std::move(held),
+                         std::move(result), stages, output, response, std::move(done));
+                });
 }
 
 void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
@@ -139,7 +148,8 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
                               SteadyTime started, double decode_us,
                               std::shared_ptr<const Servable> servable,
                               absl::StatusOr<FrameResult> result, const ServableTiming& stages,
-                              v1::InferenceResponse* response, OutcomeCallback done) const {
+                              const SharedMemoryOutput& output, v1::InferenceResponse* response,
+                              OutcomeCallback done) const {
   const v1::ModelInfo& info = servable->info();
   FrameOutcome outcome;
   outcome.model = info.name();
@@ -176,13 +186,22 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
   response->set_timestamp_us(request.grid().timestamp_us());
   response->set_rows(request.grid().rows());
   response->set_cols(request.grid().cols());
-  response->set_labels(wire::LabelsToBytes(result->labels));
-  if (!result->dynamic_probability.empty() && !request.omit_probability()) {
-    wire::SetProbabilityPlane(result->dynamic_probability, request.probability_dtype(),
-                              response->mutable_dynamic_probability());
-  }
-  if (!result->orientation.empty() && request.include_orientation_plane()) {
-    wire::SetPlane(result->orientation, PlaneDtype::kFloat32, response->mutable_orientation());
+  const std::span<const float> probability =
+      request.omit_probability() ? std::span<const float>() : result->dynamic_probability;
+  const std::span<const float> orientation = request.include_orientation_plane()
+                                                 ? std::span<const float>(result->orientation)
+                                                 : std::span<const float>();
+  if (output.region != nullptr) {
+    output.Write(result->labels, probability, orientation, response);
+  } else {
+    response->set_labels(wire::LabelsToBytes(result->labels));
+    if (!probability.empty()) {
+      wire::SetProbabilityPlane(probability, request.probability_dtype(),
+                                response->mutable_dynamic_probability());
+    }
+    if (!orientation.empty()) {
+      wire::SetPlane(orientation, PlaneDtype::kFloat32, response->mutable_orientation());
+    }
   }
   for (const DynamicObject& object : result->objects) {
     wire::ObjectToProto(object, response->add_objects());

@@ -17,6 +17,8 @@
 #include "dog/v1/inference.pb.h"
 #include "server/metrics.h"
 #include "server/model_registry.h"
+#include "server/shared_memory_frame.h"
+#include "server/shared_memory_registry.h"
 #include "server/stage_clock.h"
 
 namespace dog::server {
@@ -39,8 +41,11 @@ using OutcomeCallback = absl::AnyInvocable<void(FrameOutcome) &&>;
 
 class InferenceHandler {
  public:
-  InferenceHandler(const ModelRegistry& registry, ServerMetrics& metrics)
-      : registry_(registry), metrics_(metrics) {}
+  // `shared_memory`: the regions requests may name (docs/shared-memory.md); null: shared memory
+  // is off and requests that name a region are refused FAILED_PRECONDITION.
+  InferenceHandler(const ModelRegistry& registry, ServerMetrics& metrics,
+                   const SharedMemoryRegistry* shared_memory = nullptr)
+      : registry_(registry), metrics_(metrics), shared_memory_(shared_memory) {}
 
   // Computes `task` for `request` into `response` and calls `done` exactly once (inline, or
   // later on the servable's executor). `request` and `response` must stay valid until then.
@@ -73,13 +78,14 @@ class InferenceHandler {
   void Finish(v1::Task task, absl::string_view rpc, const v1::InferenceRequest& request,
               SteadyTime received, SteadyTime started, double decode_us,
               std::shared_ptr<const Servable> servable, absl::StatusOr<FrameResult> result,
-              const ServableTiming& stages, v1::InferenceResponse* response,
-              OutcomeCallback done) const;
+              const ServableTiming& stages, const SharedMemoryOutput& output,
+              v1::InferenceResponse* response, OutcomeCallback done) const;
   void Answer(FrameOutcome outcome, absl::string_view rpc, v1::InferenceResponse* response,
               OutcomeCallback done) const;
 
   const ModelRegistry& registry_;
   ServerMetrics& metrics_;
+  const SharedMemoryRegistry* shared_memory_;
 };
 
 // Task of an RPC name, for messages: "Segment" -> TASK_SEGMENT.

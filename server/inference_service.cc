@@ -3,6 +3,7 @@
 #include <chrono>
 #include <string>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "server/status_map.h"
@@ -167,6 +168,52 @@ grpc::ServerUnaryReactor* InferenceService::GetModelInfo(grpc::CallbackServerCon
                                                           : RejectReason::kInvalidParameters);
   }
   deps_.metrics->CountRequest(model, "GetModelInfo", ToGrpcCode(status.code()));
+  reactor->Finish(ToGrpcStatus(status));
+  return reactor;
+}
+
+absl::Status InferenceService::CheckSharedMemoryPeer(
+    const grpc::CallbackServerContext& context) const {
+  if (deps_.shared_memory == nullptr) {
+    return absl::FailedPreconditionError(
+        "shared memory is off on this server (start it with --shared-memory true)");
+  }
+  const std::string peer = context.peer();
+  const bool local = absl::StartsWith(peer, "unix:") || absl::StartsWith(peer, "ipv4:127.") ||
+                     absl::StartsWith(peer, "ipv6:[::1]") ||
+                     absl::StartsWith(peer, "ipv6:%5B::1%5D");
+  if (!local) {
+    return absl::PermissionDeniedError(absl::StrCat(
+        "shared memory is for clients on the server's host (Unix socket or loopback); peer is ",
+        peer));
+  }
+  return absl::OkStatus();
+}
+
+grpc::ServerUnaryReactor* InferenceService::RegisterSharedMemory(
+    grpc::CallbackServerContext* context, const v1::RegisterSharedMemoryRequest* request,
+    v1::RegisterSharedMemoryResponse* /*response*/) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  absl::Status status = Authorize(context, "RegisterSharedMemory");
+  if (status.ok()) {
+    status = CheckSharedMemoryPeer(*context);
+    if (status.ok()) status = deps_.shared_memory->Register(*request);
+    deps_.metrics->CountRequest("all", "RegisterSharedMemory", ToGrpcCode(status.code()));
+  }
+  reactor->Finish(ToGrpcStatus(status));
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* InferenceService::UnregisterSharedMemory(
+    grpc::CallbackServerContext* context, const v1::UnregisterSharedMemoryRequest* request,
+    v1::UnregisterSharedMemoryResponse* /*response*/) {
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  absl::Status status = Authorize(context, "UnregisterSharedMemory");
+  if (status.ok()) {
+    status = CheckSharedMemoryPeer(*context);
+    if (status.ok()) status = deps_.shared_memory->Unregister(request->name());
+    deps_.metrics->CountRequest("all", "UnregisterSharedMemory", ToGrpcCode(status.code()));
+  }
   reactor->Finish(ToGrpcStatus(status));
   return reactor;
 }

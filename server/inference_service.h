@@ -4,7 +4,8 @@
 // both without doing the work. With max-queue-wait-ms a call is also refused UNAVAILABLE when
 // the worker queue has a standing backlog (its oldest call waited longer) or when the call itself
 // waited longer for a worker: admitted calls then wait at most that long. ListModels/GetModelInfo
-// are cheap and answered inline. Every call is authorised first (auth.h, inference scope).
+// and the shared-memory registrations are cheap and answered inline. Every call is authorised first
+// (auth.h, inference scope).
 #ifndef DOG_SERVER_INFERENCE_SERVICE_H_
 #define DOG_SERVER_INFERENCE_SERVICE_H_
 
@@ -17,6 +18,7 @@
 #include "server/inference_handler.h"
 #include "server/metrics.h"
 #include "server/model_registry.h"
+#include "server/shared_memory_registry.h"
 #include "server/stage_clock.h"
 #include "server/worker_pool.h"
 
@@ -32,6 +34,8 @@ struct ServiceDeps {
   int stream_window = 8;
   // max-queue-wait-ms: longest wait for a worker before a call is answered UNAVAILABLE; 0: none.
   std::chrono::microseconds max_queue_wait{0};
+  // Regions of local clients (shared-memory: true); null: RegisterSharedMemory is refused.
+  SharedMemoryRegistry* shared_memory = nullptr;
 };
 
 // The UNAVAILABLE answer for a call the worker pool refused (`refusal` from TrySubmit).
@@ -60,12 +64,22 @@ class InferenceService final : public v1::DogInference::CallbackService {
   grpc::ServerUnaryReactor* GetModelInfo(grpc::CallbackServerContext* context,
                                          const v1::GetModelInfoRequest* request,
                                          v1::ModelInfo* response) override;
+  grpc::ServerUnaryReactor* RegisterSharedMemory(
+      grpc::CallbackServerContext* context, const v1::RegisterSharedMemoryRequest* request,
+      v1::RegisterSharedMemoryResponse* response) override;
+  grpc::ServerUnaryReactor* UnregisterSharedMemory(
+      grpc::CallbackServerContext* context, const v1::UnregisterSharedMemoryRequest* request,
+      v1::UnregisterSharedMemoryResponse* response) override;
 
  private:
   grpc::ServerUnaryReactor* Unary(v1::Task task, absl::string_view rpc,
                                   grpc::CallbackServerContext* context,
                                   const v1::InferenceRequest* request,
                                   v1::InferenceResponse* response);
+
+  // OK when `context`'s peer may use shared memory: the setting is on (else FAILED_PRECONDITION)
+  // and the peer is on this host, a Unix socket or loopback (else PERMISSION_DENIED).
+  absl::Status CheckSharedMemoryPeer(const grpc::CallbackServerContext& context) const;
 
   // OK, or the auth failure after counting it under `rpc`.
   absl::Status Authorize(grpc::CallbackServerContext* context, absl::string_view rpc);

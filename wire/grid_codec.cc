@@ -72,9 +72,11 @@ absl::Status CheckDimension(uint32_t value, const char* field) {
 }
 
 // Checks one plane's dtype, byte count and UINT8 map against the grid size, before any
-// allocation. `field` is e.g. "grid.vel_x".
-absl::Status CheckPlane(const v1::Plane* plane, const std::string& field, uint32_t rows,
-                        uint32_t cols) {
+// allocation, and returns a view of its bytes (from the message, or from shared memory through
+// `resolver`). `field` is e.g. "grid.vel_x".
+absl::StatusOr<WirePlaneView> CheckedView(const v1::Plane* plane, const std::string& field,
+                                          uint32_t rows, uint32_t cols,
+                                          const SharedMemoryResolver* resolver) {
   if (plane == nullptr) {
     return absl::InvalidArgumentError(absl::StrCat(field, ": required plane is missing"));
   }
@@ -86,10 +88,27 @@ absl::Status CheckPlane(const v1::Plane* plane, const std::string& field, uint32
   }
   const auto pdtype = static_cast<PlaneDtype>(dtype);
   const uint64_t expected = static_cast<uint64_t>(rows) * cols * DtypeSize(pdtype);
-  if (plane->data().size() != expected) {
+  WirePlaneView view = ViewOf(*plane);
+  if (plane->has_shared_memory()) {
+    if (!plane->data().empty()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": expected data or shared_memory, not both (data has ",
+                       plane->data().size(), " bytes)"));
+    }
+    const std::string ref_field = absl::StrCat(field, ".shared_memory");
+    if (resolver == nullptr) {
+      return absl::FailedPreconditionError(
+          absl::StrCat(ref_field, ": shared-memory planes are not accepted here"));
+    }
+    absl::StatusOr<std::string_view> bytes =
+        (*resolver)(plane->shared_memory(), expected, ref_field);
+    if (!bytes.ok()) return bytes.status();
+    view.data = *bytes;
+  }
+  if (view.data.size() != expected) {
     return absl::InvalidArgumentError(
         absl::StrCat(field, ".data: expected ", expected, " bytes (", rows, " x ", cols, " ",
-                     std::string(DtypeName(pdtype)), "), got ", plane->data().size()));
+                     std::string(DtypeName(pdtype)), "), got ", view.data.size()));
   }
   if (pdtype == PlaneDtype::kUint8) {
     if (!std::isfinite(plane->scale()) || plane->scale() <= 0.0f) {
@@ -101,7 +120,7 @@ absl::Status CheckPlane(const v1::Plane* plane, const std::string& field, uint32
           absl::StrCat(field, ".offset: expected a finite value for UINT8, got ", plane->offset()));
     }
   }
-  return absl::OkStatus();
+  return view;
 }
 
 // [lo, hi] of the finite values (masses: always [0, 1]); a degenerate range is widened by 1.
@@ -128,6 +147,11 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
 
 absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
                                    KeepWirePlanes keep) {
+  return GridFromProto(msg, validation, keep, nullptr);
+}
+
+absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
+                                   KeepWirePlanes keep, const SharedMemoryResolver* resolver) {
   if (absl::Status s = CheckDimension(msg.rows(), "grid.rows"); !s.ok()) return s;
   if (absl::Status s = CheckDimension(msg.cols(), "grid.cols"); !s.ok()) return s;
   if (static_cast<uint64_t>(msg.rows()) * msg.cols() > kMaxCells) {
@@ -141,13 +165,14 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   if (!std::isfinite(msg.origin().x_m()) || !std::isfinite(msg.origin().y_m())) {
     return absl::InvalidArgumentError("grid.origin: expected finite coordinates");
   }
+  std::array<WirePlaneView, kNumChannels> views;
   for (int c = 0; c < kNumChannels; ++c) {
     const auto channel = static_cast<Channel>(c);
     const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
-    if (absl::Status s = CheckPlane(PlaneOf(msg, channel), field, msg.rows(), msg.cols());
-        !s.ok()) {
-      return s;
-    }
+    absl::StatusOr<WirePlaneView> view =
+        CheckedView(PlaneOf(msg, channel), field, msg.rows(), msg.cols(), resolver);
+    if (!view.ok()) return view.status();
+    views[c] = *view;
   }
 
   GridGeometry geometry;
@@ -156,7 +181,7 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   geometry.cell_size_m = msg.cell_size_m();
   geometry.origin_x_m = msg.origin().x_m();
   geometry.origin_y_m = msg.origin().y_m();
-  // CheckPlane checked each plane's presence, size and UINT8 map, so decoding cannot fail below.
+  // CheckedView checked each plane's presence, size and UINT8 map, so decoding cannot fail below.
   absl::StatusOr<Grid> grid = Grid::CreateForOverwrite(geometry);
   if (!grid.ok()) return grid.status();
   grid->timestamp_us = msg.timestamp_us();
@@ -166,8 +191,6 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   grid->ego.y_m = msg.ego_pose().y_m();
   grid->ego.yaw_rad = msg.ego_pose().yaw_rad();
 
-  std::array<WirePlaneView, kNumChannels> views;
-  for (int c = 0; c < kNumChannels; ++c) views[c] = ViewOf(*PlaneOf(msg, static_cast<Channel>(c)));
   // With kYes, the UINT8 planes are decoded only when the host first reads them: the backend
   // uploads their bytes, and a Segment frame's host work reads only the velocities of the
   // object cells (Grid::value). The other planes are decoded now.

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "absl/functional/function_ref.h"
 #include "absl/status/statusor.h"
 #include "core/grid/grid.h"
 #include "core/grid/plane_codec.h"
@@ -35,6 +36,18 @@ enum class KeepWirePlanes : bool {
 };
 absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
                                    KeepWirePlanes keep);
+
+// The `length` bytes a plane's shared_memory reference names, valid until the decode returns;
+// or an error naming `field` (e.g. "grid.vel_x.shared_memory"): NOT_FOUND for an unknown region,
+// INVALID_ARGUMENT for bytes outside it. Called only for planes that carry a reference.
+using SharedMemoryResolver = absl::FunctionRef<absl::StatusOr<std::string_view>(
+    const v1::SharedMemoryRef& ref, uint64_t length, std::string_view field)>;
+
+// Same, for a grid whose planes may lie in shared memory: `resolver` finds their bytes, or is
+// null, and then a plane with a reference is refused (FAILED_PRECONDITION). Nothing of the
+// grid refers to the shared bytes afterwards: they are decoded or copied before this returns.
+absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
+                                   KeepWirePlanes keep, const SharedMemoryResolver* resolver);
 
 // Encodes a grid. Float planes use `dtype`; for UINT8 each plane gets the affine map that covers
 // its [min, max] (masses always [0, 1]).

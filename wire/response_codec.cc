@@ -29,21 +29,25 @@ absl::StatusOr<std::vector<uint8_t>> LabelsFromResponse(const v1::InferenceRespo
   return labels;
 }
 
+ProbabilityEncoding ProbabilityEncodingFor(v1::PlaneDtype dtype) {
+  ProbabilityEncoding encoding;
+  const auto core_dtype = static_cast<PlaneDtype>(static_cast<int>(dtype));
+  if (core_dtype == PlaneDtype::kFloat32 || core_dtype == PlaneDtype::kFloat16) {
+    encoding.dtype = core_dtype;
+    encoding.scale = 1.0f;
+  }
+  return encoding;
+}
+
 void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype, v1::Plane* out) {
   out->Clear();
-  auto core_dtype = static_cast<PlaneDtype>(static_cast<int>(dtype));
-  if (core_dtype != PlaneDtype::kFloat32 && core_dtype != PlaneDtype::kFloat16) {
-    core_dtype = PlaneDtype::kUint8;
+  const ProbabilityEncoding encoding = ProbabilityEncodingFor(dtype);
+  out->set_dtype(static_cast<v1::PlaneDtype>(static_cast<int>(encoding.dtype)));
+  if (encoding.dtype == PlaneDtype::kUint8) {
+    out->set_scale(encoding.scale);
+    out->set_offset(encoding.offset);
   }
-  out->set_dtype(static_cast<v1::PlaneDtype>(static_cast<int>(core_dtype)));
-  if (core_dtype == PlaneDtype::kUint8) {
-    const float scale = 1.0f / 255.0f;
-    out->set_scale(scale);
-    out->set_offset(0.0f);
-    out->set_data(EncodePlane(probability, core_dtype, scale, 0.0f));
-  } else {
-    out->set_data(EncodePlane(probability, core_dtype));
-  }
+  out->set_data(EncodePlane(probability, encoding.dtype, encoding.scale, encoding.offset));
 }
 
 void ObjectToProto(const DynamicObject& object, v1::DynamicObject* out) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/grid/plane_codec.h"
 #include "core/objects/objects.h"
 #include "dog/v1/grid.pb.h"
 #include "dog/v1/ground_truth.pb.h"
@@ -26,6 +27,14 @@ absl::StatusOr<std::vector<uint8_t>> LabelsFromResponse(const v1::InferenceRespo
 // Probabilities in [0, 1] as a plane of `dtype`; UNSPECIFIED selects UINT8 with scale 1/255,
 // offset 0 (the request's documented default).
 void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype, v1::Plane* out);
+
+// The encoding SetProbabilityPlane uses for a requested `dtype`.
+struct ProbabilityEncoding {
+  PlaneDtype dtype = PlaneDtype::kUint8;
+  float scale = 1.0f / 255.0f;
+  float offset = 0.0f;
+};
+ProbabilityEncoding ProbabilityEncodingFor(v1::PlaneDtype dtype);
 
 // Core object -> wire object (hull, centroid in metres; the per-cell index list is not sent).
 void ObjectToProto(const DynamicObject& object, v1::DynamicObject* out);

@@ -35,6 +35,7 @@ add_library(dogctl_tools
   bench_frames.cc
   bench_load.cc
   bench_output.cc
+  bench_shared_memory.cc
   bench_stats.cc
   auto_filter.cc
   coco_format.cc

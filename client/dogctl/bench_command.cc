@@ -1,7 +1,9 @@
 // dogctl bench: load and latency testing of dogserve (closed-loop concurrency sweep, open-loop
 // Poisson request rates, replay at the recording's own timing with deadline misses).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -13,6 +15,7 @@
 #include "client/dogctl/bench_frames.h"
 #include "client/dogctl/bench_load.h"
 #include "client/dogctl/bench_output.h"
+#include "client/dogctl/bench_shared_memory.h"
 #include "client/dogctl/client_flags.h"
 #include "client/dogctl/commands.h"
 #include "client/dogctl/flags.h"
@@ -121,7 +124,8 @@ int RunBenchCommand(std::span<const std::string> args) {
   int64_t frames = 0, generated = 20, stability_windows = 3, max_windows = 10,
           max_outstanding = 4096, seed = 1, connections = 1;
   double warmup = 1.0, window_ms = 2000, stability = 10.0, miss_ms = 100.0;
-  bool stream = false, replay = false, omit_probability = false, serialize_per_call = false;
+  bool stream = false, replay = false, omit_probability = false, serialize_per_call = false,
+       shared_memory = false;
   ClientFlags client_flags;
   FlagParser parser(
       "dogctl bench",
@@ -142,6 +146,12 @@ int RunBenchCommand(std::span<const std::string> args) {
                  "Serialise every unary call's request anew (counted in its latency) instead of "
                  "once per step",
                  &serialize_per_call);
+  parser.AddBool("shared-memory",
+                 "Send the planes and take the answers' labels and planes through a shared-memory "
+                 "region registered with the server instead of through gRPC (client on the "
+                 "server's host, server started with --shared-memory true; closed-loop unary "
+                 "calls)",
+                 &shared_memory);
   parser.AddInt("connections", "N",
                 "Unary calls rotate over N connections of their own (one HTTP/2 connection "
                 "carries every call otherwise; it can limit high-throughput runs)",
@@ -191,6 +201,12 @@ int RunBenchCommand(std::span<const std::string> args) {
     return ReportUsageError(parser,
                             absl::InvalidArgumentError("--replay-timing: needs FILE.dogrec"));
   }
+  if (shared_memory && (stream || replay || !rates.empty())) {
+    return ReportUsageError(parser,
+                            absl::InvalidArgumentError(
+                                "--shared-memory: closed-loop unary calls only (not with --stream, "
+                                "--replay-timing or --request-rate)"));
+  }
   auto levels = rates.empty() ? ParseLevels(concurrency, "concurrency", 1)
                               : ParseLevels(rates, "request-rate", 0.001);
   if (!levels.ok()) return ReportUsageError(parser, levels.status());
@@ -225,12 +241,9 @@ int RunBenchCommand(std::span<const std::string> args) {
     r.set_omit_probability(omit_probability);
     r.set_probability_dtype(probability);
   }
-  const double request_bytes = MeanRequestBytes(loaded->requests);
   const std::string sent_planes =
       input.empty() || parser.IsSet("plane-dtype") ? plane_dtype : "recorded";
   const std::string answer_plane = omit_probability ? "omitted" : probability_dtype;
-  std::printf("request: %.0f bytes per frame (%s planes); response probability plane: %s\n",
-              request_bytes, sent_planes.c_str(), answer_plane.c_str());
   std::vector<client::DogClient> clients;
   for (int64_t k = 0; k < connections; ++k) {
     client::ClientOptions options = ToClientOptions(client_flags);
@@ -239,12 +252,35 @@ int RunBenchCommand(std::span<const std::string> args) {
     if (!client.ok()) return Fail(client.status());
     clients.push_back(*std::move(client));
   }
+  std::unique_ptr<BenchSharedMemory> shm;
+  if (shared_memory) {
+    const double most = *std::max_element(levels->begin(), levels->end());
+    auto created =
+        BenchSharedMemory::Create(clients.front(), &loaded->requests, static_cast<int>(most));
+    if (!created.ok()) return Fail(created.status());
+    shm = *std::move(created);
+  }
+  const double request_bytes = MeanRequestBytes(loaded->requests);
+  const double plane_bytes = shm == nullptr ? 0.0
+                                            : static_cast<double>(shm->plane_bytes()) /
+                                                  static_cast<double>(loaded->requests.size());
+  if (shm != nullptr) {
+    std::printf(
+        "request: %.0f bytes per frame through gRPC, %.0f plane bytes (%s) in shared memory "
+        "'%s'; answers' cell data in shared memory (probability plane: %s)\n",
+        request_bytes, plane_bytes, sent_planes.c_str(), shm->region().name().c_str(),
+        answer_plane.c_str());
+  } else {
+    std::printf("request: %.0f bytes per frame (%s planes); response probability plane: %s\n",
+                request_bytes, sent_planes.c_str(), answer_plane.c_str());
+  }
   LoadSettings load;
   load.task = task == "segment"  ? v1::TASK_SEGMENT
               : task == "orient" ? v1::TASK_ORIENT
                                  : v1::TASK_BASELINE;
   load.stream = stream;
   load.serialize_per_call = serialize_per_call;
+  load.shared_memory = shm.get();
   load.deadline = std::chrono::milliseconds(client_flags.deadline_ms);
   nlohmann::json report = {{"format", "dogctl-bench"},
                            {"version", 1},
@@ -257,6 +293,8 @@ int RunBenchCommand(std::span<const std::string> args) {
                            {"plane_dtype", sent_planes},
                            {"probability_dtype", answer_plane},
                            {"request_bytes", request_bytes},
+                           {"shared_memory", shm != nullptr},
+                           {"shared_memory_plane_bytes", plane_bytes},
                            {"source", input.empty() ? "generated " + generate : input}};
 
   if (replay) {

@@ -117,6 +117,7 @@ class UnaryDriver {
         requests_(requests),
         payloads_(payloads),
         method_(MethodOf(settings.task)),
+        shared_memory_(settings.shared_memory),
         sink_(sink),
         slots_(slots),
         next_(next) {
@@ -134,8 +135,17 @@ class UnaryDriver {
     call->index = next_++;
     const std::size_t which = call->index % requests_.size();
     const auto t0 = Clock::now();
-    grpc::Slice slice =
-        payloads_.empty() ? grpc::Slice(requests_[which].SerializeAsString()) : payloads_[which];
+    grpc::Slice slice;
+    if (shared_memory_ != nullptr) {
+      // The planes are in shared memory already; the request names this call's answer slot.
+      call->slot = shared_memory_->AcquireSlot();
+      v1::InferenceRequest request = requests_[which];
+      *request.mutable_output_shared_memory() = shared_memory_->OutputRef(call->slot);
+      slice = grpc::Slice(request.SerializeAsString());
+    } else {
+      slice =
+          payloads_.empty() ? grpc::Slice(requests_[which].SerializeAsString()) : payloads_[which];
+    }
     grpc::ByteBuffer buffer(&slice, 1);  // shares the slice's bytes (reference counted)
     call->send_us = MicrosBetween(t0, Clock::now());
     client_.PrepareContext(&call->context);
@@ -159,6 +169,7 @@ class UnaryDriver {
     Clock::time_point due;
     uint64_t index = 0;
     double send_us = 0;
+    int slot = -1;  // answer slot in shared memory
   };
 
   void Poll() {
@@ -192,6 +203,10 @@ class UnaryDriver {
         } else {
           sample.code = "DATA_LOSS";
         }
+        if (shared_memory_ != nullptr && sample.code == "OK" &&
+            !shared_memory_->region().Labels(response).ok()) {
+          sample.code = "DATA_LOSS";  // the answer does not point into the region
+        }
         const auto t1 = Clock::now();
         sample.recv_us = MicrosBetween(t0, t1);
         sample.latency_us = MicrosBetween(call->due, t1);
@@ -201,6 +216,7 @@ class UnaryDriver {
         sample.latency_us = MicrosBetween(call->due, Clock::now());
       }
       sink_.Add(std::move(sample));
+      if (call->slot >= 0) shared_memory_->ReleaseSlot(call->slot);
       call.reset();
       slots_.Release();
       if (on_done) on_done();
@@ -212,6 +228,7 @@ class UnaryDriver {
   const std::vector<v1::InferenceRequest>& requests_;
   const std::span<const grpc::Slice> payloads_;
   std::string method_;
+  BenchSharedMemory* shared_memory_;
   SampleSink& sink_;
   Slots& slots_;
   grpc::CompletionQueue cq_;
@@ -233,7 +250,7 @@ absl::Status RunUnary(std::span<const client::DogClient> clients,
   Slots slots(closed ? step.concurrency : step.max_outstanding);
   std::atomic<uint64_t> next{0};
   std::vector<grpc::Slice> payloads;
-  if (!settings.serialize_per_call) {
+  if (!settings.serialize_per_call && settings.shared_memory == nullptr) {
     payloads.reserve(requests.size());
     for (const v1::InferenceRequest& r : requests) payloads.emplace_back(r.SerializeAsString());
   }

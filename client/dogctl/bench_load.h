@@ -24,6 +24,7 @@
 
 #include "absl/status/status.h"
 #include "client/dog_client.h"
+#include "client/dogctl/bench_shared_memory.h"
 #include "client/dogctl/bench_stats.h"
 #include "dog/v1/inference.pb.h"
 
@@ -55,6 +56,9 @@ struct LoadSettings {
   bool stream = false;
   bool serialize_per_call = false;  // unary: serialise each call's request anew (the client's cost)
   std::chrono::milliseconds deadline{5000};  // per request (unary) / per frame budget (stream)
+  // Unary, closed loop: planes and answers through this shared memory (null: through gRPC).
+  // Every call's request names a free answer slot of it, so it is serialised per call.
+  BenchSharedMemory* shared_memory = nullptr;
 };
 
 // Runs one step until `stop` becomes true (kSchedule: also when the schedule is done), then

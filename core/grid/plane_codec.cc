@@ -231,14 +231,14 @@ float DecodeCell(const WirePlaneView& plane, std::size_t cell) {
   return std::numeric_limits<float>::quiet_NaN();
 }
 
-std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale,
-                        float offset) {
-  std::string bytes(values.size() * DtypeSize(dtype), '\0');
-  auto* dst = reinterpret_cast<unsigned char*>(bytes.data());
+bool EncodePlaneInto(std::span<const float> values, PlaneDtype dtype, float scale, float offset,
+                     std::span<std::byte> out) {
+  if (out.size() != values.size() * DtypeSize(dtype)) return false;
+  auto* dst = reinterpret_cast<unsigned char*>(out.data());
   switch (dtype) {
     case PlaneDtype::kFloat32:
       if constexpr (kLittleEndian) {
-        if (!values.empty()) std::memcpy(dst, values.data(), bytes.size());
+        if (!values.empty()) std::memcpy(dst, values.data(), out.size());
       } else {
         for (std::size_t i = 0; i < values.size(); ++i) {
           const uint32_t u = FloatBits(values[i]);
@@ -253,8 +253,16 @@ std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float s
       EncodeUint8(values.data(), values.size(), scale, offset, dst);
       break;
     case PlaneDtype::kUnspecified:
-      break;  // DtypeSize 0: empty result
+      break;  // DtypeSize 0: nothing to write
   }
+  return true;
+}
+
+std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale,
+                        float offset) {
+  std::string bytes(values.size() * DtypeSize(dtype), '\0');
+  EncodePlaneInto(values, dtype, scale, offset,
+                  std::as_writable_bytes(std::span<char>(bytes.data(), bytes.size())));
   return bytes;
 }
 

@@ -58,6 +58,10 @@ float DecodeCell(const WirePlaneView& plane, std::size_t cell);
 // empty for kUnspecified or unknown dtypes.
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale = 1.0f,
                         float offset = 0.0f);
+// EncodePlane into `out`, which must hold exactly values.size() * DtypeSize(dtype) bytes (e.g.
+// a region of shared memory). Returns false, writing nothing, when it does not.
+bool EncodePlaneInto(std::span<const float> values, PlaneDtype dtype, float scale, float offset,
+                     std::span<std::byte> out);
 
 // Scale/offset mapping [lo, hi] onto [0, 255]: scale = (hi - lo) / 255, offset = lo. When the
 // range is not usable (hi <= lo, non-finite bounds, or a width that over/underflows) the result
