@@ -11,6 +11,11 @@
 
 namespace dog::server {
 
+bool IsSameHostPeer(absl::string_view peer) {
+  return absl::StartsWith(peer, "unix:") || absl::StartsWith(peer, "ipv4:127.") ||
+         absl::StartsWith(peer, "ipv6:[::1]:") || absl::StartsWith(peer, "ipv6:%5B::1%5D:");
+}
+
 absl::Status WorkerQueueRefusal(const WorkerPool& pool, const WorkerPool::Refusal& refusal) {
   if (refusal.backlogged) {
     return absl::UnavailableError(
@@ -179,10 +184,7 @@ absl::Status InferenceService::CheckSharedMemoryPeer(
         "shared memory is off on this server (start it with --shared-memory true)");
   }
   const std::string peer = context.peer();
-  const bool local = absl::StartsWith(peer, "unix:") || absl::StartsWith(peer, "ipv4:127.") ||
-                     absl::StartsWith(peer, "ipv6:[::1]") ||
-                     absl::StartsWith(peer, "ipv6:%5B::1%5D");
-  if (!local) {
+  if (!IsSameHostPeer(peer)) {
     return absl::PermissionDeniedError(absl::StrCat(
         "shared memory is for clients on the server's host (Unix socket or loopback); peer is ",
         peer));

@@ -38,6 +38,10 @@ struct ServiceDeps {
   SharedMemoryRegistry* shared_memory = nullptr;
 };
 
+// Whether a gRPC peer string (ServerContext::peer()) is on this host: a Unix socket
+// ("unix:...") or a loopback address ("ipv4:127.x.y.z:port", "ipv6:[::1]:port").
+bool IsSameHostPeer(absl::string_view peer);
+
 // The UNAVAILABLE answer for a call the worker pool refused (`refusal` from TrySubmit).
 absl::Status WorkerQueueRefusal(const WorkerPool& pool, const WorkerPool::Refusal& refusal);
 // The UNAVAILABLE answer for a call that waited `waited_us` (> max wait) for a worker.

@@ -27,6 +27,10 @@ dog_test(server_cnn_test
   SOURCES cnn_rpc_test.cc batching_test.cc lifecycle_test.cc stream_cnn_test.cc
   LIBS dog_server_test_support dog_core_objects dog_core_grid LABELS grpc)
 dog_test(server_security_test SOURCES security_test.cc LIBS dog_server_test_support LABELS grpc)
+# Shared memory: registration, planes and answers in a region, bad references (baseline and an
+# orientation-head fixture model).
+dog_test(server_shared_memory_test SOURCES shared_memory_rpc_test.cc
+  LIBS dog_server_test_support dog_core_io LABELS grpc)
 
 # The cuda backend behind the RPCs (label gpu: skips without a visible CUDA device).
 if(TARGET dog_core_engine_cuda)

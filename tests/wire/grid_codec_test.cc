@@ -1,13 +1,17 @@
 #include "wire/grid_codec.h"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <limits>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
+#include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/util/grid_builder.h"
@@ -232,6 +236,108 @@ TEST(GridCodecTest, SetPlaneAndViewOfRoundTrip) {
       EXPECT_NEAR(out[i], values[i], dtype == PlaneDtype::kUint8 ? 9.5f / 255 : 1e-3f);
     }
   }
+}
+
+// A region for the resolver tests: a plane's reference is resolved against `bytes`.
+struct FakeRegion {
+  std::string name = "r";
+  std::string bytes;
+  int calls = 0;
+  absl::StatusOr<std::string_view> operator()(const v1::SharedMemoryRef& ref, uint64_t length,
+                                              std::string_view field) {
+    ++calls;
+    if (ref.region() != name) {
+      return absl::NotFoundError(absl::StrCat(std::string(field), ".region: unknown"));
+    }
+    if (ref.offset() > bytes.size() || length > bytes.size() - ref.offset()) {
+      return absl::InvalidArgumentError(absl::StrCat(std::string(field), ".offset: outside"));
+    }
+    return std::string_view(bytes).substr(ref.offset(), length);
+  }
+};
+
+// Moves every plane's bytes of `msg` into `region`, one after the other.
+void MoveToRegion(v1::DogGrid* msg, FakeRegion* region) {
+  for (v1::Plane* plane : {msg->mutable_occ_mass(), msg->mutable_free_mass(), msg->mutable_vel_x(),
+                           msg->mutable_vel_y(), msg->mutable_var_vx(), msg->mutable_var_vy(),
+                           msg->mutable_cov_vxy()}) {
+    plane->mutable_shared_memory()->set_region(region->name);
+    plane->mutable_shared_memory()->set_offset(region->bytes.size());
+    region->bytes += plane->data();
+    plane->clear_data();
+  }
+}
+
+TEST(GridCodecTest, SharedMemoryPlanesDecodeLikeInBandPlanes) {
+  const Grid grid = Demo();
+  for (PlaneDtype dtype : {PlaneDtype::kFloat32, PlaneDtype::kFloat16, PlaneDtype::kUint8}) {
+    for (KeepWirePlanes keep : {KeepWirePlanes::kNo, KeepWirePlanes::kYes}) {
+      const v1::DogGrid in_band = GridToProto(grid, dtype);
+      v1::DogGrid shared = in_band;
+      FakeRegion region;
+      region.bytes = "padding";  // planes need not start at offset 0
+      MoveToRegion(&shared, &region);
+      const auto resolve = [&region](const v1::SharedMemoryRef& ref, uint64_t length,
+                                     std::string_view field) { return region(ref, length, field); };
+      const SharedMemoryResolver resolver(resolve);
+      absl::StatusOr<Grid> a = GridFromProto(in_band, {}, keep);
+      absl::StatusOr<Grid> b = GridFromProto(shared, {}, keep, &resolver);
+      ASSERT_TRUE(a.ok()) << a.status();
+      ASSERT_TRUE(b.ok()) << b.status();
+      EXPECT_EQ(region.calls, kNumChannels);
+      // Nothing refers to the region afterwards: overwrite it before reading the planes.
+      std::fill(region.bytes.begin(), region.bytes.end(), '\xff');
+      for (int c = 0; c < kNumChannels; ++c) {
+        const auto ch = static_cast<Channel>(c);
+        const auto pa = std::as_const(*a).plane(ch);
+        const auto pb = std::as_const(*b).plane(ch);
+        ASSERT_EQ(std::memcmp(pa.data(), pb.data(), pa.size_bytes()), 0)
+            << ChannelName(ch) << " " << DtypeName(dtype);
+      }
+    }
+  }
+}
+
+TEST(GridCodecTest, SharedMemoryReferencesAreCheckedAndNamed) {
+  const Grid grid = Demo();
+  v1::DogGrid msg = GridToProto(grid, PlaneDtype::kUint8);
+  FakeRegion region;
+  MoveToRegion(&msg, &region);
+  const auto resolve = [&region](const v1::SharedMemoryRef& ref, uint64_t length,
+                                 std::string_view field) { return region(ref, length, field); };
+  const SharedMemoryResolver resolver(resolve);
+
+  // No resolver: refused, not read as an empty plane.
+  absl::StatusOr<Grid> none = GridFromProto(msg, {}, KeepWirePlanes::kNo, nullptr);
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(none.status().message(), HasSubstr("grid.occ_mass.shared_memory"));
+
+  v1::DogGrid both = msg;
+  both.mutable_vel_x()->set_data("x");
+  absl::StatusOr<Grid> r = GridFromProto(both, {}, KeepWirePlanes::kNo, &resolver);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status().message(), HasSubstr("grid.vel_x: expected data or shared_memory"));
+
+  v1::DogGrid unknown = msg;
+  unknown.mutable_var_vy()->mutable_shared_memory()->set_region("other");
+  r = GridFromProto(unknown, {}, KeepWirePlanes::kNo, &resolver);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kNotFound);
+  EXPECT_THAT(r.status().message(), HasSubstr("grid.var_vy.shared_memory.region"));
+
+  v1::DogGrid outside = msg;
+  outside.mutable_cov_vxy()->mutable_shared_memory()->set_offset(region.bytes.size() - 10);
+  r = GridFromProto(outside, {}, KeepWirePlanes::kNo, &resolver);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status().message(), HasSubstr("grid.cov_vxy.shared_memory.offset"));
+
+  // Values in shared memory are validated like in-band ones: an occupancy mass byte of 255 with
+  // a map onto [0, 2] is 2.0, outside [0, 1].
+  v1::DogGrid bad = msg;
+  bad.mutable_occ_mass()->set_scale(2.0f / 255.0f);
+  region.bytes[bad.occ_mass().shared_memory().offset()] = static_cast<char>(255);
+  r = GridFromProto(bad, {}, KeepWirePlanes::kNo, &resolver);
+  EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(r.status().message(), HasSubstr("grid.occ_mass"));
 }
 
 }  // namespace

@@ -6,3 +6,4 @@ dog_test(atomic_file_test SOURCES atomic_file_test.cc LIBS dog_core_io dog_test_
   LABELS unit)
 dog_test(npy_writer_test SOURCES npy_writer_test.cc LIBS dog_core_io dog_test_largest_allocation
   LABELS unit)
+dog_test(shared_memory_test SOURCES shared_memory_test.cc LIBS dog_core_io LABELS unit)
