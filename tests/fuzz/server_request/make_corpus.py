@@ -75,6 +75,24 @@ def scene(rows, cols, moving=True):
     return [occ, free, vx, vy, varx, vary, cov]
 
 
+def shared_grid(rows, cols, region=b"r", start=0, dtype=3):
+    """Planes that refer to shared memory region `region` (zeros in the harness), one after the
+    other from `start`."""
+    size = rows * cols * {1: 4, 2: 2, 3: 1}[dtype]
+    msg = f_varint(1, rows) + f_varint(2, cols) + f_float(3, 0.15) + f_varint(5, 8)
+    for i in range(7):
+        ref = f_bytes(1, region) + f_varint(2, start + i * size)
+        p = f_varint(1, dtype) + f_bytes(5, ref)
+        if dtype == 3:
+            p += f_float(3, 1.0 / 255) + f_float(4, 0.0)
+        msg += f_bytes(10 + i, p)
+    return msg
+
+
+def output_ref(offset, region=b"r"):
+    return f_bytes(11, f_bytes(1, region) + f_varint(2, offset))
+
+
 def request(grid_msg, extra=b""):
     return f_bytes(3, grid_msg) + extra
 
@@ -110,6 +128,16 @@ seeds = {
         f_varint(4, 2) + f_varint(6, 1) + f_varint(10, 1)),
     "stream_orient_u8_60x90": stream(4, 2, request(
         grid(60, 90, scene(60, 90), dtype=3), f_bytes(1, b"fixture") + f_float(8, 0.3))),
+    # Shared memory (region "r" of 256 KiB in the harness): planes and the answer in the region,
+    # a reference outside it, an unknown region, an answer that does not fit.
+    "shared_u8_6x8": request(shared_grid(6, 8), output_ref(7 * 48)),
+    "shared_f32_60x90_segment": request(
+        shared_grid(60, 90, dtype=1), f_varint(4, 1) + f_varint(6, 1) + output_ref(7 * 5400 * 4)),
+    "shared_u8_60x90_orient": stream(5, 2, request(
+        shared_grid(60, 90), f_bytes(1, b"fixture") + f_varint(6, 1) + output_ref(100000))),
+    "shared_offset_outside": request(shared_grid(6, 8, start=(256 << 10) - 100)),
+    "shared_unknown_region": request(shared_grid(6, 8, region=b"nope")),
+    "shared_output_no_room": request(shared_grid(6, 8), output_ref((256 << 10) - 10)),
     "garbage": bytes(range(256)),
     "empty": b"",
 }

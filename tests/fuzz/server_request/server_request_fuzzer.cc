@@ -5,6 +5,9 @@
 //
 // The server serves the Nuss baseline and the engine fixture alex_fcn4s_orient (60 x 90 grids,
 // random weights, cpu backend) as "fixture", copied into a scratch model repository at start.
+// Shared memory is on, with one registered region "r" of kRegionBytes, zeroed before every
+// input (planes that refer to it read zeros: a valid empty grid), so references in the input
+// reach the resolver and answers that name an output region are written into it.
 #include <unistd.h>
 
 #include <chrono>
@@ -12,18 +15,24 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 
+#include "core/io/shared_memory.h"
 #include "dog/v1/inference.pb.h"
 #include "server/config.h"
 #include "server/inference_handler.h"
 #include "server/metrics.h"
+#include "server/model_manager.h"
 #include "server/model_registry.h"
 #include "server/registry_setup.h"
+#include "server/shared_memory_registry.h"
 #include "server/stage_clock.h"
+#include "server/worker_pool.h"
 
 namespace {
 
@@ -58,18 +67,39 @@ struct Harness {
     spec.max_queue_delay_us = 0;
     config.models.push_back(spec);
     auto built = dog::server::BuildModelRegistry(config);
-    if (!built.ok()) {
-      // A build without the cpu backend (no oneDNN) has no CNN model: fuzz the baseline alone.
-      std::fprintf(stderr, "server_request_fuzzer: no CNN model (%s); baseline only\n",
-                   std::string(built.status().message()).c_str());
-      built = dog::server::BuildModelRegistry(dog::server::ServerConfig{});
-    }
     if (!built.ok()) std::abort();
     registry = std::move(*built);
-    handler = std::make_unique<dog::server::InferenceHandler>(*registry, metrics);
+    // The fixture is loaded and warmed up as dogserve loads models. A build without the cpu
+    // backend (no oneDNN) fails to load it: the baseline is fuzzed alone then.
+    pool = std::make_unique<dog::server::WorkerPool>(1, 64);
+    manager = std::make_unique<dog::server::ModelManager>(
+        registry.get(), &metrics,
+        [p = pool.get()](absl::AnyInvocable<void() &&> task) { p->Submit(std::move(task)); },
+        [](const std::string& line) {
+          std::fprintf(stderr, "server_request_fuzzer: %s\n", line.c_str());
+        });
+    manager->ApplyConfig(config);
+    auto file = dog::io::SharedMemoryFile::Create("fuzz", kRegionBytes);
+    if (!file.ok()) std::abort();
+    region = std::make_unique<dog::io::SharedMemoryFile>(*std::move(file));
+    dog::v1::RegisterSharedMemoryRequest r;
+    r.set_name("r");
+    r.set_path(region->path());
+    r.set_byte_size(kRegionBytes);
+    if (!shared_memory.Register(r).ok()) std::abort();
+    handler = std::make_unique<dog::server::InferenceHandler>(*registry, metrics, &shared_memory);
   }
+  ~Harness() {
+    manager->DrainAll();
+    pool->Shutdown();
+  }
+  static constexpr uint64_t kRegionBytes = 256 << 10;
   dog::server::ServerMetrics metrics;
   std::unique_ptr<dog::server::ModelRegistry> registry;
+  std::unique_ptr<dog::server::WorkerPool> pool;  // the CNN's post-processing
+  std::unique_ptr<dog::server::ModelManager> manager;
+  std::unique_ptr<dog::io::SharedMemoryFile> region;  // the client's side of "r"
+  dog::server::SharedMemoryRegistry shared_memory;
   std::unique_ptr<dog::server::InferenceHandler> handler;
 };
 
@@ -78,16 +108,22 @@ const Harness& GetHarness() {
   return harness;
 }
 
+// A success must be a consistent answer: rows x cols labels in the response, or in "r".
+bool ConsistentLabels(const dog::v1::InferenceResponse& response) {
+  const uint64_t cells = static_cast<uint64_t>(response.rows()) * response.cols();
+  if (!response.has_labels_shared_memory()) return response.labels().size() == cells;
+  const dog::v1::SharedMemoryRef& ref = response.labels_shared_memory();
+  return response.labels().empty() && ref.region() == "r" &&
+         ref.offset() <= Harness::kRegionBytes && cells <= Harness::kRegionBytes - ref.offset();
+}
+
 void Run(dog::v1::Task task, const dog::v1::InferenceRequest& request) {
   const auto now = std::chrono::steady_clock::now();
   dog::v1::InferenceResponse response;
   const dog::server::FrameOutcome outcome =
       GetHarness().handler->Handle(task, "Fuzz", request, now, now, &response);
   if (outcome.status.ok()) {
-    // A success must be a consistent answer.
-    if (response.labels().size() != static_cast<std::size_t>(response.rows()) * response.cols()) {
-      std::abort();
-    }
+    if (!ConsistentLabels(response)) std::abort();
   } else if (outcome.status.message().empty()) {
     std::abort();  // every error names what is wrong
   }
@@ -96,6 +132,8 @@ void Run(dog::v1::Task task, const dog::v1::InferenceRequest& request) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::span<std::byte> region = GetHarness().region->bytes();
+  std::memset(region.data(), 0, region.size());  // no state from earlier inputs
   dog::v1::InferenceRequest request;
   if (request.ParseFromArray(data, static_cast<int>(size))) {
     Run(dog::v1::TASK_BASELINE, request);
