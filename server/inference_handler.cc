@@ -108,9 +108,10 @@ void InferenceHandler::Start(v1::Task task, absl::string_view rpc,
     return fail(absl::InvalidArgumentError("grid: required field is missing"),
                 RejectReason::kInvalidGrid);
   }
-  SharedMemoryInputs inputs(shared_memory_);
-  const auto resolve = [&inputs](const v1::SharedMemoryRef& ref, uint64_t length,
-                                 std::string_view field) { return inputs(ref, length, field); };
+  const auto resolve = [this](const v1::SharedMemoryRef& ref, uint64_t length,
+                              std::string_view field) {
+    return ResolveSharedPlane(shared_memory_, ref, length, field);
+  };
   const wire::SharedMemoryResolver resolver(resolve);
   absl::StatusOr<Grid> grid = wire::GridFromProto(
       request.grid(), ValidationOptions{},
@@ -231,11 +232,9 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
   timing->set_batch_size(static_cast<uint32_t>(stages.batch_size));
   timing->set_total_us(MicrosBetween(received, std::chrono::steady_clock::now()));
 
-  const auto dynamic = static_cast<std::size_t>(std::count(
-      result->labels.begin(), result->labels.end(), static_cast<uint8_t>(CellLabel::kDynamic)));
-  const auto is_static = static_cast<std::size_t>(std::count(
-      result->labels.begin(), result->labels.end(), static_cast<uint8_t>(CellLabel::kStatic)));
-  metrics_.ObserveFrame(outcome.model, result->objects.size(), dynamic, dynamic + is_static);
+  const LabelCounts counts = CountLabels(result->labels);
+  metrics_.ObserveFrame(outcome.model, result->objects.size(), counts.dynamic,
+                        counts.dynamic + counts.is_static);
   outcome.status = absl::OkStatus();
   Answer(std::move(outcome), rpc, response, std::move(done));
 }

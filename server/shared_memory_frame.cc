@@ -23,18 +23,19 @@ void PointAt(const SharedMemoryOutput& out, uint64_t offset, v1::SharedMemoryRef
 
 }  // namespace
 
-absl::StatusOr<std::string_view> SharedMemoryInputs::operator()(const v1::SharedMemoryRef& ref,
-                                                                uint64_t length,
-                                                                std::string_view field) {
-  if (registry_ == nullptr) return SharedMemoryOff(field);
+absl::StatusOr<wire::SharedPlaneBytes> ResolveSharedPlane(const SharedMemoryRegistry* registry,
+                                                          const v1::SharedMemoryRef& ref,
+                                                          uint64_t length, std::string_view field) {
+  if (registry == nullptr) return SharedMemoryOff(field);
   absl::StatusOr<std::shared_ptr<const SharedRegion>> region =
-      registry_->Find(ref.region(), absl::StrCat(std::string(field), ".region"));
+      registry->Find(ref.region(), absl::StrCat(std::string(field), ".region"));
   if (!region.ok()) return region.status();
   absl::StatusOr<std::span<std::byte>> bytes =
       SliceOf(**region, ref.region(), ref.offset(), length, field);
   if (!bytes.ok()) return bytes.status();
-  held_.push_back(*std::move(region));
-  return std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size());
+  return wire::SharedPlaneBytes{
+      std::string_view(reinterpret_cast<const char*>(bytes->data()), bytes->size()),
+      *std::move(region)};
 }
 
 absl::StatusOr<SharedMemoryOutput> PrepareSharedMemoryOutput(const SharedMemoryRegistry* registry,

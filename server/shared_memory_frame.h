@@ -1,5 +1,5 @@
 // The shared memory of one inference request: the planes its grid takes from registered regions
-// (SharedMemoryInputs, for wire::GridFromProto) and the region its answer's cell data goes to
+// (ResolveSharedPlane, for wire::GridFromProto) and the region its answer's cell data goes to
 // (InferenceRequest.output_shared_memory: SharedMemoryOutput). Both hold the regions they use,
 // so an Unregister during the frame does not unmap them under it.
 #ifndef DOG_SERVER_SHARED_MEMORY_FRAME_H_
@@ -15,22 +15,17 @@
 #include "absl/status/statusor.h"
 #include "dog/v1/inference.pb.h"
 #include "server/shared_memory_registry.h"
+#include "wire/grid_codec.h"
 #include "wire/response_codec.h"
 
 namespace dog::server {
 
-// Resolves plane references for one grid decode (a wire::SharedMemoryResolver). Not thread-safe;
-// one per request. `registry` null: shared memory is off, every reference is refused.
-class SharedMemoryInputs {
- public:
-  explicit SharedMemoryInputs(const SharedMemoryRegistry* registry) : registry_(registry) {}
-  absl::StatusOr<std::string_view> operator()(const v1::SharedMemoryRef& ref, uint64_t length,
-                                              std::string_view field);
-
- private:
-  const SharedMemoryRegistry* registry_;
-  std::vector<std::shared_ptr<const SharedRegion>> held_;
-};
+// The bytes a plane's reference names, with its region as their owner (a
+// wire::SharedMemoryResolver). `registry` null: shared memory is off, every reference is
+// refused (FAILED_PRECONDITION).
+absl::StatusOr<wire::SharedPlaneBytes> ResolveSharedPlane(const SharedMemoryRegistry* registry,
+                                                          const v1::SharedMemoryRef& ref,
+                                                          uint64_t length, std::string_view field);
 
 // Where an answer's labels and planes go in shared memory, one after the other from the
 // request's offset: labels (rows * cols bytes), the probability plane (CNN tasks unless omitted)

@@ -71,12 +71,18 @@ absl::Status CheckDimension(uint32_t value, const char* field) {
   return absl::OkStatus();
 }
 
+// A plane's bytes and, for a plane in shared memory, what keeps them mapped.
+struct CheckedPlane {
+  WirePlaneView view;
+  std::shared_ptr<const void> owner;
+};
+
 // Checks one plane's dtype, byte count and UINT8 map against the grid size, before any
 // allocation, and returns a view of its bytes (from the message, or from shared memory through
 // `resolver`). `field` is e.g. "grid.vel_x".
-absl::StatusOr<WirePlaneView> CheckedView(const v1::Plane* plane, const std::string& field,
-                                          uint32_t rows, uint32_t cols,
-                                          const SharedMemoryResolver* resolver) {
+absl::StatusOr<CheckedPlane> CheckedView(const v1::Plane* plane, const std::string& field,
+                                         uint32_t rows, uint32_t cols,
+                                         const SharedMemoryResolver* resolver) {
   if (plane == nullptr) {
     return absl::InvalidArgumentError(absl::StrCat(field, ": required plane is missing"));
   }
@@ -88,7 +94,8 @@ absl::StatusOr<WirePlaneView> CheckedView(const v1::Plane* plane, const std::str
   }
   const auto pdtype = static_cast<PlaneDtype>(dtype);
   const uint64_t expected = static_cast<uint64_t>(rows) * cols * DtypeSize(pdtype);
-  WirePlaneView view = ViewOf(*plane);
+  CheckedPlane checked{ViewOf(*plane), nullptr};
+  WirePlaneView& view = checked.view;
   if (plane->has_shared_memory()) {
     if (!plane->data().empty()) {
       return absl::InvalidArgumentError(
@@ -100,10 +107,11 @@ absl::StatusOr<WirePlaneView> CheckedView(const v1::Plane* plane, const std::str
       return absl::FailedPreconditionError(
           absl::StrCat(ref_field, ": shared-memory planes are not accepted here"));
     }
-    absl::StatusOr<std::string_view> bytes =
+    absl::StatusOr<SharedPlaneBytes> bytes =
         (*resolver)(plane->shared_memory(), expected, ref_field);
     if (!bytes.ok()) return bytes.status();
-    view.data = *bytes;
+    view.data = bytes->bytes;
+    checked.owner = std::move(bytes->owner);
   }
   if (view.data.size() != expected) {
     return absl::InvalidArgumentError(
@@ -120,7 +128,7 @@ absl::StatusOr<WirePlaneView> CheckedView(const v1::Plane* plane, const std::str
           absl::StrCat(field, ".offset: expected a finite value for UINT8, got ", plane->offset()));
     }
   }
-  return view;
+  return checked;
 }
 
 // [lo, hi] of the finite values (masses: always [0, 1]); a degenerate range is widened by 1.
@@ -166,13 +174,15 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
     return absl::InvalidArgumentError("grid.origin: expected finite coordinates");
   }
   std::array<WirePlaneView, kNumChannels> views;
+  std::array<std::shared_ptr<const void>, kNumChannels> owners;  // of shared-memory planes
   for (int c = 0; c < kNumChannels; ++c) {
     const auto channel = static_cast<Channel>(c);
     const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
-    absl::StatusOr<WirePlaneView> view =
+    absl::StatusOr<CheckedPlane> checked =
         CheckedView(PlaneOf(msg, channel), field, msg.rows(), msg.cols(), resolver);
-    if (!view.ok()) return view.status();
-    views[c] = *view;
+    if (!checked.ok()) return checked.status();
+    views[c] = checked->view;
+    owners[c] = std::move(checked->owner);
   }
 
   GridGeometry geometry;
@@ -216,8 +226,16 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
       wire->scale[c] = views[c].scale;
       wire->offset[c] = views[c].offset;
       if (views[c].dtype == PlaneDtype::kFloat32) continue;
-      wire->bytes[c] = std::string(views[c].data);
       any = true;
+      if (views[c].dtype == PlaneDtype::kUint8 && owners[c] != nullptr) {
+        wire->shared[c] = views[c].data;  // read in place, kept mapped by its owner
+        if (std::find(wire->keep_alive.begin(), wire->keep_alive.end(), owners[c]) ==
+            wire->keep_alive.end()) {
+          wire->keep_alive.push_back(owners[c]);
+        }
+        continue;
+      }
+      wire->bytes[c] = std::string(views[c].data);
     }
     if (any) {
       grid->set_wire_planes(std::move(wire));

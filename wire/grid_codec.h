@@ -4,6 +4,7 @@
 #define DOG_WIRE_GRID_CODEC_H_
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -37,15 +38,24 @@ enum class KeepWirePlanes : bool {
 absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
                                    KeepWirePlanes keep);
 
-// The `length` bytes a plane's shared_memory reference names, valid until the decode returns;
-// or an error naming `field` (e.g. "grid.vel_x.shared_memory"): NOT_FOUND for an unknown region,
-// INVALID_ARGUMENT for bytes outside it. Called only for planes that carry a reference.
-using SharedMemoryResolver = absl::FunctionRef<absl::StatusOr<std::string_view>(
+// The bytes a plane's shared_memory reference names: valid while `owner` is held (null: only
+// until the decode returns).
+struct SharedPlaneBytes {
+  std::string_view bytes;
+  std::shared_ptr<const void> owner;
+};
+// The `length` bytes a plane's shared_memory reference names, or an error naming `field` (e.g.
+// "grid.vel_x.shared_memory"): NOT_FOUND for an unknown region, INVALID_ARGUMENT for bytes
+// outside it. Called only for planes that carry a reference.
+using SharedMemoryResolver = absl::FunctionRef<absl::StatusOr<SharedPlaneBytes>(
     const v1::SharedMemoryRef& ref, uint64_t length, std::string_view field)>;
 
 // Same, for a grid whose planes may lie in shared memory: `resolver` finds their bytes, or is
-// null, and then a plane with a reference is refused (FAILED_PRECONDITION). Nothing of the
-// grid refers to the shared bytes afterwards: they are decoded or copied before this returns.
+// null, and then a plane with a reference is refused (FAILED_PRECONDITION). With kYes, a UINT8
+// plane in shared memory whose owner is set is kept as a view of that memory (WirePlanes::shared,
+// the owner held in keep_alive) instead of a copy; any byte is a valid UINT8 value, so bytes
+// the client changes later cannot make the grid invalid. Every other plane is decoded or copied
+// before this returns.
 absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptions& validation,
                                    KeepWirePlanes keep, const SharedMemoryResolver* resolver);
 

@@ -110,7 +110,7 @@ void Grid::Planes::MaterializeSlow(Channel c) const {
   if (!pending->waiting[i].load(std::memory_order_acquire)) return;
   std::lock_guard<std::mutex> lock(pending->mu);
   if (!pending->waiting[i].load(std::memory_order_relaxed)) return;
-  const WirePlaneView view{wire->dtype[i], wire->bytes[i], wire->scale[i], wire->offset[i]};
+  const WirePlaneView view{wire->dtype[i], wire->view(i), wire->scale[i], wire->offset[i]};
   // DecodeOnFirstRead's precondition: the decoder checked this plane, so it cannot fail.
   const absl::Status decoded = DecodePlane(view, ChannelName(c), values[i]);
   if (!decoded.ok()) {
@@ -141,7 +141,7 @@ float Grid::value(Channel c, std::size_t cell) const {
   const int i = static_cast<int>(c);
   if (planes_.pending != nullptr && planes_.pending->waiting[i].load(std::memory_order_acquire)) {
     const WirePlanes& wire = *planes_.wire;
-    return DecodeCell({wire.dtype[i], wire.bytes[i], wire.scale[i], wire.offset[i]}, cell);
+    return DecodeCell({wire.dtype[i], wire.view(i), wire.scale[i], wire.offset[i]}, cell);
   }
   return planes_.values[i][cell];
 }
@@ -149,6 +149,29 @@ float Grid::value(Channel c, std::size_t cell) const {
 bool Grid::is_pending(Channel c) const {
   return planes_.pending != nullptr &&
          planes_.pending->waiting[static_cast<int>(c)].load(std::memory_order_acquire);
+}
+
+LabelCounts CountLabels(std::span<const uint8_t> labels) {
+  // Per block, 16-bit sums of (label & 1) = static and (label >> 1) = dynamic: at most one per
+  // byte, so a block of 4096 cannot overflow, and the compiler vectorises the inner loop.
+  constexpr std::size_t kBlock = 4096;
+  LabelCounts counts;
+  std::size_t i = 0;
+  for (; i + kBlock <= labels.size(); i += kBlock) {
+    uint16_t is_static = 0;
+    uint16_t dynamic = 0;
+    for (std::size_t k = i; k < i + kBlock; ++k) {
+      is_static = static_cast<uint16_t>(is_static + (labels[k] & 1u));
+      dynamic = static_cast<uint16_t>(dynamic + (labels[k] >> 1));
+    }
+    counts.is_static += is_static;
+    counts.dynamic += dynamic;
+  }
+  for (; i < labels.size(); ++i) {
+    counts.is_static += labels[i] == static_cast<uint8_t>(CellLabel::kStatic);
+    counts.dynamic += labels[i] == static_cast<uint8_t>(CellLabel::kDynamic);
+  }
+  return counts;
 }
 
 }  // namespace dog

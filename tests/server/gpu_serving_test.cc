@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "absl/strings/match.h"
+#include "client/shared_memory_region.h"
 #include "core/engine/cuda/cuda_backend.h"
 #include "core/grid/plane_codec.h"
 #include "gtest/gtest.h"
@@ -51,8 +52,9 @@ class GpuServingTest : public ::testing::Test {
     for (const char* name : {"on_cpu", "gpu_single", "gpu_batched"}) {
       shared_->repo.Add(name, "1", kFixture);
     }
-    auto started = DogServer::Start(CnnConfig(shared_->repo, {on_cpu, single, batched}),
-                                    [](const std::string&) {});
+    ServerConfig config = CnnConfig(shared_->repo, {on_cpu, single, batched});
+    config.shared_memory = true;
+    auto started = DogServer::Start(config, [](const std::string&) {});
     // Not asserted here: GoogleTest would report the suite's tests as skipped, not failed.
     if (!started.ok()) {
       shared_->start_status = started.status();
@@ -163,6 +165,38 @@ TEST_F(GpuServingTest, CompactPlanesDecodedOnTheDeviceGiveTheFloat32Answer) {
     for (int k = 0; k < a->objects_size(); ++k) {
       EXPECT_EQ(a->objects(k).SerializeAsString(), b->objects(k).SerializeAsString()) << k;
     }
+  }
+}
+
+// UINT8 planes in shared memory are staged for the device straight from the client's region
+// (not copied on the host first), and the answer goes back into it: the same answer as in band.
+TEST_F(GpuServingTest, PlanesReadInPlaceFromSharedMemoryGiveTheInBandAnswer) {
+  auto region = client::SharedMemoryRegion::Create(client(), "gpu", 1 << 20);
+  ASSERT_TRUE(region.ok()) << region.status();
+  v1::InferenceRequest in_band = Request("gpu_single", 31);
+  *in_band.mutable_grid() = wire::GridToProto(FixtureGrid(31), PlaneDtype::kUint8);
+  in_band.set_decision_threshold(0.0f);  // objects to compare
+  v1::InferenceRequest shared = in_band;
+  const absl::StatusOr<uint64_t> end = (*region)->MovePlanes(shared.mutable_grid(), 0);
+  ASSERT_TRUE(end.ok()) << end.status();
+  *shared.mutable_output_shared_memory() = (*region)->Ref(*end);
+  const absl::StatusOr<v1::InferenceResponse> a = client().Orient(in_band);
+  const absl::StatusOr<v1::InferenceResponse> b = client().Orient(shared);
+  ASSERT_TRUE(a.ok()) << a.status();
+  ASSERT_TRUE(b.ok()) << b.status();
+  const absl::StatusOr<std::span<const uint8_t>> labels = (*region)->Labels(*b);
+  ASSERT_TRUE(labels.ok()) << labels.status();
+  EXPECT_EQ(std::string(labels->begin(), labels->end()), a->labels());
+  const std::size_t bytes = a->dynamic_probability().data().size();
+  const absl::StatusOr<std::span<const std::byte>> p =
+      (*region)->Bytes(b->dynamic_probability().shared_memory(), bytes);
+  ASSERT_TRUE(p.ok()) << p.status();
+  EXPECT_EQ(std::string(reinterpret_cast<const char*>(p->data()), p->size()),
+            a->dynamic_probability().data());
+  ASSERT_EQ(a->objects_size(), b->objects_size());
+  ASSERT_GT(a->objects_size(), 0);
+  for (int k = 0; k < a->objects_size(); ++k) {
+    EXPECT_EQ(a->objects(k).SerializeAsString(), b->objects(k).SerializeAsString()) << k;
   }
 }
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -243,7 +244,8 @@ struct FakeRegion {
   std::string name = "r";
   std::string bytes;
   int calls = 0;
-  absl::StatusOr<std::string_view> operator()(const v1::SharedMemoryRef& ref, uint64_t length,
+  std::shared_ptr<const void> owner;  // given to the decoder with every plane when set
+  absl::StatusOr<SharedPlaneBytes> operator()(const v1::SharedMemoryRef& ref, uint64_t length,
                                               std::string_view field) {
     ++calls;
     if (ref.region() != name) {
@@ -252,7 +254,7 @@ struct FakeRegion {
     if (ref.offset() > bytes.size() || length > bytes.size() - ref.offset()) {
       return absl::InvalidArgumentError(absl::StrCat(std::string(field), ".offset: outside"));
     }
-    return std::string_view(bytes).substr(ref.offset(), length);
+    return SharedPlaneBytes{std::string_view(bytes).substr(ref.offset(), length), owner};
   }
 };
 
@@ -295,6 +297,50 @@ TEST(GridCodecTest, SharedMemoryPlanesDecodeLikeInBandPlanes) {
             << ChannelName(ch) << " " << DtypeName(dtype);
       }
     }
+  }
+}
+
+TEST(GridCodecTest, KeptUint8PlanesInSharedMemoryAreReadInPlace) {
+  const Grid grid = Demo();
+  for (PlaneDtype dtype : {PlaneDtype::kUint8, PlaneDtype::kFloat16}) {
+    const v1::DogGrid in_band = GridToProto(grid, dtype);
+    v1::DogGrid shared = in_band;
+    FakeRegion region;
+    region.owner = std::make_shared<int>(1);
+    MoveToRegion(&shared, &region);
+    const auto resolve = [&region](const v1::SharedMemoryRef& ref, uint64_t length,
+                                   std::string_view field) { return region(ref, length, field); };
+    const SharedMemoryResolver resolver(resolve);
+    absl::StatusOr<Grid> kept = GridFromProto(shared, {}, KeepWirePlanes::kYes, &resolver);
+    ASSERT_TRUE(kept.ok()) << kept.status();
+    const WirePlanes* wire = kept->wire_planes();
+    ASSERT_NE(wire, nullptr);
+    for (int c = 0; c < kNumChannels; ++c) {
+      const uint64_t offset = shared.occ_mass().shared_memory().offset() +
+                              static_cast<uint64_t>(c) * grid.cell_count() * DtypeSize(dtype);
+      if (dtype == PlaneDtype::kUint8) {
+        // A view of the region, not a copy; the owner is held for as long as the grid is.
+        EXPECT_EQ(wire->view(c).data(), region.bytes.data() + offset) << c;
+        EXPECT_TRUE(wire->bytes[c].empty()) << c;
+      } else {
+        EXPECT_NE(wire->view(c).data(), region.bytes.data() + offset) << c;  // copied
+        EXPECT_EQ(wire->view(c),
+                  std::string_view(region.bytes).substr(offset, wire->view(c).size()));
+      }
+    }
+    EXPECT_EQ(wire->keep_alive.size(), dtype == PlaneDtype::kUint8 ? 1u : 0u);
+    EXPECT_EQ(region.owner.use_count(), dtype == PlaneDtype::kUint8 ? 2 : 1);
+    // The pending planes decode from the region like the in-band grid's planes.
+    absl::StatusOr<Grid> expected = GridFromProto(in_band);
+    ASSERT_TRUE(expected.ok());
+    for (int c = 0; c < kNumChannels; ++c) {
+      const auto ch = static_cast<Channel>(c);
+      const auto a = std::as_const(*expected).plane(ch);
+      const auto b = std::as_const(*kept).plane(ch);
+      ASSERT_EQ(std::memcmp(a.data(), b.data(), a.size_bytes()), 0) << ChannelName(ch);
+    }
+    kept = absl::UnknownError("released");
+    EXPECT_EQ(region.owner.use_count(), 1);
   }
 }
 

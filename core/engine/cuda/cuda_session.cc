@@ -298,12 +298,13 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
       WirePlaneDesc& desc = descs[b * kNumChannels + ch];
       desc = WirePlaneDesc{.byte_offset = used};
       const PlaneDtype dtype = wire != nullptr ? wire->dtype[ch] : PlaneDtype::kFloat32;
-      if (dtype != PlaneDtype::kFloat32 && wire->bytes[ch].size() == cells * DtypeSize(dtype)) {
+      const std::string_view bytes = wire != nullptr ? wire->view(ch) : std::string_view();
+      if (dtype != PlaneDtype::kFloat32 && bytes.size() == cells * DtypeSize(dtype)) {
         desc.dtype = static_cast<int>(dtype);
         desc.scale = wire->scale[ch];
         desc.offset = wire->offset[ch];
-        std::memcpy(raw + used, wire->bytes[ch].data(), wire->bytes[ch].size());
-        used += RoundUp16(wire->bytes[ch].size());
+        std::memcpy(raw + used, bytes.data(), bytes.size());
+        used += RoundUp16(bytes.size());
       } else {
         std::memcpy(raw + used, grids[b]->plane(static_cast<Channel>(ch)).data(),
                     cells * sizeof(float));

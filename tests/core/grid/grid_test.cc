@@ -253,5 +253,24 @@ TEST(ChannelName, WireNames) {
   EXPECT_EQ(ChannelName(Channel::kCovVxy), "cov_vxy");
 }
 
+TEST(CountLabelsTest, CountsEveryClassAcrossBlockBoundaries) {
+  for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{4095}, std::size_t{4096},
+                        std::size_t{4097}, std::size_t{360000}}) {
+    std::vector<uint8_t> labels(n);
+    std::size_t is_static = 0, dynamic = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      labels[i] = static_cast<uint8_t>((i * 7 + i / 13) % 3);
+      is_static += labels[i] == 1;
+      dynamic += labels[i] == 2;
+    }
+    const LabelCounts counts = CountLabels(labels);
+    EXPECT_EQ(counts.is_static, is_static) << n;
+    EXPECT_EQ(counts.dynamic, dynamic) << n;
+  }
+  const std::vector<uint8_t> all_dynamic(10000, 2);  // a block of 4096 twos does not overflow
+  EXPECT_EQ(CountLabels(all_dynamic).dynamic, 10000u);
+  EXPECT_EQ(CountLabels(all_dynamic).is_static, 0u);
+}
+
 }  // namespace
 }  // namespace dog
