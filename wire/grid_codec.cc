@@ -207,6 +207,26 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
   const auto lazy = [&](int c) {
     return keep == KeepWirePlanes::kYes && views[c].dtype == PlaneDtype::kUint8;
   };
+  // The bytes the backend will upload. A UINT8 plane in shared memory is read in place (kept
+  // mapped by its owner); every other plane is copied first and then decoded from the copy, so
+  // that the bytes uploaded are the bytes validated, whatever a client does to its region.
+  std::shared_ptr<WirePlanes> wire;
+  if (keep == KeepWirePlanes::kYes) {
+    for (int c = 0; c < kNumChannels; ++c) {
+      if (views[c].dtype == PlaneDtype::kFloat32) continue;
+      if (wire == nullptr) wire = std::make_shared<WirePlanes>();
+      if (views[c].dtype == PlaneDtype::kUint8 && owners[c] != nullptr) {
+        wire->shared[c] = views[c].data;
+        if (std::find(wire->keep_alive.begin(), wire->keep_alive.end(), owners[c]) ==
+            wire->keep_alive.end()) {
+          wire->keep_alive.push_back(owners[c]);
+        }
+      } else {
+        wire->bytes[c] = std::string(views[c].data);
+        views[c].data = wire->bytes[c];
+      }
+    }
+  }
   // A UINT8 plane's values lie within its map's range, which validation then need not rescan.
   KnownBounds known;
   for (int c = 0; c < kNumChannels; ++c) {
@@ -218,31 +238,16 @@ absl::StatusOr<Grid> GridFromProto(const v1::DogGrid& msg, const ValidationOptio
     const std::string field = absl::StrCat("grid.", std::string(ChannelName(channel)));
     if (absl::Status s = DecodePlane(views[c], field, grid->plane(channel)); !s.ok()) return s;
   }
-  if (keep == KeepWirePlanes::kYes) {
-    auto wire = std::make_shared<WirePlanes>();
-    bool any = false;
+  if (wire != nullptr) {
     for (int c = 0; c < kNumChannels; ++c) {
       wire->dtype[c] = views[c].dtype;
       wire->scale[c] = views[c].scale;
       wire->offset[c] = views[c].offset;
-      if (views[c].dtype == PlaneDtype::kFloat32) continue;
-      any = true;
-      if (views[c].dtype == PlaneDtype::kUint8 && owners[c] != nullptr) {
-        wire->shared[c] = views[c].data;  // read in place, kept mapped by its owner
-        if (std::find(wire->keep_alive.begin(), wire->keep_alive.end(), owners[c]) ==
-            wire->keep_alive.end()) {
-          wire->keep_alive.push_back(owners[c]);
-        }
-        continue;
-      }
-      wire->bytes[c] = std::string(views[c].data);
     }
-    if (any) {
-      grid->set_wire_planes(std::move(wire));
-      // After every eager plane is written: a mutable plane() would decode pending planes.
-      for (int c = 0; c < kNumChannels; ++c) {
-        if (lazy(c)) grid->DecodeOnFirstRead(static_cast<Channel>(c));
-      }
+    grid->set_wire_planes(std::move(wire));
+    // After every eager plane is written: a mutable plane() would decode pending planes.
+    for (int c = 0; c < kNumChannels; ++c) {
+      if (lazy(c)) grid->DecodeOnFirstRead(static_cast<Channel>(c));
     }
   }
   // Two pending UINT8 masses: their sum is checked on the bytes, after every other check passed

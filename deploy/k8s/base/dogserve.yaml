@@ -45,3 +45,4 @@ tls-client-ca: ""                # PEM CA bundle: clients must present a certifi
 inference-token-file: ""         # bearer tokens for DogInference, one per line
 admin-token-file: ""             # bearer tokens for DogAdmin (and DogInference)
 reflection: true
+shared-memory: false             # true: clients on this host may pass planes in memfds
