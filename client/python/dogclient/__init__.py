@@ -10,6 +10,8 @@ e.g. through ``PYTHONPATH``. This package adds typed helpers on top of them:
   orientation) and plain object records.
 * ``dogclient.recording``: reading ``.dogrec`` files (docs/recording-format.md).
 * ``dogclient.client``: ``DogClient``, a thin channel + stub wrapper.
+* ``dogclient.shared_memory``: ``SharedMemoryRegion``, planes and answers through a sealed memfd
+  shared with a dogserve on the same host (docs/shared-memory.md).
 """
 
 from .planes import CHANNELS, grid_from_arrays, grid_to_arrays, plane_from_array, plane_to_array

@@ -68,5 +68,14 @@ class DogClient:
         return self._call(self.stub.Baseline,
                           inference_pb2.InferenceRequest(grid=grid, **request_fields))
 
+    def register_shared_memory(self, name: str, path: str, byte_size: int):
+        """Registers the sealed memfd at `path` under `name` (SharedMemoryRegion does this)."""
+        self._call(self.stub.RegisterSharedMemory, inference_pb2.RegisterSharedMemoryRequest(
+            name=name, path=path, byte_size=byte_size))
+
+    def unregister_shared_memory(self, name: str):
+        self._call(self.stub.UnregisterSharedMemory,
+                   inference_pb2.UnregisterSharedMemoryRequest(name=name))
+
     def list_models(self):
         return self._call(self.stub.ListModels, inference_pb2.ListModelsRequest()).models

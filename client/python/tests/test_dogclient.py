@@ -6,7 +6,9 @@ unless DOGSERVE_ADDRESS names a running server), DOG_MAKE_RECORDING (dog_make_re
 Checks the plane codecs (FLOAT32/FLOAT16 exact, UINT8 within half a step), Baseline labels for
 grids sent in all three dtypes against the Nuss decision computed here with NumPy, the response
 decoding (labels, objects), the .dogrec reader, the error for a malformed grid, and balancing
-over two servers (calls spread over both; none fails while one of them shuts down gracefully).
+over two servers (calls spread over both; none fails while one of them shuts down gracefully),
+and planes and answers through a shared-memory region (the same labels and objects as in band;
+refused by a server without shared memory).
 """
 
 import os
@@ -31,6 +33,7 @@ import dogclient  # noqa: E402
 from dog.v1 import grid_pb2  # noqa: E402
 from dogclient import recording  # noqa: E402
 from dogclient.client import DogClient  # noqa: E402
+from dogclient.shared_memory import SharedMemoryRegion  # noqa: E402
 
 ROWS, COLS = 20, 24
 F32, F16, U8 = (grid_pb2.PLANE_DTYPE_FLOAT32, grid_pb2.PLANE_DTYPE_FLOAT16,
@@ -198,6 +201,36 @@ class BalancingTest(unittest.TestCase):
                 self.assertEqual(stopped.proc.returncode, 0)
                 self.assertGreater(answered(kept), shares[0])
                 self.assertGreater(calls, 0)
+
+
+class SharedMemoryTest(unittest.TestCase):
+    def test_planes_and_answer_through_shared_memory_equal_the_in_band_answer(self):
+        binary = dog_e2e.env_path("DOGSERVE")
+        with dog_e2e.DogServe(binary, ["--shared-memory", "true"]) as server, \
+                DogClient(server.address) as client:
+            client.wait_ready(30)
+            grid = dogclient.grid_from_arrays(scene(), frame_index=3, dtype=U8)
+            expected = client.baseline(grid)
+            with SharedMemoryRegion(client, "pytest", 1 << 20) as region:
+                end = region.place_planes(grid, 128)
+                self.assertEqual(end, 128 + 7 * ROWS * COLS)
+                self.assertEqual(grid.vel_x.data, b"")
+                self.assertLess(grid.ByteSize(), 1000)
+                response = client.baseline_raw(grid, output_shared_memory=region.ref(end))
+                self.assertEqual(response.labels, b"")
+                got = region.arrays(response)
+                np.testing.assert_array_equal(got.labels, expected.labels)
+                np.testing.assert_array_equal(region.labels(response), expected.labels)
+                self.assertEqual([o.cell_count for o in got.objects],
+                                 [o.cell_count for o in expected.objects])
+                with self.assertRaises(ValueError):
+                    region.place_planes(dogclient.grid_from_arrays(scene()), (1 << 20) - 10)
+        with dog_e2e.DogServe(binary) as server, DogClient(server.address) as client:
+            client.wait_ready(30)
+            with self.assertRaises(grpc.RpcError) as ctx:
+                SharedMemoryRegion(client, "off", 4096)
+            self.assertEqual(ctx.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)
+            self.assertIn("shared memory is off", ctx.exception.details())
 
 
 if __name__ == "__main__":
