@@ -56,9 +56,10 @@ TEST_F(SchedulingTest, DeadlinePassedInQueueIsDroppedWithoutCompute) {
   ServerConfig config = TestConfig();
   config.workers = 1;
   StartServer(config);
-  // A long frame occupies the only worker ...
+  // A long frame occupies the only worker (a 1200 x 1200 frame took 25 ms on a 2-core machine,
+  // too close to the short deadline below once the connection set-up is taken off it) ...
   const v1::InferenceRequest heavy =
-      RequestFor(dog::testing::MakeDemoGrid(1200, 1200, 3), PlaneDtype::kUint8);
+      RequestFor(dog::testing::MakeDemoGrid(2000, 2000, 3), PlaneDtype::kUint8);
   std::atomic<bool> heavy_ok{false};
   std::thread blocker([&] { heavy_ok = client().Baseline(heavy).ok(); });
   // ... until it is being computed (queue empty, one in flight).
@@ -72,7 +73,7 @@ TEST_F(SchedulingTest, DeadlinePassedInQueueIsDroppedWithoutCompute) {
   }
   // A short-deadline frame waits behind it and expires in the queue.
   client::ClientOptions options;
-  options.deadline = std::chrono::milliseconds(30);
+  options.deadline = std::chrono::milliseconds(20);
   absl::StatusOr<client::DogClient> hasty = client::DogClient::Connect(server().address(), options);
   ASSERT_TRUE(hasty.ok());
   ASSERT_TRUE(hasty->WaitForConnected(std::chrono::milliseconds(2000)));
