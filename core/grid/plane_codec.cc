@@ -91,6 +91,16 @@ DOG_VECTOR_CLONES void DecodeUint8(const unsigned char* __restrict src, std::siz
   for (std::size_t i = 0; i < n; ++i) out[i] = Uint8Value(src[i], scale, offset);
 }
 
+DOG_VECTOR_CLONES int AnyPairSumAbove(const unsigned char* __restrict a, float scale_a,
+                                      float offset_a, const unsigned char* __restrict b,
+                                      float scale_b, float offset_b, std::size_t n, float limit) {
+  int any = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    any |= Uint8Value(a[i], scale_a, offset_a) + Uint8Value(b[i], scale_b, offset_b) > limit;
+  }
+  return any;
+}
+
 DOG_VECTOR_CLONES void EncodeFloat16(const float* __restrict values, std::size_t n,
                                      unsigned char* __restrict dst) {
   for (std::size_t i = 0; i < n; ++i) {
@@ -256,6 +266,13 @@ bool EncodePlaneInto(std::span<const float> values, PlaneDtype dtype, float scal
       break;  // DtypeSize 0: nothing to write
   }
   return true;
+}
+
+bool AnyUint8SumAbove(const WirePlaneView& a, const WirePlaneView& b, float limit) {
+  const std::size_t n = std::min(a.data.size(), b.data.size());
+  return AnyPairSumAbove(reinterpret_cast<const unsigned char*>(a.data.data()), a.scale, a.offset,
+                         reinterpret_cast<const unsigned char*>(b.data.data()), b.scale, b.offset,
+                         n, limit) != 0;
 }
 
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale,

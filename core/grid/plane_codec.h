@@ -58,6 +58,10 @@ float DecodeCell(const WirePlaneView& plane, std::size_t cell);
 // empty for kUnspecified or unknown dtypes.
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale = 1.0f,
                         float offset = 0.0f);
+// Whether any cell i of two UINT8 planes has decoded(a[i]) + decoded(b[i]) > limit, each value
+// decoded bit for bit as DecodePlane decodes it (over the shorter plane). One vectorised pass.
+bool AnyUint8SumAbove(const WirePlaneView& a, const WirePlaneView& b, float limit);
+
 // EncodePlane into `out`, which must hold exactly values.size() * DtypeSize(dtype) bytes (e.g.
 // a region of shared memory). Returns false, writing nothing, when it does not.
 bool EncodePlaneInto(std::span<const float> values, PlaneDtype dtype, float scale, float offset,

@@ -191,27 +191,17 @@ absl::Status ValidateGrid(const Grid& grid, const ValidationOptions& options,
 
 absl::Status CheckUint8MassSum(const WirePlaneView& occ, const WirePlaneView& free_mass, int cols,
                                const ValidationOptions& options, std::string_view field_prefix) {
+  const float hi = 1.0f + options.mass_tolerance;
+  // The sums as ValidateGrid would form them from the decoded planes, in one vectorised pass;
+  // only a grid that fails looks for the first bad cell below.
+  if (!AnyUint8SumAbove(occ, free_mass, hi)) return absl::OkStatus();
   const std::array<float, 256> occ_values = Uint8Values(occ);
   const std::array<float, 256> free_values = Uint8Values(free_mass);
-  const float hi = 1.0f + options.mass_tolerance;
-  // Decoding is nondecreasing in the byte (scale > 0) and so is a float sum in each term: for an
-  // m(O) byte a, the m(F) bytes whose sum exceeds hi are exactly those >= first_bad[a] (256:
-  // none). One table lookup per cell instead of decoding two planes. first_bad does not grow
-  // with a (the m(O) value does not fall), so one walk down from 256 fills it: 512 steps at most.
-  std::array<uint16_t, 256> first_bad;
-  int b = 256;
-  for (int a = 0; a < 256; ++a) {
-    while (b > 0 && occ_values[a] + free_values[b - 1] > hi) --b;
-    first_bad[a] = static_cast<uint16_t>(b);
-  }
   const auto* o = reinterpret_cast<const unsigned char*>(occ.data.data());
   const auto* f = reinterpret_cast<const unsigned char*>(free_mass.data.data());
   const std::size_t n = occ.data.size();
-  int bad = 0;
-  for (std::size_t i = 0; i < n; ++i) bad |= static_cast<int>(f[i] >= first_bad[o[i]]);
-  if (bad == 0) return absl::OkStatus();
   for (std::size_t i = 0; i < n; ++i) {
-    if (f[i] >= first_bad[o[i]]) {
+    if (occ_values[o[i]] + free_values[f[i]] > hi) {
       return MassSumError(field_prefix, i, cols, occ_values[o[i]], free_values[f[i]], options);
     }
   }

@@ -44,4 +44,17 @@ void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count,
   });
 }
 
+void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count, std::span<const int> cells) {
+  constexpr uint32_t kUnseen = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> new_id(static_cast<std::size_t>(old_count) + 1, kUnseen);
+  new_id[0] = 0;
+  uint32_t next = 1;
+  for (const int cell : cells) {
+    uint32_t& id = ids[static_cast<std::size_t>(cell)];
+    uint32_t& mapped = new_id[id];
+    if (mapped == kUnseen) mapped = next++;
+    id = mapped;
+  }
+}
+
 }  // namespace dog::objects_internal

@@ -92,6 +92,9 @@ void ForEachNonZero(std::span<const uint32_t> ids, Visit&& visit) {
 // flagged in `drop` (indexed by old id, nonzero = drop) become 0. Every id must be <= old_count.
 void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count,
                         std::span<const uint8_t> drop = {});
+// The same for ids that are nonzero only at `cells` (ascending cell indices, e.g. the dynamic
+// cells): only those are visited, not the whole grid.
+void RelabelByFirstCell(std::span<uint32_t> ids, uint32_t old_count, std::span<const int> cells);
 
 }  // namespace dog::objects_internal
 

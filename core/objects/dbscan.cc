@@ -1,5 +1,6 @@
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -21,7 +22,10 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
   ForEachMatch(
       labels, [](uint8_t label) { return label == kDynamic; },
       [&](std::size_t i) { dynamic_cells.push_back(static_cast<int>(i)); });
-  std::vector<uint8_t> core(n, 0);
+  // ids doubles as the core flags until a cell is assigned: kCore marks an unassigned core
+  // cell, 0 an unassigned non-core (or non-dynamic) cell, anything else a cluster id.
+  constexpr uint32_t kCore = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> ids(n, 0);
   for (const int cell : dynamic_cells) {
     const int r = cell / cols;
     const int c = cell % cols;
@@ -32,17 +36,16 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
       if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
       if (labels[static_cast<std::size_t>(rr) * cols + cc] == kDynamic &&
           ++count >= params.min_pts) {
-        core[cell] = 1;
+        ids[cell] = kCore;
         break;
       }
     }
   }
 
-  std::vector<uint32_t> ids(n, 0);
   uint32_t cluster = 0;
   std::vector<int> frontier;
   for (const int seed : dynamic_cells) {
-    if (!core[seed] || ids[seed] != 0) continue;
+    if (ids[seed] != kCore) continue;  // not core, or already in a cluster
     ids[seed] = ++cluster;
     frontier.assign(1, seed);
     while (!frontier.empty()) {
@@ -55,13 +58,17 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
         const int cc = c + o.dcol;
         if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
         const int q = rr * cols + cc;
-        if (labels[q] != kDynamic || ids[q] != 0) continue;
-        ids[q] = cluster;                    // core or border: first cluster to reach it keeps it
-        if (core[q]) frontier.push_back(q);  // only core cells expand the cluster
+        if (labels[q] != kDynamic) continue;
+        if (ids[q] == kCore) {
+          ids[q] = cluster;  // core: joins and expands the cluster
+          frontier.push_back(q);
+        } else if (ids[q] == 0) {
+          ids[q] = cluster;  // border: the first cluster to reach it keeps it
+        }
       }
     }
   }
-  RelabelByFirstCell(ids, cluster);
+  RelabelByFirstCell(ids, cluster, dynamic_cells);
   return ids;
 }
 

@@ -70,16 +70,33 @@ std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint
   const int cols = grid.cols();
 
   // Objects in order of their first cell; cells are visited in ascending (row-major) order.
+  // ClusterDynamicCells numbers clusters 1..K by first cell, so id k is slot k - 1 and a new id
+  // is the next one; other numberings go through a map from the first id out of that order on.
   std::vector<Accumulator> acc;
   absl::flat_hash_map<uint32_t, std::size_t> slot_of;
+  bool by_first_cell = true;
   objects_internal::ForEachNonZero(cluster_ids, [&](std::size_t i) {
     const uint32_t id = cluster_ids[i];
-    auto [it, inserted] = slot_of.try_emplace(id, acc.size());
-    if (inserted) {
+    std::size_t slot = 0;
+    if (by_first_cell && id <= acc.size()) {
+      slot = id - 1;
+    } else if (by_first_cell && id == acc.size() + 1) {
+      slot = acc.size();
       acc.emplace_back();
       acc.back().object.id = id;
+    } else {
+      if (by_first_cell) {
+        by_first_cell = false;
+        for (std::size_t k = 0; k < acc.size(); ++k) slot_of.emplace(acc[k].object.id, k);
+      }
+      auto [it, inserted] = slot_of.try_emplace(id, acc.size());
+      if (inserted) {
+        acc.emplace_back();
+        acc.back().object.id = id;
+      }
+      slot = it->second;
     }
-    Accumulator& a = acc[it->second];
+    Accumulator& a = acc[slot];
     const int cell = static_cast<int>(i);
     a.object.cells.push_back(cell);
     a.sum_col += cell % cols;
