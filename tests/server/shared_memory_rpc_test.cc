@@ -6,6 +6,7 @@
 
 #include <cstring>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -152,6 +153,51 @@ TEST_F(SharedMemoryRpcTest, RegistrationRefusalsSayWhy) {
   EXPECT_EQ(client().Baseline(request).status().code(), absl::StatusCode::kNotFound);
   EXPECT_TRUE(client().RegisterSharedMemory("taken", other->path(), 4096).ok());
   EXPECT_TRUE(client().UnregisterSharedMemory("taken").ok());
+}
+
+// Stream frames use shared memory like unary calls, each frame with its own answer slot; a bad
+// reference fails its own frame in band and the stream goes on.
+TEST_F(SharedMemoryRpcTest, StreamFramesReadAndAnswerThroughSharedMemory) {
+  auto region = Region("stream");
+  ASSERT_NE(region, nullptr);
+  const Grid grid_a = dog::testing::MakeDemoGrid(50, 70, 4);
+  const Grid grid_b = dog::testing::MakeDemoGrid(50, 70, 9);
+  const absl::StatusOr<v1::InferenceResponse> expected_a =
+      client().Baseline(RequestFor(grid_a, PlaneDtype::kUint8));
+  const absl::StatusOr<v1::InferenceResponse> expected_b =
+      client().Baseline(RequestFor(grid_b, PlaneDtype::kUint8));
+  ASSERT_TRUE(expected_a.ok() && expected_b.ok());
+  std::vector<v1::StreamRequest> frames(3);
+  uint64_t at = 0;
+  for (int i = 0; i < 3; ++i) {
+    frames[i].set_sequence(100 + i);
+    frames[i].set_task(v1::TASK_BASELINE);
+    v1::InferenceRequest* r = frames[i].mutable_request();
+    *r = RequestFor(i == 1 ? grid_b : grid_a, PlaneDtype::kUint8);
+    absl::StatusOr<uint64_t> end = region->MovePlanes(r->mutable_grid(), at);
+    ASSERT_TRUE(end.ok()) << end.status();
+    *r->mutable_output_shared_memory() = region->Ref(*end);
+    at = *end + 50 * 70;  // this frame's answer slot
+  }
+  frames[2].mutable_request()->mutable_grid()->mutable_vel_x()->mutable_shared_memory()->set_region(
+      "gone");
+  absl::StatusOr<std::unique_ptr<client::StreamSession>> session = client().OpenStream();
+  ASSERT_TRUE(session.ok()) << session.status();
+  for (const v1::StreamRequest& f : frames) ASSERT_TRUE((*session)->Write(f));
+  (*session)->WritesDone();
+  std::vector<v1::StreamResponse> responses;
+  while (auto r = (*session)->Read()) responses.push_back(*std::move(r));
+  EXPECT_TRUE((*session)->Finish().ok());
+  ASSERT_EQ(responses.size(), 3u);
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_EQ(responses[i].status().code(), 0) << responses[i].status().message();
+    absl::StatusOr<std::span<const uint8_t>> labels = region->Labels(responses[i].response());
+    ASSERT_TRUE(labels.ok()) << labels.status();
+    EXPECT_EQ(std::string(labels->begin(), labels->end()),
+              (i == 1 ? expected_b : expected_a)->labels());
+  }
+  EXPECT_EQ(responses[2].status().code(), static_cast<int>(grpc::StatusCode::NOT_FOUND));
+  EXPECT_THAT(responses[2].status().message(), HasSubstr("grid.vel_x.shared_memory.region"));
 }
 
 class SharedMemoryOffTest : public ServerTest {
