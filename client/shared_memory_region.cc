@@ -30,13 +30,14 @@ absl::StatusOr<std::unique_ptr<SharedMemoryRegion>> SharedMemoryRegion::Create(
 SharedMemoryRegion::~SharedMemoryRegion() { (void)client_->UnregisterSharedMemory(name_); }
 
 absl::StatusOr<uint64_t> SharedMemoryRegion::MovePlanes(v1::DogGrid* grid, uint64_t offset) const {
-  uint64_t end = offset;
-  for (v1::Plane* plane : PlanesOf(grid)) end += plane->data().size();
-  if (offset > size() || end > size()) {
-    return absl::InvalidArgumentError(absl::StrCat("shared memory '", name_, "': ", end - offset,
+  uint64_t total = 0;
+  for (v1::Plane* plane : PlanesOf(grid)) total += plane->data().size();
+  if (offset > size() || total > size() - offset) {
+    return absl::InvalidArgumentError(absl::StrCat("shared memory '", name_, "': ", total,
                                                    " plane bytes from offset ", offset,
                                                    " do not fit its ", size(), " bytes"));
   }
+  const uint64_t end = offset + total;
   uint64_t at = offset;
   for (v1::Plane* plane : PlanesOf(grid)) {
     if (plane->data().empty()) continue;
