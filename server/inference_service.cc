@@ -192,32 +192,33 @@ absl::Status InferenceService::CheckSharedMemoryPeer(
   return absl::OkStatus();
 }
 
-grpc::ServerUnaryReactor* InferenceService::RegisterSharedMemory(
-    grpc::CallbackServerContext* context, const v1::RegisterSharedMemoryRequest* request,
-    v1::RegisterSharedMemoryResponse* /*response*/) {
+grpc::ServerUnaryReactor* InferenceService::SharedMemoryCall(
+    grpc::CallbackServerContext* context, absl::string_view rpc,
+    absl::FunctionRef<absl::Status(SharedMemoryRegistry&)> operation) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  absl::Status status = Authorize(context, "RegisterSharedMemory");
+  absl::Status status = Authorize(context, rpc);
   if (status.ok()) {
     status = CheckSharedMemoryPeer(*context);
-    if (status.ok()) status = deps_.shared_memory->Register(*request);
-    deps_.metrics->CountRequest("all", "RegisterSharedMemory", ToGrpcCode(status.code()));
+    if (status.ok()) status = operation(*deps_.shared_memory);
+    deps_.metrics->CountRequest("all", rpc, ToGrpcCode(status.code()));
   }
   reactor->Finish(ToGrpcStatus(status));
   return reactor;
 }
 
+grpc::ServerUnaryReactor* InferenceService::RegisterSharedMemory(
+    grpc::CallbackServerContext* context, const v1::RegisterSharedMemoryRequest* request,
+    v1::RegisterSharedMemoryResponse* /*response*/) {
+  return SharedMemoryCall(context, "RegisterSharedMemory",
+                          [request](SharedMemoryRegistry& r) { return r.Register(*request); });
+}
+
 grpc::ServerUnaryReactor* InferenceService::UnregisterSharedMemory(
     grpc::CallbackServerContext* context, const v1::UnregisterSharedMemoryRequest* request,
     v1::UnregisterSharedMemoryResponse* /*response*/) {
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  absl::Status status = Authorize(context, "UnregisterSharedMemory");
-  if (status.ok()) {
-    status = CheckSharedMemoryPeer(*context);
-    if (status.ok()) status = deps_.shared_memory->Unregister(request->name());
-    deps_.metrics->CountRequest("all", "UnregisterSharedMemory", ToGrpcCode(status.code()));
-  }
-  reactor->Finish(ToGrpcStatus(status));
-  return reactor;
+  return SharedMemoryCall(context, "UnregisterSharedMemory", [request](SharedMemoryRegistry& r) {
+    return r.Unregister(request->name());
+  });
 }
 
 }  // namespace dog::server

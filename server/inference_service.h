@@ -11,6 +11,7 @@
 
 #include <chrono>
 
+#include "absl/functional/function_ref.h"
 #include "absl/status/status.h"
 #include "absl/strings/string_view.h"
 #include "dog/v1/inference.grpc.pb.h"
@@ -84,6 +85,11 @@ class InferenceService final : public v1::DogInference::CallbackService {
   // OK when `context`'s peer may use shared memory: the setting is on (else FAILED_PRECONDITION)
   // and the peer is on this host, a Unix socket or loopback (else PERMISSION_DENIED).
   absl::Status CheckSharedMemoryPeer(const grpc::CallbackServerContext& context) const;
+  // A shared-memory RPC: authorised, peer-checked, `operation` run on the registry, counted
+  // under `rpc` (model "all"), answered inline.
+  grpc::ServerUnaryReactor* SharedMemoryCall(
+      grpc::CallbackServerContext* context, absl::string_view rpc,
+      absl::FunctionRef<absl::Status(SharedMemoryRegistry&)> operation);
 
   // OK, or the auth failure after counting it under `rpc`.
   absl::Status Authorize(grpc::CallbackServerContext* context, absl::string_view rpc);
