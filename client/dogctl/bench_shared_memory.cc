@@ -9,28 +9,20 @@
 #include "absl/strings/str_cat.h"
 
 namespace dog::dogctl {
-namespace {
-
-uint64_t PlaneBytes(const v1::DogGrid& g) {
-  return g.occ_mass().data().size() + g.free_mass().data().size() + g.vel_x().data().size() +
-         g.vel_y().data().size() + g.var_vx().data().size() + g.var_vy().data().size() +
-         g.cov_vxy().data().size();
-}
-
-}  // namespace
 
 absl::StatusOr<std::unique_ptr<BenchSharedMemory>> BenchSharedMemory::Create(
     const client::DogClient& client, std::vector<v1::InferenceRequest>* requests, int slots) {
   if (slots < 1) return absl::InvalidArgumentError("shared memory: at least one answer slot");
   auto shm = std::make_unique<BenchSharedMemory>();
   uint64_t max_cells = 0;
+  uint64_t plane_bytes = 0;
   for (const v1::InferenceRequest& r : *requests) {
-    shm->plane_bytes_ += PlaneBytes(r.grid());
+    plane_bytes += r.grid().ByteSizeLong();  // at least the planes' bytes
     max_cells = std::max<uint64_t>(max_cells, uint64_t{r.grid().rows()} * r.grid().cols());
   }
   // Labels (1 byte), probability and orientation (up to 4 bytes each) per cell.
   shm->slot_bytes_ = max_cells * 9;
-  const uint64_t size = shm->plane_bytes_ + shm->slot_bytes_ * static_cast<uint64_t>(slots);
+  const uint64_t size = plane_bytes + shm->slot_bytes_ * static_cast<uint64_t>(slots);
   // One name per process, so that two benches against one server do not collide.
   absl::StatusOr<std::unique_ptr<client::SharedMemoryRegion>> region =
       client::SharedMemoryRegion::Create(client, absl::StrCat("dogctl-bench-", getpid()), size);
@@ -42,6 +34,8 @@ absl::StatusOr<std::unique_ptr<BenchSharedMemory>> BenchSharedMemory::Create(
     if (!end.ok()) return end.status();
     at = *end;
   }
+  // The answer slots follow the planes.
+  shm->plane_bytes_ = at;
   for (int s = slots - 1; s >= 0; --s) shm->free_.push_back(s);
   return shm;
 }
