@@ -138,8 +138,10 @@ TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
   options.deadline = std::chrono::milliseconds(60000);
   absl::StatusOr<client::DogClient> client = client::DogClient::Connect(address, options);
   ASSERT_TRUE(client.ok()) << client.status();
+  // Frames large enough that the worker is still on the first when the last has arrived (at
+  // 1200 x 1200 the first was sometimes answered before the fourth was received).
   const v1::InferenceRequest request =
-      RequestFor(dog::testing::MakeDemoGrid(1200, 1200, 6), PlaneDtype::kUint8);
+      RequestFor(dog::testing::MakeDemoGrid(2000, 2000, 6), PlaneDtype::kUint8);
   constexpr int kCalls = 4;
   std::vector<absl::StatusOr<v1::InferenceResponse>> results(kCalls, absl::UnknownError("not run"));
   std::vector<std::thread> threads;
@@ -153,12 +155,14 @@ TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
     all_received = text.ok() && absl::StrContains(*text, "dog_inflight_requests 4");
     if (!all_received) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  ASSERT_TRUE(all_received) << "the server never held all requests at once";
-  ASSERT_EQ(kill(child.pid(), SIGTERM), 0);
+  // SIGTERM and join before any assertion, so that a failure is reported, not a terminate().
+  const int killed = kill(child.pid(), SIGTERM);
   for (auto& t : threads) t.join();
+  ASSERT_TRUE(all_received) << "the server never held all requests at once";
+  ASSERT_EQ(killed, 0);
   for (int i = 0; i < kCalls; ++i) {
     ASSERT_TRUE(results[i].ok()) << "call " << i << ": " << results[i].status();
-    EXPECT_EQ(results[i]->rows(), 1200u);
+    EXPECT_EQ(results[i]->rows(), 2000u);
   }
   const std::string rest = child.ReadAllStdout();
   EXPECT_THAT(rest, HasSubstr("received SIGTERM, draining"));
