@@ -269,6 +269,8 @@ void Batcher::RunBatch(const std::string& device, engine::Session* session,
   for (const auto& job : live) {
     grids.push_back(job->grid.get());
     batch_options.want_orientation |= job->options.want_orientation;
+    batch_options.want_probability |= job->options.want_probability;
+    batch_options.want_probability_uint8 |= job->options.want_probability_uint8;
   }
   std::vector<engine::FrameResult> results;
   const SteadyTime infer_start = std::chrono::steady_clock::now();

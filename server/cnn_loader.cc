@@ -54,6 +54,16 @@ absl::StatusOr<const engine::Backend*> BackendSet::Get(const std::string& name) 
   return out;
 }
 
+absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> BackendSet::PinHostMemory(
+    std::span<std::byte> bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (const auto& [name, backend] : backends_) {
+    absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> pin = backend->PinHostMemory(bytes);
+    if (!pin.ok() || *pin != nullptr) return pin;
+  }
+  return nullptr;
+}
+
 std::string DeviceLabel(const std::string& backend, int ordinal) {
   return backend == "cpu" ? backend : absl::StrCat(backend, ":", ordinal);
 }

@@ -43,6 +43,10 @@ class BackendSet {
   // without a GPU); "auto" never fails when cpu is compiled in.
   absl::StatusOr<const engine::Backend*> Get(const std::string& name);
 
+  // engine::Backend::PinHostMemory with the first backend created so far that pins anything
+  // (cuda); nullptr when none does.
+  absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> PinHostMemory(std::span<std::byte> bytes);
+
  private:
   const Factory factory_;
   const CompiledList compiled_;

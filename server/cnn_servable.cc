@@ -1,6 +1,7 @@
 #include "server/cnn_servable.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <future>
 #include <utility>
@@ -8,8 +9,10 @@
 
 #include "absl/memory/memory.h"
 #include "absl/strings/str_cat.h"
+#include "core/grid/plane_codec.h"
 #include "server/stage_clock.h"
 #include "wire/params_codec.h"
+#include "wire/response_codec.h"
 
 namespace dog::server {
 
@@ -19,6 +22,25 @@ float CnnObjectScore(const DynamicObject& object, std::span<const float> probabi
   for (int c : object.cells) sum += probability[static_cast<std::size_t>(c)];
   return static_cast<float>(sum / static_cast<double>(object.cells.size()));
 }
+
+float CnnObjectScore(const DynamicObject& object, std::span<const uint8_t> probability_uint8) {
+  if (object.cells.empty()) return 0.0f;
+  uint64_t sum = 0;
+  for (int c : object.cells) sum += probability_uint8[static_cast<std::size_t>(c)];
+  return static_cast<float>(static_cast<double>(sum) * kUnitIntervalUint8.scale /
+                            static_cast<double>(object.cells.size()));
+}
+
+namespace {
+
+// Whether the answer to `request` carries its probability plane as floats (FLOAT32, FLOAT16);
+// otherwise it is UINT8 or omitted, and the UINT8 plane is all the frame needs.
+bool AnswersFloatProbability(const v1::InferenceRequest& request) {
+  return !request.omit_probability() &&
+         wire::ProbabilityEncodingFor(request.probability_dtype()).dtype != PlaneDtype::kUint8;
+}
+
+}  // namespace
 
 std::optional<double> CnnObjectHeading(const DynamicObject& object,
                                        std::span<const float> orientation) {
@@ -112,6 +134,9 @@ engine::FrameOptions CnnServable::OptionsFor(v1::Task task,
   // Only Orient reads the angles: a batch of Segment frames leaves them on the device (the
   // batcher still batches both tasks together and decodes the angles when one frame wants them).
   options.want_orientation = task == v1::TASK_ORIENT && info_.orientation_heads();
+  // The device quantises the UINT8 answer; the float plane comes back only for float answers.
+  options.want_probability = AnswersFloatProbability(request);
+  options.want_probability_uint8 = !options.want_probability;
   return options;
 }
 
@@ -198,9 +223,12 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   StageClock clock;
   const v1::InferenceRequest& request = *work.request;
   const Grid& grid = *work.grid;
-  if (frame.labels.size() != grid.cell_count() ||
-      frame.dynamic_probability.size() != grid.cell_count()) {
-    return absl::InternalError(absl::StrCat("engine returned ", frame.labels.size(), " labels for ",
+  const bool float_probability = AnswersFloatProbability(request);
+  const std::size_t probability_cells =
+      float_probability ? frame.dynamic_probability.size() : frame.dynamic_probability_uint8.size();
+  if (frame.labels.size() != grid.cell_count() || probability_cells != grid.cell_count()) {
+    return absl::InternalError(absl::StrCat("engine returned ", frame.labels.size(), " labels and ",
+                                            probability_cells, " probabilities for ",
                                             grid.cell_count(), " cells"));
   }
   const BaselineParams baseline =
@@ -223,7 +251,8 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   result.objects = ExtractObjects(grid, *ids);
   const bool orient = work.task == v1::TASK_ORIENT && frame.orientation.size() == grid.cell_count();
   for (DynamicObject& object : result.objects) {
-    object.score = CnnObjectScore(object, frame.dynamic_probability);
+    object.score = float_probability ? CnnObjectScore(object, frame.dynamic_probability)
+                                     : CnnObjectScore(object, frame.dynamic_probability_uint8);
     if (orient) object.heading_cnn_rad = CnnObjectHeading(object, frame.orientation);
   }
   if (request.compare_with_baseline()) {
@@ -233,7 +262,11 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
     result.comparison = *std::move(agreement);
     result.mahalanobis_threshold = baseline.mahalanobis_threshold;
   }
-  result.dynamic_probability = std::move(frame.dynamic_probability);
+  if (float_probability) {
+    result.dynamic_probability = std::move(frame.dynamic_probability);
+  } else {
+    result.dynamic_probability_uint8 = std::move(frame.dynamic_probability_uint8);
+  }
   if (orient && request.include_orientation_plane()) {
     result.orientation = std::move(frame.orientation);
   }

@@ -89,8 +89,11 @@ class CnnServable final : public Servable {
   std::unique_ptr<Batcher> batcher_;  // last: its threads stop before the rest goes
 };
 
-// Mean dynamic probability over `cells` (0 for none): the CNN object score.
+// Mean dynamic probability over `cells` (0 for none): the CNN object score. The score is taken
+// from the plane the answer carries: the float32 values for a FLOAT32 or FLOAT16 answer, the UINT8
+// plane (q / 255) for a UINT8 one or none, so that it is the mean of what the client decodes.
 float CnnObjectScore(const DynamicObject& object, std::span<const float> probability);
+float CnnObjectScore(const DynamicObject& object, std::span<const uint8_t> probability_uint8);
 
 // The Orient heading of `object` from the per-cell angle plane (see the header comment).
 std::optional<double> CnnObjectHeading(const DynamicObject& object,

@@ -90,7 +90,21 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
       [pool](absl::AnyInvocable<void() &&> task) { pool->Submit(std::move(task)); }, server->log_);
   // Every configured model is loaded and warmed up before the port opens.
   server->manager_->ApplyConfig(config);
-  if (config.shared_memory) server->shared_memory_ = std::make_unique<SharedMemoryRegistry>();
+  if (config.shared_memory) {
+    // Regions are page-locked for the GPU when a model runs on one, so that their planes are
+    // uploaded without a staging copy; a region that cannot be pinned still serves.
+    ModelManager* manager = server->manager_.get();
+    const auto log = server->log_;
+    server->shared_memory_ = std::make_unique<SharedMemoryRegistry>(
+        SharedMemoryRegistry::Limits{}, [manager, log](std::span<std::byte> bytes) {
+          absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> pin =
+              manager->PinHostMemory(bytes);
+          if (!pin.ok())
+            log(absl::StrCat("shared memory: not page-locked (", pin.status().message(),
+                             "); its planes are staged"));
+          return pin;
+        });
+  }
   server->handler_ = std::make_unique<InferenceHandler>(*server->registry_, *server->metrics_,
                                                         server->shared_memory_.get());
   if (absl::Status s = server->StartGrpc(); !s.ok()) return s;

@@ -187,8 +187,10 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
   response->set_timestamp_us(request.grid().timestamp_us());
   response->set_rows(request.grid().rows());
   response->set_cols(request.grid().cols());
-  const std::span<const float> probability =
-      request.omit_probability() ? std::span<const float>() : result->dynamic_probability;
+  const wire::ProbabilityPlanes probability =
+      request.omit_probability()
+          ? wire::ProbabilityPlanes{}
+          : wire::ProbabilityPlanes{result->dynamic_probability, result->dynamic_probability_uint8};
   const std::span<const float> orientation = request.include_orientation_plane()
                                                  ? std::span<const float>(result->orientation)
                                                  : std::span<const float>();
@@ -196,7 +198,7 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
     output.Write(result->labels, probability, orientation, response);
   } else {
     response->set_labels(wire::LabelsToBytes(result->labels));
-    if (!probability.empty()) {
+    if (!probability.values.empty() || !probability.uint8.empty()) {
       wire::SetProbabilityPlane(probability, request.probability_dtype(),
                                 response->mutable_dynamic_probability());
     }

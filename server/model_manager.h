@@ -73,6 +73,12 @@ class ModelManager {
   // Every model name the manager has seen (served or not), for health.
   std::vector<std::string> KnownNames() const;
 
+  // Host memory page-locked for the devices of the backends the models use (BackendSet).
+  // Thread-safe.
+  absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> PinHostMemory(std::span<std::byte> bytes) {
+    return backends_.PinHostMemory(bytes);
+  }
+
  private:
   struct Target {  // one version a config (or an admin call) asks for
     std::string name, version, path;

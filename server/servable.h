@@ -29,7 +29,10 @@ namespace dog::server {
 struct FrameResult {
   std::vector<uint8_t> labels;             // one CellLabel per cell
   std::vector<float> dynamic_probability;  // P(dynamic) per cell; empty when not produced
-  std::vector<float> orientation;          // per-cell heading (rad); empty when not produced
+  // The same as the answer's UINT8 plane (kUnitIntervalUint8), when the servable produced
+  // it that way; a UINT8 answer is taken from here when it is not empty.
+  std::vector<uint8_t> dynamic_probability_uint8;
+  std::vector<float> orientation;  // per-cell heading (rad); empty when not produced
   std::vector<DynamicObject> objects;
   float occupancy_threshold = 0.0f;  // the thresholds actually applied
   float mahalanobis_threshold = 0.0f;

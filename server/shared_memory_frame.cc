@@ -73,21 +73,24 @@ absl::StatusOr<SharedMemoryOutput> PrepareSharedMemoryOutput(const SharedMemoryR
   return out;
 }
 
-void SharedMemoryOutput::Write(std::span<const uint8_t> labels, std::span<const float> probability,
+void SharedMemoryOutput::Write(std::span<const uint8_t> labels,
+                               const wire::ProbabilityPlanes& probability,
                                std::span<const float> orientation,
                                v1::InferenceResponse* response) const {
   const std::span<std::byte> bytes = region->bytes();
   std::memcpy(bytes.data() + labels_offset, labels.data(), labels.size());
   PointAt(*this, labels_offset, response->mutable_labels_shared_memory());
-  if (!probability.empty() && orientation_offset > probability_offset) {
+  if ((!probability.values.empty() || !probability.uint8.empty()) &&
+      orientation_offset > probability_offset) {
     v1::Plane* plane = response->mutable_dynamic_probability();
     plane->set_dtype(static_cast<v1::PlaneDtype>(static_cast<int>(encoding.dtype)));
     if (encoding.dtype == PlaneDtype::kUint8) {
       plane->set_scale(encoding.scale);
       plane->set_offset(encoding.offset);
     }
-    EncodePlaneInto(probability, encoding.dtype, encoding.scale, encoding.offset,
-                    bytes.subspan(probability_offset, orientation_offset - probability_offset));
+    wire::EncodeProbabilityInto(
+        probability, encoding,
+        bytes.subspan(probability_offset, orientation_offset - probability_offset));
     PointAt(*this, probability_offset, plane->mutable_shared_memory());
   }
   if (!orientation.empty() && end > orientation_offset) {

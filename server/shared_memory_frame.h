@@ -39,9 +39,9 @@ struct SharedMemoryOutput {
   wire::ProbabilityEncoding encoding;  // of the probability plane
 
   // Writes the cell data and points the response at it: labels_shared_memory set (labels stay
-  // empty), the planes carry shared_memory. Empty `probability` / `orientation` spans are not
-  // written. Each span must have the size the layout reserved for it (rows * cols values).
-  void Write(std::span<const uint8_t> labels, std::span<const float> probability,
+  // empty), the planes carry shared_memory. An empty `probability` (both spans) or `orientation`
+  // is not written. Each span must have the size the layout reserved for it (rows * cols values).
+  void Write(std::span<const uint8_t> labels, const wire::ProbabilityPlanes& probability,
              std::span<const float> orientation, v1::InferenceResponse* response) const;
 };
 

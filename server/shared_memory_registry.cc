@@ -48,7 +48,13 @@ absl::Status SharedMemoryRegistry::Register(const v1::RegisterSharedMemoryReques
   // Opened outside the lock: the file system may be slow, and lookups must not wait for it.
   absl::StatusOr<SharedRegion> file = SharedRegion::Open(request.path(), request.byte_size());
   if (!file.ok()) return file.status();
-  auto region = std::make_shared<const SharedRegion>(*std::move(file));
+  auto held = std::make_shared<PinnedRegion>(PinnedRegion{*std::move(file), nullptr});
+  if (pinner_) {
+    absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> pin = pinner_(held->file.bytes());
+    if (pin.ok()) held->pin = *std::move(pin);
+  }
+  const bool pinned = held->pin != nullptr;
+  std::shared_ptr<const SharedRegion> region(held, &held->file);
   std::lock_guard lock(mu_);
   if (regions_.contains(request.name())) {
     return absl::AlreadyExistsError(
@@ -60,7 +66,8 @@ absl::Status SharedMemoryRegistry::Register(const v1::RegisterSharedMemoryReques
         " bytes allowed for all regions (", total_bytes_, " registered)"));
   }
   total_bytes_ += region->size();
-  regions_.emplace(request.name(), std::move(region));
+  pinned_ += pinned ? 1 : 0;
+  regions_.emplace(request.name(), Entry{std::move(region), pinned});
   return absl::OkStatus();
 }
 
@@ -71,7 +78,8 @@ absl::Status SharedMemoryRegistry::Unregister(std::string_view name) {
     return absl::NotFoundError(
         absl::StrCat("name: no shared-memory region '", std::string(name), "'"));
   }
-  total_bytes_ -= it->second->size();
+  total_bytes_ -= it->second.region->size();
+  pinned_ -= it->second.pinned ? 1 : 0;
   regions_.erase(it);
   return absl::OkStatus();
 }
@@ -85,7 +93,7 @@ absl::StatusOr<std::shared_ptr<const SharedRegion>> SharedMemoryRegistry::Find(
                                             std::string(name),
                                             "' is registered (RegisterSharedMemory)"));
   }
-  return it->second;
+  return it->second.region;
 }
 
 std::size_t SharedMemoryRegistry::size() const {
@@ -96,6 +104,11 @@ std::size_t SharedMemoryRegistry::size() const {
 uint64_t SharedMemoryRegistry::total_bytes() const {
   std::lock_guard lock(mu_);
   return total_bytes_;
+}
+
+std::size_t SharedMemoryRegistry::pinned() const {
+  std::lock_guard lock(mu_);
+  return pinned_;
 }
 
 absl::StatusOr<std::span<std::byte>> SliceOf(const SharedRegion& region, std::string_view name,

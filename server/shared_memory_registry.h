@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -16,6 +17,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/engine/backend.h"
 #include "core/io/shared_memory.h"
 #include "dog/v1/grid.pb.h"
 #include "dog/v1/inference.pb.h"
@@ -30,8 +32,16 @@ class SharedMemoryRegistry {
     std::size_t max_regions = 256;
     uint64_t max_bytes = uint64_t{64} << 30;  // all regions together
   };
+  // Page-locks a newly mapped region for the devices (engine::Backend::PinHostMemory), so that
+  // planes in it are uploaded without a staging copy; the handle lives as long as the mapping
+  // and goes before it. Returning null (or an error) pins nothing: the region serves as well,
+  // with one more copy per plane. Called outside the registry's lock; must be thread-safe.
+  using Pinner = std::function<absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>>(
+      std::span<std::byte> bytes)>;
+
   SharedMemoryRegistry() = default;
-  explicit SharedMemoryRegistry(Limits limits) : limits_(limits) {}
+  explicit SharedMemoryRegistry(Limits limits, Pinner pinner = nullptr)
+      : limits_(limits), pinner_(std::move(pinner)) {}
 
   // Maps the client's memfd (io::SharedMemoryFile::Open) under request.name. INVALID_ARGUMENT
   // for a bad name or size, ALREADY_EXISTS for a name in use, RESOURCE_EXHAUSTED beyond the
@@ -47,12 +57,26 @@ class SharedMemoryRegistry {
 
   std::size_t size() const;
   uint64_t total_bytes() const;
+  // Regions registered now whose pinning succeeded.
+  std::size_t pinned() const;
 
  private:
+  // A region and its pin: members go in reverse order, the pin before the mapping.
+  struct PinnedRegion {
+    SharedRegion file;
+    std::unique_ptr<engine::HostMemoryPin> pin;
+  };
+
   Limits limits_;
+  Pinner pinner_;
   mutable std::mutex mu_;
-  std::map<std::string, std::shared_ptr<const SharedRegion>, std::less<>> regions_;
+  struct Entry {
+    std::shared_ptr<const SharedRegion> region;  // aliases a PinnedRegion
+    bool pinned = false;
+  };
+  std::map<std::string, Entry, std::less<>> regions_;
   uint64_t total_bytes_ = 0;
+  std::size_t pinned_ = 0;
 };
 
 // The `length` bytes of `region` at `offset`; INVALID_ARGUMENT naming `field` + ".offset" when

@@ -1,6 +1,7 @@
 #include "wire/response_codec.h"
 
 #include <cstddef>
+#include <cstring>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
@@ -39,7 +40,17 @@ ProbabilityEncoding ProbabilityEncodingFor(v1::PlaneDtype dtype) {
   return encoding;
 }
 
-void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype, v1::Plane* out) {
+namespace {
+
+bool TakesQuantised(const ProbabilityPlanes& probability, const ProbabilityEncoding& encoding) {
+  return encoding.dtype == PlaneDtype::kUint8 && encoding.scale == kUnitIntervalUint8.scale &&
+         encoding.offset == kUnitIntervalUint8.offset && !probability.uint8.empty();
+}
+
+}  // namespace
+
+void SetProbabilityPlane(const ProbabilityPlanes& probability, v1::PlaneDtype dtype,
+                         v1::Plane* out) {
   out->Clear();
   const ProbabilityEncoding encoding = ProbabilityEncodingFor(dtype);
   out->set_dtype(static_cast<v1::PlaneDtype>(static_cast<int>(encoding.dtype)));
@@ -47,7 +58,23 @@ void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtyp
     out->set_scale(encoding.scale);
     out->set_offset(encoding.offset);
   }
-  out->set_data(EncodePlane(probability, encoding.dtype, encoding.scale, encoding.offset));
+  if (TakesQuantised(probability, encoding)) {
+    out->set_data(reinterpret_cast<const char*>(probability.uint8.data()),
+                  probability.uint8.size());
+  } else {
+    out->set_data(EncodePlane(probability.values, encoding.dtype, encoding.scale, encoding.offset));
+  }
+}
+
+bool EncodeProbabilityInto(const ProbabilityPlanes& probability,
+                           const ProbabilityEncoding& encoding, std::span<std::byte> out) {
+  if (!TakesQuantised(probability, encoding)) {
+    return EncodePlaneInto(probability.values, encoding.dtype, encoding.scale, encoding.offset,
+                           out);
+  }
+  if (out.size() != probability.uint8.size()) return false;
+  std::memcpy(out.data(), probability.uint8.data(), out.size());
+  return true;
 }
 
 void ObjectToProto(const DynamicObject& object, v1::DynamicObject* out) {

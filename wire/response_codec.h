@@ -24,17 +24,31 @@ std::string LabelsToBytes(std::span<const uint8_t> labels);
 // Labels of a response: INVALID_ARGUMENT unless there are rows * cols bytes, each 0, 1 or 2.
 absl::StatusOr<std::vector<uint8_t>> LabelsFromResponse(const v1::InferenceResponse& response);
 
-// Probabilities in [0, 1] as a plane of `dtype`; UNSPECIFIED selects UINT8 with scale 1/255,
-// offset 0 (the request's documented default).
-void SetProbabilityPlane(std::span<const float> probability, v1::PlaneDtype dtype, v1::Plane* out);
-
-// The encoding SetProbabilityPlane uses for a requested `dtype`.
+// The encoding of the probability plane for a requested `dtype`: UNSPECIFIED selects UINT8 with
+// scale 1/255, offset 0 (kUnitIntervalUint8, the request's documented default).
 struct ProbabilityEncoding {
   PlaneDtype dtype = PlaneDtype::kUint8;
-  float scale = 1.0f / 255.0f;
-  float offset = 0.0f;
+  float scale = kUnitIntervalUint8.scale;
+  float offset = kUnitIntervalUint8.offset;
 };
 ProbabilityEncoding ProbabilityEncodingFor(v1::PlaneDtype dtype);
+
+// P(dynamic) of one answer, as a servable produced it: the float32 values and/or the same already
+// quantised to UINT8 with kUnitIntervalUint8 (bit for bit EncodePlane of the values). Either may
+// be empty; a UINT8 answer is taken from `uint8` when it is there.
+struct ProbabilityPlanes {
+  std::span<const float> values;
+  std::span<const uint8_t> uint8;
+};
+
+// Probabilities in [0, 1] as a plane of `dtype` (see ProbabilityEncodingFor).
+void SetProbabilityPlane(const ProbabilityPlanes& probability, v1::PlaneDtype dtype,
+                         v1::Plane* out);
+// The plane's bytes in `encoding` written into `out`, which must hold exactly cells *
+// DtypeSize(encoding.dtype) bytes (e.g. a region of shared memory); false, writing nothing,
+// when it does not.
+bool EncodeProbabilityInto(const ProbabilityPlanes& probability,
+                           const ProbabilityEncoding& encoding, std::span<std::byte> out);
 
 // Core object -> wire object (hull, centroid in metres; the per-cell index list is not sent).
 void ObjectToProto(const DynamicObject& object, v1::DynamicObject* out);

@@ -198,7 +198,7 @@ void BM_EncodeResponse(benchmark::State& state) {
   for (auto _ : state) {
     dog::v1::InferenceResponse response;
     response.set_labels(dog::wire::LabelsToBytes(frame.labels));
-    dog::wire::SetProbabilityPlane(probability, dog::v1::PLANE_DTYPE_UINT8,
+    dog::wire::SetProbabilityPlane({.values = probability}, dog::v1::PLANE_DTYPE_UINT8,
                                    response.mutable_dynamic_probability());
     for (const dog::DynamicObject& object : objects) {
       dog::wire::ObjectToProto(object, response.add_objects());

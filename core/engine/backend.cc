@@ -33,6 +33,11 @@ absl::StatusOr<DeviceTimes> Session::TimeOnDevice(int /*batch*/, int /*repeats*/
       "device timing is not implemented by this backend; time Run or RunFrames instead");
 }
 
+absl::StatusOr<std::unique_ptr<HostMemoryPin>> Backend::PinHostMemory(
+    std::span<std::byte> /*bytes*/) const {
+  return nullptr;
+}
+
 ModelInfo ModelInfo::From(const ImportedModel& model, std::string backend,
                           const LoadOptions& opts) {
   ModelInfo info;

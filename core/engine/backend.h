@@ -8,6 +8,8 @@
 #ifndef DOG_CORE_ENGINE_BACKEND_H_
 #define DOG_CORE_ENGINE_BACKEND_H_
 
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <span>
@@ -55,15 +57,25 @@ struct FrameOptions {
   float occupancy_threshold = kDefaultOccupancyThreshold;  // occupied: BetP(O) >= this
   std::optional<float> decision_threshold;  // dynamic: P(dynamic) >= this; default: the model's
   bool want_orientation = true;             // decode sin/cos when the model has heads
+  // The forms of P(dynamic) the caller reads (FrameResult): the float32 plane, and the plane
+  // quantised to UINT8 (q = round-half-even(255 p) clamped to [0, 255]: bit for bit what
+  // EncodePlane(p, kUint8, 1 / 255, 0) gives, the answer's UINT8 encoding). A backend with a
+  // device quantises there and copies back only what is wanted.
+  bool want_probability = true;
+  bool want_probability_uint8 = false;
 };
 
 // The frame path's answer for one grid, rows x cols row-major like the grid.
 struct FrameResult {
   int rows = 0;
   int cols = 0;
-  std::vector<float> dynamic_probability;  // the network's P(dynamic), before refinement
-  std::vector<CellLabel> labels;           // refined: dynamic only where occupied (thesis §3.1)
-  std::vector<float> orientation;          // atan2(sin, cos) in (-pi, pi]; empty without heads
+  // The network's P(dynamic), before refinement. Filled when FrameOptions::want_probability;
+  // otherwise it may be empty (the cpu backend always fills it).
+  std::vector<float> dynamic_probability;
+  // The same quantised to UINT8 (see FrameOptions); empty unless want_probability_uint8.
+  std::vector<uint8_t> dynamic_probability_uint8;
+  std::vector<CellLabel> labels;   // refined: dynamic only where occupied (thesis §3.1)
+  std::vector<float> orientation;  // atan2(sin, cos) in (-pi, pi]; empty without heads
 };
 
 // What a loaded model is, independent of the backend.
@@ -145,11 +157,26 @@ class Model {
   ModelInfo info_;
 };
 
+// Host memory made directly readable by a backend's devices (Backend::PinHostMemory) for as long
+// as the handle lives.
+class HostMemoryPin {
+ public:
+  virtual ~HostMemoryPin() = default;
+};
+
 class Backend {
  public:
   virtual ~Backend() = default;
 
   virtual BackendInfo Describe() const = 0;
+
+  // Page-locks `bytes` (host memory that stays mapped for the handle's life, e.g. a client's
+  // shared memory) so that RunFrames copies wire planes lying in it to the device directly,
+  // without staging them. Optional: the answer is the same either way. nullptr (OK) when the
+  // backend has nothing to do (the default, cpu); an error leaves the memory as it was.
+  // Thread-safe.
+  virtual absl::StatusOr<std::unique_ptr<HostMemoryPin>> PinHostMemory(
+      std::span<std::byte> bytes) const;
 
   // Builds the backend's executable form of `model` (weights converted once, algorithms chosen
   // once). INVALID_ARGUMENT for an unsupported precision or option; UNAVAILABLE without device.

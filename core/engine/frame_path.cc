@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
+#include "core/grid/plane_codec.h"
 #include "core/grid/vector_clones.h"
 
 namespace dog::engine {
@@ -133,6 +134,14 @@ void Postprocess(const NetworkPlanes& planes, const Grid& grid, const ModelDescr
       DecodeAngles(planes.sin.subspan(src_row, cols), planes.cos.subspan(src_row, cols),
                    std::span(result.orientation).subspan(dst_row, cols));
     }
+  }
+  if (options.want_probability_uint8) {
+    result.dynamic_probability_uint8.resize(cells);
+    EncodePlaneInto(result.dynamic_probability, PlaneDtype::kUint8, kUnitIntervalUint8.scale,
+                    kUnitIntervalUint8.offset,
+                    std::as_writable_bytes(std::span(result.dynamic_probability_uint8)));
+  } else {
+    result.dynamic_probability_uint8.clear();
   }
 }
 

@@ -75,6 +75,8 @@ struct AffineMap {
   float offset = 0.0f;
 };
 AffineMap Uint8RangeFor(float lo, float hi);
+// The UINT8 map of values in [0, 1] (probabilities): scale 1 / 255, offset 0.
+inline constexpr AffineMap kUnitIntervalUint8{1.0f / 255.0f, 0.0f};
 
 // A closed interval of float values.
 struct ValueBounds {

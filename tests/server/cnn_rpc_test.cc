@@ -7,6 +7,7 @@
 
 #include "absl/strings/match.h"
 #include "core/grid/derived.h"
+#include "core/grid/plane_codec.h"
 #include "core/objects/objects.h"
 #include "gmock/gmock.h"
 #include "grpcpp/create_channel.h"
@@ -129,8 +130,13 @@ TEST_F(CnnRpcTest, ProbabilityPlaneDtypeFollowsTheRequest) {
                                                           {v1::PLANE_DTYPE_FLOAT32, 4}};
   v1::InferenceRequest request = Request();
   request.set_probability_dtype(v1::PLANE_DTYPE_FLOAT32);
-  const std::vector<float> exact = DecodeProbability(*client().Segment(request));
+  request.set_decision_threshold(0.3f);  // the fixture model finds objects at this threshold
+  const absl::StatusOr<v1::InferenceResponse> float32 = client().Segment(request);
+  ASSERT_TRUE(float32.ok()) << float32.status();
+  const std::vector<float> exact = DecodeProbability(*float32);
+  ASSERT_GT(float32->objects_size(), 0);
   for (const auto& [dtype, bytes] : cases) {
+    SCOPED_TRACE(dtype);
     request.set_probability_dtype(dtype);
     const absl::StatusOr<v1::InferenceResponse> r = client().Segment(request);
     ASSERT_TRUE(r.ok()) << r.status();
@@ -138,6 +144,17 @@ TEST_F(CnnRpcTest, ProbabilityPlaneDtypeFollowsTheRequest) {
     const std::vector<float> p = DecodeProbability(*r);
     for (std::size_t i = 0; i < p.size(); ++i) {
       ASSERT_NEAR(p[i], exact[i], bytes == 1 ? 0.5f / 255 + 1e-6f : 1e-3f);
+    }
+    if (bytes == 1) {
+      // Quantised by the engine, bit for bit as the wire's encoder quantises the float plane.
+      EXPECT_EQ(r->dynamic_probability().data(),
+                EncodePlane(exact, PlaneDtype::kUint8, 1.0f / 255.0f, 0.0f));
+    }
+    // Scores are means of the plane as sent: within half a UINT8 step of the float ones.
+    ASSERT_EQ(r->objects_size(), float32->objects_size());
+    for (int k = 0; k < r->objects_size(); ++k) {
+      EXPECT_NEAR(r->objects(k).score(), float32->objects(k).score(),
+                  bytes == 1 ? 0.5f / 255 + 1e-6f : 1e-3f);
     }
   }
   request.set_omit_probability(true);

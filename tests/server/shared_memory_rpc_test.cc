@@ -17,6 +17,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/inference_service.h"
+#include "server/shared_memory_registry.h"
 #include "tests/server/model_repo.h"
 #include "tests/server/server_fixture.h"
 #include "tests/util/grid_builder.h"
@@ -153,6 +154,51 @@ TEST_F(SharedMemoryRpcTest, RegistrationRefusalsSayWhy) {
   EXPECT_EQ(client().Baseline(request).status().code(), absl::StatusCode::kNotFound);
   EXPECT_TRUE(client().RegisterSharedMemory("taken", other->path(), 4096).ok());
   EXPECT_TRUE(client().UnregisterSharedMemory("taken").ok());
+}
+
+// A region is page-locked for the devices when it is registered (the pinner stands in for the
+// cuda backend), and unpinned only once the last frame holding it lets go, before the mapping
+// goes; a region that cannot be pinned still registers and serves.
+TEST(SharedMemoryRegistryTest, RegionsArePinnedForTheirLifeAndServeUnpinned) {
+  struct Pin : engine::HostMemoryPin {
+    explicit Pin(int* alive) : alive(alive) { ++*alive; }
+    ~Pin() override { --*alive; }
+    int* alive;
+  };
+  int alive = 0;
+  std::size_t pinned_bytes = 0;
+  bool fail = false;
+  SharedMemoryRegistry registry(
+      SharedMemoryRegistry::Limits{},
+      [&](std::span<std::byte> bytes) -> absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> {
+        if (fail) return absl::UnavailableError("cannot pin");
+        pinned_bytes = bytes.size();
+        return std::make_unique<Pin>(&alive);
+      });
+  absl::StatusOr<io::SharedMemoryFile> file = io::SharedMemoryFile::Create("pinned", 8192);
+  ASSERT_TRUE(file.ok()) << file.status();
+  v1::RegisterSharedMemoryRequest request;
+  request.set_name("a");
+  request.set_path(file->path());
+  request.set_byte_size(8192);
+  ASSERT_TRUE(registry.Register(request).ok());
+  EXPECT_EQ(alive, 1);
+  EXPECT_EQ(pinned_bytes, 8192u);
+  EXPECT_EQ(registry.pinned(), 1u);
+  absl::StatusOr<std::shared_ptr<const SharedRegion>> held = registry.Find("a", "region");
+  ASSERT_TRUE(held.ok());
+  ASSERT_TRUE(registry.Unregister("a").ok());
+  EXPECT_EQ(registry.pinned(), 0u);
+  EXPECT_EQ(alive, 1);  // a frame still reads the region
+  (*held)->bytes()[0] = std::byte{7};
+  held->reset();
+  EXPECT_EQ(alive, 0);
+
+  fail = true;
+  ASSERT_TRUE(registry.Register(request).ok());
+  EXPECT_EQ(registry.pinned(), 0u);
+  EXPECT_EQ(registry.size(), 1u);
+  EXPECT_TRUE(registry.Find("a", "region").ok());
 }
 
 // Stream frames use shared memory like unary calls, each frame with its own answer slot; a bad

@@ -12,6 +12,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "server/baseline_servable.h"
+#include "server/cnn_servable.h"
 #include "server/dog_server.h"
 #include "server/inference_handler.h"
 #include "server/metrics.h"
@@ -24,6 +25,17 @@ namespace dog::server {
 namespace {
 
 using ::testing::HasSubstr;
+
+// The object score is the mean of the plane the answer carries: float values, or UINT8 steps.
+TEST(CnnObjectScoreTest, MeanOverTheObjectsCellsOfEitherPlane) {
+  DynamicObject object;
+  object.cells = {0, 2, 3};
+  const std::vector<float> p = {0.5f, 0.9f, 0.25f, 0.75f};
+  EXPECT_FLOAT_EQ(CnnObjectScore(object, std::span<const float>(p)), 0.5f);
+  const std::vector<uint8_t> q = {255, 0, 51, 0};
+  EXPECT_FLOAT_EQ(CnnObjectScore(object, std::span<const uint8_t>(q)), 306.0f / 255.0f / 3.0f);
+  EXPECT_EQ(CnnObjectScore(DynamicObject{}, std::span<const uint8_t>(q)), 0.0f);
+}
 
 TEST(ListenAddressTest, BoundPortReplacesTheRequestedOneExceptOnUnixSockets) {
   EXPECT_EQ(WithPort("0.0.0.0:0", 50051), "0.0.0.0:50051");

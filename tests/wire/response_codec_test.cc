@@ -1,5 +1,8 @@
 #include "wire/response_codec.h"
 
+#include <cstddef>
+#include <cstring>
+#include <string>
 #include <vector>
 
 #include "gmock/gmock.h"
@@ -30,7 +33,7 @@ TEST(ResponseCodecTest, LabelsRoundTripAndAreChecked) {
 TEST(ResponseCodecTest, ProbabilityDefaultsToUint8OverUnitRange) {
   const std::vector<float> p = {0.0f, 0.5f, 1.0f};
   v1::Plane plane;
-  SetProbabilityPlane(p, v1::PLANE_DTYPE_UNSPECIFIED, &plane);
+  SetProbabilityPlane({.values = p}, v1::PLANE_DTYPE_UNSPECIFIED, &plane);
   EXPECT_EQ(plane.dtype(), v1::PLANE_DTYPE_UINT8);
   EXPECT_FLOAT_EQ(plane.scale(), 1.0f / 255.0f);
   EXPECT_FLOAT_EQ(plane.offset(), 0.0f);
@@ -38,9 +41,42 @@ TEST(ResponseCodecTest, ProbabilityDefaultsToUint8OverUnitRange) {
   EXPECT_EQ(static_cast<uint8_t>(plane.data()[0]), 0);
   EXPECT_NEAR(static_cast<uint8_t>(plane.data()[1]), 127.5, 0.5);  // 0.5 is half-way
   EXPECT_EQ(static_cast<uint8_t>(plane.data()[2]), 255);
-  SetProbabilityPlane(p, v1::PLANE_DTYPE_FLOAT32, &plane);
+  SetProbabilityPlane({.values = p}, v1::PLANE_DTYPE_FLOAT32, &plane);
   EXPECT_EQ(plane.dtype(), v1::PLANE_DTYPE_FLOAT32);
   EXPECT_EQ(plane.data().size(), 12u);
+}
+
+// A servable's quantised plane is what a UINT8 answer carries (the device made it); float answers
+// are encoded from the values, and a plane without a quantised twin is quantised here.
+TEST(ResponseCodecTest, Uint8AnswerTakesTheQuantisedPlaneAsItIs) {
+  const std::vector<float> p = {0.0f, 0.5f, 1.0f, 0.25f};
+  const std::vector<uint8_t> q = {1, 2, 3, 4};  // not p: shows which plane was used
+  v1::Plane plane;
+  SetProbabilityPlane({.values = p, .uint8 = q}, v1::PLANE_DTYPE_UINT8, &plane);
+  EXPECT_EQ(plane.dtype(), v1::PLANE_DTYPE_UINT8);
+  EXPECT_FLOAT_EQ(plane.scale(), 1.0f / 255.0f);
+  EXPECT_EQ(plane.data(), std::string("\1\2\3\4", 4));
+  SetProbabilityPlane({.uint8 = q}, v1::PLANE_DTYPE_UNSPECIFIED, &plane);
+  EXPECT_EQ(plane.data(), std::string("\1\2\3\4", 4));
+  SetProbabilityPlane({.values = p, .uint8 = q}, v1::PLANE_DTYPE_FLOAT16, &plane);
+  EXPECT_EQ(plane.data(), EncodePlane(p, PlaneDtype::kFloat16));
+
+  std::vector<std::byte> out(4);
+  ASSERT_TRUE(EncodeProbabilityInto({.values = p, .uint8 = q},
+                                    ProbabilityEncodingFor(v1::PLANE_DTYPE_UINT8), out));
+  EXPECT_EQ(std::to_integer<int>(out[2]), 3);
+  ASSERT_TRUE(
+      EncodeProbabilityInto({.values = p}, ProbabilityEncodingFor(v1::PLANE_DTYPE_UINT8), out));
+  EXPECT_EQ(std::to_integer<int>(out[2]), 255);
+  std::vector<std::byte> small(3);
+  EXPECT_FALSE(EncodeProbabilityInto({.values = p, .uint8 = q},
+                                     ProbabilityEncodingFor(v1::PLANE_DTYPE_UINT8), small));
+  std::vector<std::byte> floats(16);
+  ASSERT_TRUE(EncodeProbabilityInto({.values = p, .uint8 = q},
+                                    ProbabilityEncodingFor(v1::PLANE_DTYPE_FLOAT32), floats));
+  float third = 0.0f;
+  std::memcpy(&third, floats.data() + 8, 4);
+  EXPECT_EQ(third, 1.0f);
 }
 
 TEST(ResponseCodecTest, ObjectRoundTrip) {

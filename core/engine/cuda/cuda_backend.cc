@@ -1,12 +1,25 @@
 #include "core/engine/cuda/cuda_backend.h"
 
+#include <cstddef>
+#include <span>
+
 #include "absl/strings/str_cat.h"
 #include "core/engine/cuda/cuda_check.h"
 #include "core/engine/cuda/cuda_model.h"
+#include "core/engine/cuda/cuda_resources.h"
 #include "core/engine/cuda/cuda_session.h"
 
 namespace dog::engine::cuda {
 namespace {
+
+// Undoes a cudaHostRegister when destroyed.
+class HostRegistration final : public HostMemoryPin {
+ public:
+  explicit HostRegistration(void* p) : registered_(p) {}
+
+ private:
+  Owned<void*, cudaHostUnregister> registered_;
+};
 
 class CudaBackend final : public Backend {
  public:
@@ -22,6 +35,19 @@ class CudaBackend final : public Backend {
     if (cudaGetDeviceCount(&count) == cudaSuccess) info.device_count = count;
     info.precisions = {Precision::kFp16, Precision::kTf32, Precision::kFp32};
     return info;
+  }
+
+  absl::StatusOr<std::unique_ptr<HostMemoryPin>> PinHostMemory(
+      std::span<std::byte> bytes) const override {
+    if (bytes.empty()) return nullptr;
+    // Portable: page-locked for every device's context, so any session may copy from it.
+    const cudaError_t e = cudaHostRegister(bytes.data(), bytes.size(), cudaHostRegisterPortable);
+    if (e != cudaSuccess) {
+      (void)cudaGetLastError();  // not sticky; clear it for the next call on this thread
+      return absl::UnavailableError(
+          absl::StrCat("cudaHostRegister of ", bytes.size(), " bytes: ", cudaGetErrorString(e)));
+    }
+    return std::make_unique<HostRegistration>(bytes.data());
   }
 
   absl::StatusOr<std::shared_ptr<const Model>> Load(const ImportedModel& model,

@@ -7,6 +7,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/engine/cuda/cuda_check.h"
 #include "core/engine/frame_path.h"
+#include "core/grid/plane_codec.h"
 
 namespace dog::engine::cuda {
 namespace {
@@ -17,6 +18,17 @@ constexpr std::size_t kCublasWorkspaceBytes = std::size_t{32} << 20;
 constexpr std::size_t kThresholdBytes = 4 * sizeof(float);
 
 constexpr std::size_t RoundUp16(std::size_t bytes) { return (bytes + 15) / 16 * 16; }
+
+// Whether `p` lies in host memory the CUDA driver has page-locked (cudaHostAlloc or
+// cudaHostRegister), i.e. can be the source of an asynchronous copy as it is.
+bool IsPageLocked(const void* p) {
+  cudaPointerAttributes attributes{};
+  if (cudaPointerGetAttributes(&attributes, p) != cudaSuccess) {
+    (void)cudaGetLastError();
+    return false;
+  }
+  return attributes.type == cudaMemoryTypeHost;
+}
 
 }  // namespace
 
@@ -41,7 +53,7 @@ std::size_t CudaSession::FrameInputBytes(int batch) const {
 
 std::size_t CudaSession::FrameOutputBytes(int batch) const {
   const auto& d = model_.info().description;
-  return static_cast<std::size_t>(batch) * d.rows * d.cols * (2 * sizeof(float) + 1);
+  return static_cast<std::size_t>(batch) * d.rows * d.cols * (2 * sizeof(float) + 2);
 }
 
 absl::Status CudaSession::EnqueueNode(std::size_t i, int batch, const BatchPlan& plan) {
@@ -152,6 +164,8 @@ absl::Status CudaSession::EnqueueFrame(int batch, const BatchPlan& plan) {
   a.probability = reinterpret_cast<float*>(out);
   a.angle = reinterpret_cast<float*>(out + batch * cells * sizeof(float));
   a.labels = out + 2 * batch * cells * sizeof(float);
+  a.probability_uint8 = a.labels + batch * cells;
+  a.uint8_scale = kUnitIntervalUint8.scale;
   if (info.sin_output >= 0 && info.cos_output >= 0) {
     a.sin = values_[g.outputs[info.sin_output]].get();
     a.cos = values_[g.outputs[info.cos_output]].get();
@@ -217,6 +231,7 @@ absl::Status CudaSession::Init() {
   DOG_CUDA_RETURN_IF_ERROR(cudaMemset(frame_in_.get(), 0, frame_in_.bytes()));
   DOG_RETURN_IF_ERROR(PinnedBuffer::Allocate(FrameInputBytes(max_batch), pinned_in_));
   DOG_RETURN_IF_ERROR(PinnedBuffer::Allocate(FrameOutputBytes(max_batch), pinned_out_));
+  direct_.reserve(static_cast<std::size_t>(max_batch) * kNumChannels);
   {
     // Until the first RunFrames, every plane reads as float32 zeros (what graph capture and
     // TimeOnDevice see).
@@ -288,10 +303,13 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
                                options.decision_threshold.value_or(d.decision_threshold), 0, 0};
   std::memcpy(in, thresholds, kThresholdBytes);
   // Each plane as it came over the wire when the grid kept those bytes (1 or 2 per value), else
-  // its float32 values; the graph's first kernel decodes them all into frame_planes_.
+  // its float32 values; the graph's first kernel decodes them all into frame_planes_. Wire bytes
+  // in page-locked memory (Backend::PinHostMemory: a client's shared memory) are copied to the
+  // device from where they are; everything else is staged in pinned_in_ and copied in runs.
   auto* descs = reinterpret_cast<WirePlaneDesc*>(in + kThresholdBytes);
   unsigned char* raw = in + RawOffset();
   std::size_t used = 0;
+  direct_.clear();
   for (int b = 0; b < batch; ++b) {
     const WirePlanes* wire = grids[b]->wire_planes();
     for (int ch = 0; ch < kNumChannels; ++ch) {
@@ -303,7 +321,11 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
         desc.dtype = static_cast<int>(dtype);
         desc.scale = wire->scale[ch];
         desc.offset = wire->offset[ch];
-        std::memcpy(raw + used, bytes.data(), bytes.size());
+        if (IsPageLocked(bytes.data())) {
+          direct_.push_back({RawOffset() + used, bytes.data(), bytes.size()});
+        } else {
+          std::memcpy(raw + used, bytes.data(), bytes.size());
+        }
         used += RoundUp16(bytes.size());
       } else {
         std::memcpy(raw + used, grids[b]->plane(static_cast<Channel>(ch)).data(),
@@ -313,36 +335,62 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
     }
   }
   cudaStream_t st = stream_.get();
-  DOG_CUDA_RETURN_IF_ERROR(
-      cudaMemcpyAsync(frame_in_.get(), in, RawOffset() + used, cudaMemcpyHostToDevice, st));
+  auto* device_in = static_cast<unsigned char*>(frame_in_.get());
+  std::size_t staged_from = 0;  // the staged bytes not copied yet begin here
+  for (const DirectCopy& d : direct_) {
+    if (d.offset > staged_from) {
+      DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(device_in + staged_from, in + staged_from,
+                                               d.offset - staged_from, cudaMemcpyHostToDevice, st));
+    }
+    DOG_CUDA_RETURN_IF_ERROR(
+        cudaMemcpyAsync(device_in + d.offset, d.source, d.bytes, cudaMemcpyHostToDevice, st));
+    staged_from = d.offset + RoundUp16(d.bytes);
+  }
+  if (RawOffset() + used > staged_from) {
+    DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(device_in + staged_from, in + staged_from,
+                                             RawOffset() + used - staged_from,
+                                             cudaMemcpyHostToDevice, st));
+  }
   DOG_CUDA_RETURN_IF_ERROR(cudaGraphLaunch(plans_[batch - 1].frame_graph.get(), st));
-  // frame_out_ holds the batch's probabilities, then its angles, then its labels. The angles
-  // (4 bytes a cell) come back only when the frames want them.
+  // frame_out_ holds the batch's probabilities, then its angles, then its labels and its UINT8
+  // probabilities. Only what the frames want comes back: the float planes (4 bytes a cell each)
+  // in one copy, the labels and, when wanted, the UINT8 plane right after them in another.
   const bool orient = options.want_orientation && info.sin_output >= 0;
   const std::size_t plane_bytes = batch * cells * sizeof(float);
+  const std::size_t floats_from = options.want_probability ? 0 : plane_bytes;
+  const std::size_t floats_to = orient                     ? 2 * plane_bytes
+                                : options.want_probability ? plane_bytes
+                                                           : 0;
   const std::size_t labels_at = 2 * plane_bytes;
-  if (orient) {
-    DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(pinned_out_.get(), frame_out_.get(),
-                                             FrameOutputBytes(batch), cudaMemcpyDeviceToHost, st));
-  } else {
-    DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(pinned_out_.get(), frame_out_.get(), plane_bytes,
-                                             cudaMemcpyDeviceToHost, st));
-    DOG_CUDA_RETURN_IF_ERROR(
-        cudaMemcpyAsync(static_cast<unsigned char*>(pinned_out_.get()) + labels_at,
-                        static_cast<const unsigned char*>(frame_out_.get()) + labels_at,
-                        batch * cells, cudaMemcpyDeviceToHost, st));
+  const std::size_t labels_bytes = batch * cells * (options.want_probability_uint8 ? 2 : 1);
+  auto* host_out = static_cast<unsigned char*>(pinned_out_.get());
+  const auto* device_out = static_cast<const unsigned char*>(frame_out_.get());
+  if (floats_to > floats_from) {
+    DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(host_out + floats_from, device_out + floats_from,
+                                             floats_to - floats_from, cudaMemcpyDeviceToHost, st));
   }
+  DOG_CUDA_RETURN_IF_ERROR(cudaMemcpyAsync(host_out + labels_at, device_out + labels_at,
+                                           labels_bytes, cudaMemcpyDeviceToHost, st));
   DOG_CUDA_RETURN_IF_ERROR(cudaStreamSynchronize(st));
-  const auto* out = static_cast<const unsigned char*>(pinned_out_.get());
-  const float* prob = reinterpret_cast<const float*>(out);
-  const float* angle = reinterpret_cast<const float*>(out + plane_bytes);
-  const unsigned char* labels = out + labels_at;
+  const float* prob = reinterpret_cast<const float*>(host_out);
+  const float* angle = reinterpret_cast<const float*>(host_out + plane_bytes);
+  const unsigned char* labels = host_out + labels_at;
+  const unsigned char* prob_uint8 = labels + batch * cells;
   results.resize(batch);
   for (int b = 0; b < batch; ++b) {
     FrameResult& r = results[b];
     r.rows = d.rows;
     r.cols = d.cols;
-    r.dynamic_probability.assign(prob + b * cells, prob + (b + 1) * cells);
+    if (options.want_probability) {
+      r.dynamic_probability.assign(prob + b * cells, prob + (b + 1) * cells);
+    } else {
+      r.dynamic_probability.clear();
+    }
+    if (options.want_probability_uint8) {
+      r.dynamic_probability_uint8.assign(prob_uint8 + b * cells, prob_uint8 + (b + 1) * cells);
+    } else {
+      r.dynamic_probability_uint8.clear();
+    }
     r.labels.resize(cells);
     std::memcpy(r.labels.data(), labels + b * cells, cells);
     if (orient) {

@@ -99,8 +99,17 @@ class CudaSession final : public Session {
   std::vector<DeviceBuffer> engine_out_;
   DeviceBuffer frame_in_;      // as uploaded (see RawOffset)
   DeviceBuffer frame_planes_;  // decoded: n x 7 x cells float32, what the encoder reads
-  DeviceBuffer frame_out_;     // [probability n x cells][angle n x cells][labels n x cells]
+  DeviceBuffer frame_out_;     // [probability][angle] n x cells float, [labels][UINT8 probability]
+                               // n x cells bytes
   PinnedBuffer pinned_in_, pinned_out_;
+  // RunFrames' planes copied from page-locked wire bytes instead of pinned_in_ (offsets into
+  // frame_in_, ascending); reused across calls.
+  struct DirectCopy {
+    std::size_t offset;
+    const void* source;
+    std::size_t bytes;
+  };
+  std::vector<DirectCopy> direct_;
   std::vector<BatchPlan> plans_;  // index batch - 1
   std::size_t workspace_bytes_ = 0;
 };

@@ -25,6 +25,14 @@ __device__ __forceinline__ void Store(__half* p, std::size_t i, float v) {
 
 __device__ float Clamp(float x, float lo, float hi) { return fminf(fmaxf(x, lo), hi); }
 __device__ float Quantize8(float x) { return rintf(x * 255.0f) / 255.0f; }
+// core/grid's EncodeUint8 with offset 0: p / scale (IEEE division), clamped to [0, 255] by
+// compare-selects (NaN -> 0), rounded half to even.
+__device__ uint8_t QuantizeUint8(float p, float scale) {
+  const float x = __fdiv_rn(__fsub_rn(p, 0.0f), scale);
+  const float above = x > 0.0f ? x : 0.0f;
+  const float q = above < 255.0f ? above : 255.0f;
+  return static_cast<uint8_t>(__float2int_rn(q));
+}
 __device__ float Pignistic(float occ, float free_mass) {
   return occ + 0.5f * (1.0f - occ - free_mass);
 }
@@ -141,6 +149,7 @@ __global__ void Postprocess(PostprocessArgs a) {
   uint8_t label = 0;  // CellLabel::kFreeOrUnknown
   if (betp >= a.thresholds[0]) label = p >= a.thresholds[1] ? 2 : 1;
   a.probability[i] = p;
+  a.probability_uint8[i] = QuantizeUint8(p, a.uint8_scale);
   a.labels[i] = label;
   if (a.angle != nullptr) {
     const ActShape& hs = a.head_shape;

@@ -91,6 +91,10 @@ struct PostprocessArgs {
   int rows = 0, cols = 0;
   const float* thresholds = nullptr;
   float* probability = nullptr;
+  // P(dynamic) as the UINT8 plane of the answer, bit for bit core/grid's EncodePlane with
+  // scale `uint8_scale` and offset 0.
+  uint8_t* probability_uint8 = nullptr;
+  float uint8_scale = 1.0f;
   float* angle = nullptr;
   uint8_t* labels = nullptr;
 };

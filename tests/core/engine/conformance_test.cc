@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <random>
 #include <string>
@@ -342,6 +343,44 @@ TEST_P(ConformanceTest, WirePlanesGiveTheFloatPlanesAnswerBitForBit) {
         EXPECT_EQ((*got)[k].orientation, want[k].orientation);
       }
     }
+  }
+}
+
+// The UINT8 probability a backend returns (the cuda backend quantises on the device) is the
+// wire's UINT8 encoding of its float plane, bit for bit, and asking for one form only changes
+// nothing else of the answer.
+TEST_P(ConformanceTest, Uint8ProbabilityIsTheWireEncodingOfTheFloatPlane) {
+  const ModelDescription& d = model_->info().description;
+  const Grid g0 = RandomGrid(d.rows, d.cols, 21), g1 = RandomGrid(d.rows, d.cols, 22);
+  const Grid* grids[] = {&g0, &g1};
+  FrameOptions both;
+  both.want_probability = true;
+  both.want_probability_uint8 = true;
+  std::vector<FrameResult> full, uint8_only, float_only;
+  ASSERT_TRUE(session_->RunFrames(grids, both, full).ok());
+  FrameOptions quantised = both;
+  quantised.want_probability = false;
+  ASSERT_TRUE(session_->RunFrames(grids, quantised, uint8_only).ok());
+  FrameOptions floats = both;
+  floats.want_probability_uint8 = false;
+  ASSERT_TRUE(session_->RunFrames(grids, floats, float_only).ok());
+  for (int b = 0; b < 2; ++b) {
+    SCOPED_TRACE(b);
+    const FrameResult& r = full[b];
+    ASSERT_EQ(r.dynamic_probability.size(), g0.cell_count());
+    const std::string want = EncodePlane(r.dynamic_probability, PlaneDtype::kUint8,
+                                         kUnitIntervalUint8.scale, kUnitIntervalUint8.offset);
+    ASSERT_EQ(r.dynamic_probability_uint8.size(), want.size());
+    EXPECT_EQ(std::memcmp(r.dynamic_probability_uint8.data(), want.data(), want.size()), 0);
+    EXPECT_EQ(uint8_only[b].dynamic_probability_uint8, r.dynamic_probability_uint8);
+    EXPECT_EQ(uint8_only[b].labels, r.labels);
+    EXPECT_EQ(uint8_only[b].orientation, r.orientation);
+    if (!uint8_only[b].dynamic_probability.empty()) {  // a backend may fill it anyway (cpu)
+      EXPECT_EQ(uint8_only[b].dynamic_probability, r.dynamic_probability);
+    }
+    EXPECT_TRUE(float_only[b].dynamic_probability_uint8.empty());
+    EXPECT_EQ(float_only[b].dynamic_probability, r.dynamic_probability);
+    EXPECT_EQ(float_only[b].labels, r.labels);
   }
 }
 
