@@ -32,13 +32,39 @@ int64_t TwiceSignedArea(const std::vector<Lattice>& poly) {
 
 bool LexLess(const Lattice& a, const Lattice& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); }
 
+// The leftmost and rightmost cell of every row `cells` touch, as (col, row) points: every other
+// cell lies on the segment between its row's two, so the hull of these is the hull of all.
+std::vector<cv::Point> RowExtremes(const GridGeometry& geometry, std::span<const int> cells) {
+  int first_row = geometry.rows, last_row = -1;
+  for (const int cell : cells) {
+    const int row = cell / geometry.cols;
+    first_row = std::min(first_row, row);
+    last_row = std::max(last_row, row);
+  }
+  const std::size_t rows = static_cast<std::size_t>(last_row - first_row + 1);
+  std::vector<int> lo(rows, geometry.cols), hi(rows, -1);
+  for (const int cell : cells) {
+    const std::size_t r = static_cast<std::size_t>(cell / geometry.cols - first_row);
+    const int col = cell % geometry.cols;
+    lo[r] = std::min(lo[r], col);
+    hi[r] = std::max(hi[r], col);
+  }
+  std::vector<cv::Point> points;
+  points.reserve(2 * rows);
+  for (std::size_t r = 0; r < rows; ++r) {
+    if (hi[r] < 0) continue;  // a row without cells between two with some
+    const int row = first_row + static_cast<int>(r);
+    points.emplace_back(lo[r], row);
+    if (hi[r] != lo[r]) points.emplace_back(hi[r], row);
+  }
+  return points;
+}
+
 }  // namespace
 
 std::vector<Point2> CellHullWorld(const GridGeometry& geometry, std::span<const int> cells) {
   if (cells.empty()) return {};
-  std::vector<cv::Point> points;
-  points.reserve(cells.size());
-  for (const int cell : cells) points.emplace_back(cell % geometry.cols, cell / geometry.cols);
+  const std::vector<cv::Point> points = RowExtremes(geometry, cells);
   std::vector<cv::Point> hull_points;
   cv::convexHull(points, hull_points, /*clockwise=*/false, /*returnPoints=*/true);
 

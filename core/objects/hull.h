@@ -15,7 +15,8 @@ namespace dog {
 // metres, counter-clockwise in world coordinates (x right, y up), without collinear or repeated
 // vertices, starting at the vertex with the smallest x (then smallest y). One vertex for a single
 // cell, the two end cells for cells on one line, none for no cells. Computed by cv::convexHull
-// on the integer (col, row) lattice, so the result is exact up to the final conversion to metres.
+// on the integer (col, row) lattice, so the result is exact up to the final conversion to metres;
+// only each row's two outermost cells go into it (O(cells + rows spanned) before the hull).
 std::vector<Point2> CellHullWorld(const GridGeometry& geometry, std::span<const int> cells);
 
 }  // namespace dog

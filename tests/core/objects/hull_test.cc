@@ -118,5 +118,43 @@ TEST(HullTest, RandomSetsGiveStrictlyConvexCcwHullsContainingEveryCentre) {
   }
 }
 
+// Clusters fill rows: blobs with many cells per row (and gaps) in any order give the hull of all
+// their centres, the same for every order of the cells.
+TEST(HullTest, DenseBlobsInAnyOrderGiveTheHullOfEveryCentre) {
+  const GridGeometry g = Geometry();
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int r0 = static_cast<int>(rng() % (g.rows - 12)),
+              c0 = static_cast<int>(rng() % (g.cols - 12));
+    std::vector<int> cells;
+    for (int r = r0; r < r0 + 12; ++r) {
+      for (int c = c0; c < c0 + 12; ++c) {
+        if (rng() % 3 != 0) cells.push_back(r * g.cols + c);
+      }
+    }
+    const std::vector<Point2> hull = CellHullWorld(g, cells);
+    std::shuffle(cells.begin(), cells.end(), rng);
+    const std::vector<Point2> shuffled = CellHullWorld(g, cells);
+    ASSERT_EQ(shuffled.size(), hull.size());
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+      EXPECT_EQ(shuffled[i].x, hull[i].x);
+      EXPECT_EQ(shuffled[i].y, hull[i].y);
+    }
+    ASSERT_GE(hull.size(), 3u);
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+      const Point2& a = hull[i];
+      const Point2& b = hull[(i + 1) % hull.size()];
+      EXPECT_GT(Cross(a, b, hull[(i + 2) % hull.size()]), 1e-12) << "not strictly convex";
+      for (int cell : cells) {
+        const Point2 p{g.CellCenterX(cell % g.cols), g.CellCenterY(cell / g.cols)};
+        EXPECT_GE(Cross(a, b, p), -1e-9) << "centre outside the hull";
+      }
+    }
+    for (std::size_t i = 1; i < hull.size(); ++i) {  // starts at the smallest x, then y
+      EXPECT_TRUE(hull[0].x < hull[i].x || (hull[0].x == hull[i].x && hull[0].y < hull[i].y));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace dog
