@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -15,6 +16,35 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
   const std::size_t n = labels.size();
   constexpr auto kDynamic = static_cast<uint8_t>(CellLabel::kDynamic);
   const std::vector<CellOffset> offsets = NeighbourhoodOffsets(params.eps_cells);
+  // Cells at least `reach` from every edge have all their neighbours inside the grid: they take
+  // the offsets as index deltas, in the same order, without bounds checks.
+  int reach = 0;
+  std::vector<std::ptrdiff_t> deltas;
+  deltas.reserve(offsets.size());
+  for (const CellOffset& o : offsets) {
+    reach = std::max({reach, o.drow, o.dcol});
+    deltas.push_back(static_cast<std::ptrdiff_t>(o.drow) * cols + o.dcol);
+  }
+  // Calls visit(q) for every neighbour q of `cell` that is dynamic, itself included, in offset
+  // order, until visit returns true.
+  auto for_each_dynamic_neighbour = [&](int cell, auto&& visit) {
+    const int r = cell / cols;
+    const int c = cell % cols;
+    if (r >= reach && r < rows - reach && c >= reach && c < cols - reach) {
+      for (const std::ptrdiff_t d : deltas) {
+        const int q = static_cast<int>(cell + d);
+        if (labels[q] == kDynamic && visit(q)) return;
+      }
+      return;
+    }
+    for (const CellOffset& o : offsets) {
+      const int rr = r + o.drow;
+      const int cc = c + o.dcol;
+      if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
+      const int q = rr * cols + cc;
+      if (labels[q] == kDynamic && visit(q)) return;
+    }
+  };
 
   // Dynamic cells in row-major order and, for each, whether it is a core cell (at least min_pts
   // dynamic cells within eps, itself included).
@@ -27,19 +57,12 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
   constexpr uint32_t kCore = std::numeric_limits<uint32_t>::max();
   std::vector<uint32_t> ids(n, 0);
   for (const int cell : dynamic_cells) {
-    const int r = cell / cols;
-    const int c = cell % cols;
     int count = 0;
-    for (const CellOffset& o : offsets) {
-      const int rr = r + o.drow;
-      const int cc = c + o.dcol;
-      if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
-      if (labels[static_cast<std::size_t>(rr) * cols + cc] == kDynamic &&
-          ++count >= params.min_pts) {
-        ids[cell] = kCore;
-        break;
-      }
-    }
+    for_each_dynamic_neighbour(cell, [&](int) {
+      if (++count < params.min_pts) return false;
+      ids[cell] = kCore;
+      return true;
+    });
   }
 
   uint32_t cluster = 0;
@@ -51,21 +74,15 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
     while (!frontier.empty()) {
       const int cell = frontier.back();
       frontier.pop_back();
-      const int r = cell / cols;
-      const int c = cell % cols;
-      for (const CellOffset& o : offsets) {
-        const int rr = r + o.drow;
-        const int cc = c + o.dcol;
-        if (rr < 0 || rr >= rows || cc < 0 || cc >= cols) continue;
-        const int q = rr * cols + cc;
-        if (labels[q] != kDynamic) continue;
+      for_each_dynamic_neighbour(cell, [&](int q) {
         if (ids[q] == kCore) {
           ids[q] = cluster;  // core: joins and expands the cluster
           frontier.push_back(q);
         } else if (ids[q] == 0) {
           ids[q] = cluster;  // border: the first cluster to reach it keeps it
         }
-      }
+        return false;
+      });
     }
   }
   RelabelByFirstCell(ids, cluster, dynamic_cells);
