@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <future>
 #include <utility>
 #include <vector>
@@ -238,10 +237,8 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   FrameResult result;
   // CellLabel is a uint8_t enum: the plane is copied as bytes.
   static_assert(sizeof(CellLabel) == sizeof(uint8_t));
-  result.labels.resize(frame.labels.size());
-  if (!frame.labels.empty()) {
-    std::memcpy(result.labels.data(), frame.labels.data(), frame.labels.size());
-  }
+  const auto* labels = reinterpret_cast<const uint8_t*>(frame.labels.data());
+  result.labels.assign(labels, labels + frame.labels.size());
   result.occupancy_threshold = baseline.occupancy_threshold;
   result.decision_threshold =
       request.has_decision_threshold() ? request.decision_threshold() : info_.decision_threshold();

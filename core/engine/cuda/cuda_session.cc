@@ -391,8 +391,8 @@ absl::Status CudaSession::RunFrames(std::span<const Grid* const> grids, const Fr
     } else {
       r.dynamic_probability_uint8.clear();
     }
-    r.labels.resize(cells);
-    std::memcpy(r.labels.data(), labels + b * cells, cells);
+    const auto* frame_labels = reinterpret_cast<const CellLabel*>(labels + b * cells);
+    r.labels.assign(frame_labels, frame_labels + cells);
     if (orient) {
       r.orientation.assign(angle + b * cells, angle + (b + 1) * cells);
     } else {
