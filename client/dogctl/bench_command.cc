@@ -149,8 +149,8 @@ int RunBenchCommand(std::span<const std::string> args) {
   parser.AddBool("shared-memory",
                  "Send the planes and take the answers' labels and planes through a shared-memory "
                  "region registered with the server instead of through gRPC (client on the "
-                 "server's host, server started with --shared-memory true; closed-loop unary "
-                 "calls)",
+                 "server's host, server started with --shared-memory true; closed loop, unary "
+                 "calls or --stream)",
                  &shared_memory);
   parser.AddInt("connections", "N",
                 "Unary calls rotate over N connections of their own (one HTTP/2 connection "
@@ -201,11 +201,10 @@ int RunBenchCommand(std::span<const std::string> args) {
     return ReportUsageError(parser,
                             absl::InvalidArgumentError("--replay-timing: needs FILE.dogrec"));
   }
-  if (shared_memory && (stream || replay || !rates.empty())) {
-    return ReportUsageError(parser,
-                            absl::InvalidArgumentError(
-                                "--shared-memory: closed-loop unary calls only (not with --stream, "
-                                "--replay-timing or --request-rate)"));
+  if (shared_memory && (replay || !rates.empty())) {
+    return ReportUsageError(
+        parser, absl::InvalidArgumentError("--shared-memory: closed-loop calls only (not with "
+                                           "--replay-timing or --request-rate)"));
   }
   auto levels = rates.empty() ? ParseLevels(concurrency, "concurrency", 1)
                               : ParseLevels(rates, "request-rate", 0.001);

@@ -307,11 +307,17 @@ absl::Status RunStream(const client::DogClient& client,
   if (!session.ok()) return session.status();
   const bool closed = step.mode == StepSpec::Mode::kClosed;
   Slots slots(closed ? step.concurrency : step.max_outstanding);
+  BenchSharedMemory* shared_memory = settings.shared_memory;
+  struct Sent {
+    uint64_t sequence = 0;
+    Clock::time_point due;
+    int slot = -1;  // answer slot in shared memory
+  };
   std::mutex mu;
-  std::deque<std::pair<uint64_t, Clock::time_point>> pending;
+  std::deque<Sent> pending;  // answers come in request order
   std::thread reader([&] {
     while (auto response = (*session)->Read()) {
-      std::pair<uint64_t, Clock::time_point> sent;
+      Sent sent;
       {
         std::lock_guard lock(mu);
         if (pending.empty()) break;
@@ -319,16 +325,21 @@ absl::Status RunStream(const client::DogClient& client,
         pending.pop_front();
       }
       Sample sample;
-      sample.index = sent.first;
-      sample.latency_us = MicrosBetween(sent.second, Clock::now());
+      sample.index = sent.sequence;
+      sample.latency_us = MicrosBetween(sent.due, Clock::now());
       if (response->status().code() == 0) {
         sample.server = StagesOf(response->response());
         sample.response_bytes = static_cast<double>(response->response().ByteSizeLong());
+        if (shared_memory != nullptr &&
+            !shared_memory->region().Labels(response->response()).ok()) {
+          sample.code = "DATA_LOSS";  // the answer does not point into the region
+        }
       } else {
         sample.code =
             absl::StatusCodeToString(static_cast<absl::StatusCode>(response->status().code()));
       }
       sink.Add(std::move(sample));
+      if (sent.slot >= 0) shared_memory->ReleaseSlot(sent.slot);
       slots.Release();
     }
     slots.Unblock();
@@ -348,9 +359,16 @@ absl::Status RunStream(const client::DogClient& client,
     request.set_sequence(sequence);
     request.set_task(settings.task);
     *request.mutable_request() = requests[sequence % requests.size()];
+    Sent sent{.sequence = sequence, .due = due};
+    if (shared_memory != nullptr) {
+      // The planes are in shared memory already; the frame names its answer slot.
+      sent.slot = shared_memory->AcquireSlot();
+      *request.mutable_request()->mutable_output_shared_memory() =
+          shared_memory->OutputRef(sent.slot);
+    }
     {
       std::lock_guard lock(mu);
-      pending.emplace_back(sequence, due);
+      pending.push_back(sent);
     }
     ++sequence;
     broken = !(*session)->Write(request);
@@ -360,13 +378,14 @@ absl::Status RunStream(const client::DogClient& client,
   const absl::Status status = (*session)->Finish();
   // Frames the stream never answered.
   std::lock_guard lock(mu);
-  for (const auto& p : pending) {
+  for (const Sent& p : pending) {
     Sample sample;
-    sample.index = p.first;
+    sample.index = p.sequence;
     sample.code =
         absl::StatusCodeToString(status.ok() ? absl::StatusCode::kUnavailable : status.code());
-    sample.latency_us = MicrosBetween(p.second, Clock::now());
+    sample.latency_us = MicrosBetween(p.due, Clock::now());
     sink.Add(std::move(sample));
+    if (p.slot >= 0) shared_memory->ReleaseSlot(p.slot);
   }
   if (!status.ok()) return absl::Status(status.code(), absl::StrCat("stream: ", status.message()));
   return absl::OkStatus();

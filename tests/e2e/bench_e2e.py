@@ -9,7 +9,8 @@ CSV, the PNG, and that the table lists both steps without errors. Then the other
     measured throughput within 0.5-1.5x the offered rate, no errors, mode "stream";
   * `--replay-timing`: 6 frames 200 ms apart take at least 1 s, none misses a generous deadline,
     every frame misses an impossible one (and they are listed), the JSON counts agree;
-  * `--shared-memory` against a server started with `--shared-memory true`: every call answered,
+  * `--shared-memory` (unary calls and `--stream`) against a server started with
+    `--shared-memory true`: every call answered,
     the planes in shared memory and a request of a few hundred bytes; refused with the server's
     reason by a server without it.
 
@@ -97,21 +98,23 @@ def main():
 
 def through_shared_memory(a, tmp, rec):
     out = os.path.join(tmp, "shm.json")
-    with dog_e2e.DogServe(a.dogserve, ["--shared-memory", "true"]) as server:
-        proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task",
-                            "baseline", "--plane-dtype", "uint8", "--shared-memory",
-                            "--concurrency", "1,3", "--warmup-s", "0.1", "--window-ms", "100",
-                            "--stability-windows", "1", "--max-windows", "2", "--json", out],
-                           timeout_s=60)
-    assert "in shared memory" in proc.stdout, proc.stdout
-    report = dog_schemas.validate_file(out, "bench_report.schema.json")
-    assert report["shared_memory"] is True, report
-    assert report["shared_memory_plane_bytes"] == 7 * 64 * 64, report
-    assert report["request_bytes"] < 1024, report["request_bytes"]
-    for step in report["steps"]:
-        assert step["requests"] > 0 and step["ok"] == step["requests"], step
-        # The labels are in the region: the gRPC answer carries the objects and timings only.
-        assert step["response_bytes"] < 64 * 64, step["response_bytes"]
+    for mode in ([], ["--stream"]):  # unary calls, then frames of one Stream
+        with dog_e2e.DogServe(a.dogserve, ["--shared-memory", "true"]) as server:
+            proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address, "--task",
+                                "baseline", "--plane-dtype", "uint8", "--shared-memory",
+                                "--concurrency", "1,3", "--warmup-s", "0.1", "--window-ms", "100",
+                                "--stability-windows", "1", "--max-windows", "2", "--json", out]
+                               + mode, timeout_s=60)
+        assert "in shared memory" in proc.stdout, proc.stdout
+        report = dog_schemas.validate_file(out, "bench_report.schema.json")
+        assert report["mode"] == ("stream" if mode else "unary"), report
+        assert report["shared_memory"] is True, report
+        assert report["shared_memory_plane_bytes"] == 7 * 64 * 64, report
+        assert report["request_bytes"] < 1024, report["request_bytes"]
+        for step in report["steps"]:
+            assert step["requests"] > 0 and step["ok"] == step["requests"], (mode, step)
+            # The labels are in the region: the gRPC answer carries the objects and timings only.
+            assert step["response_bytes"] < 64 * 64, (mode, step["response_bytes"])
     with dog_e2e.DogServe(a.dogserve) as server:
         proc = dog_e2e.run([a.dogctl, "bench", rec, "--server", server.address,
                             "--shared-memory", "--warmup-s", "0.1", "--window-ms", "100"],
