@@ -48,24 +48,35 @@ absl::Status SharedMemoryRegistry::Register(const v1::RegisterSharedMemoryReques
   // Opened outside the lock: the file system may be slow, and lookups must not wait for it.
   absl::StatusOr<SharedRegion> file = SharedRegion::Open(request.path(), request.byte_size());
   if (!file.ok()) return file.status();
+  const uint64_t size = file->size();
+  bool pin = false;
+  {
+    // The bytes are reserved before the slow part (page-locking takes a moment per GiB).
+    std::lock_guard lock(mu_);
+    if (total_bytes_ + size > limits_.max_bytes) {
+      return absl::ResourceExhaustedError(
+          absl::StrCat("byte_size: ", size, " more bytes would exceed the ", limits_.max_bytes,
+                       " bytes allowed for all regions (", total_bytes_, " registered)"));
+    }
+    total_bytes_ += size;
+    pin = pinner_ != nullptr && pinned_bytes_ + size <= limits_.max_pinned_bytes;
+    if (pin) pinned_bytes_ += size;
+  }
   auto held = std::make_shared<PinnedRegion>(PinnedRegion{*std::move(file), nullptr});
-  if (pinner_) {
-    absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> pin = pinner_(held->file.bytes());
-    if (pin.ok()) held->pin = *std::move(pin);
+  if (pin) {
+    absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> pinned = pinner_(held->file.bytes());
+    if (pinned.ok()) held->pin = *std::move(pinned);
   }
   const bool pinned = held->pin != nullptr;
   std::shared_ptr<const SharedRegion> region(held, &held->file);
   std::lock_guard lock(mu_);
+  if (pin && !pinned) pinned_bytes_ -= size;
   if (regions_.contains(request.name())) {
+    total_bytes_ -= size;
+    if (pinned) pinned_bytes_ -= size;
     return absl::AlreadyExistsError(
         absl::StrCat("name: a region '", request.name(), "' is already registered"));
   }
-  if (total_bytes_ + region->size() > limits_.max_bytes) {
-    return absl::ResourceExhaustedError(absl::StrCat(
-        "byte_size: ", region->size(), " more bytes would exceed the ", limits_.max_bytes,
-        " bytes allowed for all regions (", total_bytes_, " registered)"));
-  }
-  total_bytes_ += region->size();
   pinned_ += pinned ? 1 : 0;
   regions_.emplace(request.name(), Entry{std::move(region), pinned});
   return absl::OkStatus();
@@ -79,7 +90,10 @@ absl::Status SharedMemoryRegistry::Unregister(std::string_view name) {
         absl::StrCat("name: no shared-memory region '", std::string(name), "'"));
   }
   total_bytes_ -= it->second.region->size();
-  pinned_ -= it->second.pinned ? 1 : 0;
+  if (it->second.pinned) {
+    --pinned_;
+    pinned_bytes_ -= it->second.region->size();
+  }
   regions_.erase(it);
   return absl::OkStatus();
 }

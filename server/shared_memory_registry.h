@@ -31,6 +31,9 @@ class SharedMemoryRegistry {
   struct Limits {
     std::size_t max_regions = 256;
     uint64_t max_bytes = uint64_t{64} << 30;  // all regions together
+    // Regions are page-locked (Pinner) while these bytes are not exceeded; the ones beyond are
+    // registered unpinned, so that clients cannot lock most of the host's RAM.
+    uint64_t max_pinned_bytes = uint64_t{4} << 30;
   };
   // Page-locks a newly mapped region for the devices (engine::Backend::PinHostMemory), so that
   // planes in it are uploaded without a staging copy; the handle lives as long as the mapping
@@ -75,8 +78,9 @@ class SharedMemoryRegistry {
     bool pinned = false;
   };
   std::map<std::string, Entry, std::less<>> regions_;
-  uint64_t total_bytes_ = 0;
+  uint64_t total_bytes_ = 0;  // registered and being registered
   std::size_t pinned_ = 0;
+  uint64_t pinned_bytes_ = 0;  // of pinned registered regions and pins being made
 };
 
 // The `length` bytes of `region` at `offset`; INVALID_ARGUMENT naming `field` + ".offset" when

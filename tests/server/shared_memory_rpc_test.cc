@@ -201,6 +201,40 @@ TEST(SharedMemoryRegistryTest, RegionsArePinnedForTheirLifeAndServeUnpinned) {
   EXPECT_TRUE(registry.Find("a", "region").ok());
 }
 
+// Page-locked memory is capped: regions beyond the cap register unpinned, and the room comes
+// back when a pinned one is unregistered.
+TEST(SharedMemoryRegistryTest, PinningStopsAtTheCap) {
+  struct Pin : engine::HostMemoryPin {};
+  SharedMemoryRegistry registry(
+      SharedMemoryRegistry::Limits{.max_pinned_bytes = 8192},
+      [](std::span<std::byte>) -> absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> {
+        return std::make_unique<Pin>();
+      });
+  absl::StatusOr<io::SharedMemoryFile> file = io::SharedMemoryFile::Create("capped", 8192);
+  ASSERT_TRUE(file.ok()) << file.status();
+  auto request = [&](const std::string& name, uint64_t bytes) {
+    v1::RegisterSharedMemoryRequest r;
+    r.set_name(name);
+    r.set_path(file->path());
+    r.set_byte_size(bytes);
+    return r;
+  };
+  ASSERT_TRUE(registry.Register(request("a", 8192)).ok());
+  EXPECT_EQ(registry.pinned(), 1u);
+  ASSERT_TRUE(registry.Register(request("b", 4096)).ok());
+  EXPECT_EQ(registry.pinned(), 1u);  // b is beyond the cap
+  EXPECT_EQ(registry.size(), 2u);
+  // A refused registration gives back what it reserved.
+  EXPECT_EQ(registry.Register(request("a", 4096)).code(), absl::StatusCode::kAlreadyExists);
+  EXPECT_EQ(registry.total_bytes(), 8192u + 4096u);
+  ASSERT_TRUE(registry.Unregister("a").ok());
+  ASSERT_TRUE(registry.Register(request("c", 8192)).ok());
+  EXPECT_EQ(registry.pinned(), 1u);
+  ASSERT_TRUE(registry.Unregister("b").ok());
+  ASSERT_TRUE(registry.Register(request("d", 4096)).ok());
+  EXPECT_EQ(registry.pinned(), 1u);  // c holds the whole cap
+}
+
 // Stream frames use shared memory like unary calls, each frame with its own answer slot; a bad
 // reference fails its own frame in band and the stream goes on.
 TEST_F(SharedMemoryRpcTest, StreamFramesReadAndAnswerThroughSharedMemory) {
