@@ -99,9 +99,10 @@ absl::StatusOr<std::unique_ptr<DogServer>> DogServer::Start(const ServerConfig& 
         SharedMemoryRegistry::Limits{}, [manager, log](std::span<std::byte> bytes) {
           absl::StatusOr<std::unique_ptr<engine::HostMemoryPin>> pin =
               manager->PinHostMemory(bytes);
-          if (!pin.ok())
+          if (!pin.ok()) {
             log(absl::StrCat("shared memory: not page-locked (", pin.status().message(),
                              "); its planes are staged"));
+          }
           return pin;
         });
   }

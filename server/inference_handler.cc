@@ -198,7 +198,7 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
     output.Write(result->labels, probability, orientation, response);
   } else {
     response->set_labels(wire::LabelsToBytes(result->labels));
-    if (!probability.values.empty() || !probability.uint8.empty()) {
+    if (!probability.empty()) {
       wire::SetProbabilityPlane(probability, request.probability_dtype(),
                                 response->mutable_dynamic_probability());
     }

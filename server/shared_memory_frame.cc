@@ -80,8 +80,7 @@ void SharedMemoryOutput::Write(std::span<const uint8_t> labels,
   const std::span<std::byte> bytes = region->bytes();
   std::memcpy(bytes.data() + labels_offset, labels.data(), labels.size());
   PointAt(*this, labels_offset, response->mutable_labels_shared_memory());
-  if ((!probability.values.empty() || !probability.uint8.empty()) &&
-      orientation_offset > probability_offset) {
+  if (!probability.empty() && orientation_offset > probability_offset) {
     v1::Plane* plane = response->mutable_dynamic_probability();
     plane->set_dtype(static_cast<v1::PlaneDtype>(static_cast<int>(encoding.dtype)));
     if (encoding.dtype == PlaneDtype::kUint8) {

@@ -39,6 +39,8 @@ ProbabilityEncoding ProbabilityEncodingFor(v1::PlaneDtype dtype);
 struct ProbabilityPlanes {
   std::span<const float> values;
   std::span<const uint8_t> uint8;
+
+  bool empty() const { return values.empty() && uint8.empty(); }
 };
 
 // Probabilities in [0, 1] as a plane of `dtype` (see ProbabilityEncodingFor).
