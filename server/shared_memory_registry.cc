@@ -1,5 +1,6 @@
 #include "server/shared_memory_registry.h"
 
+#include <algorithm>
 #include <utility>
 
 #include "absl/strings/ascii.h"
@@ -77,7 +78,6 @@ absl::Status SharedMemoryRegistry::Register(const v1::RegisterSharedMemoryReques
     return absl::AlreadyExistsError(
         absl::StrCat("name: a region '", request.name(), "' is already registered"));
   }
-  pinned_ += pinned ? 1 : 0;
   regions_.emplace(request.name(), Entry{std::move(region), pinned});
   return absl::OkStatus();
 }
@@ -90,10 +90,7 @@ absl::Status SharedMemoryRegistry::Unregister(std::string_view name) {
         absl::StrCat("name: no shared-memory region '", std::string(name), "'"));
   }
   total_bytes_ -= it->second.region->size();
-  if (it->second.pinned) {
-    --pinned_;
-    pinned_bytes_ -= it->second.region->size();
-  }
+  if (it->second.pinned) pinned_bytes_ -= it->second.region->size();
   regions_.erase(it);
   return absl::OkStatus();
 }
@@ -122,7 +119,8 @@ uint64_t SharedMemoryRegistry::total_bytes() const {
 
 std::size_t SharedMemoryRegistry::pinned() const {
   std::lock_guard lock(mu_);
-  return pinned_;
+  return static_cast<std::size_t>(std::count_if(
+      regions_.begin(), regions_.end(), [](const auto& entry) { return entry.second.pinned; }));
 }
 
 absl::StatusOr<std::span<std::byte>> SliceOf(const SharedRegion& region, std::string_view name,

@@ -78,8 +78,7 @@ class SharedMemoryRegistry {
     bool pinned = false;
   };
   std::map<std::string, Entry, std::less<>> regions_;
-  uint64_t total_bytes_ = 0;  // registered and being registered
-  std::size_t pinned_ = 0;
+  uint64_t total_bytes_ = 0;   // registered and being registered
   uint64_t pinned_bytes_ = 0;  // of pinned registered regions and pins being made
 };
 

@@ -58,12 +58,12 @@ void SetProbabilityPlane(const ProbabilityPlanes& probability, v1::PlaneDtype dt
     out->set_scale(encoding.scale);
     out->set_offset(encoding.offset);
   }
-  if (TakesQuantised(probability, encoding)) {
-    out->set_data(reinterpret_cast<const char*>(probability.uint8.data()),
-                  probability.uint8.size());
-  } else {
-    out->set_data(EncodePlane(probability.values, encoding.dtype, encoding.scale, encoding.offset));
-  }
+  const std::size_t cells =
+      TakesQuantised(probability, encoding) ? probability.uint8.size() : probability.values.size();
+  std::string* data = out->mutable_data();
+  data->resize(cells * DtypeSize(encoding.dtype));
+  EncodeProbabilityInto(probability, encoding,
+                        std::as_writable_bytes(std::span<char>(data->data(), data->size())));
 }
 
 bool EncodeProbabilityInto(const ProbabilityPlanes& probability,
