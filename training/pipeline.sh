@@ -16,7 +16,8 @@
 # (set: training frames held in device memory, batches assembled there), STOP_AFTER (seconds of
 # training in this invocation; the run stops with a resumable checkpoint and running the
 # pipeline again with the same WORK continues it, then evaluates and exports once training is
-# finished).
+# finished), WARM_START (a models root: each arch continues from the weights of its highest
+# version there, dogtrain.warm_start; same width, fc, heads and encoding).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -79,12 +80,20 @@ model_pipeline() {
   if ! finished "$run"; then
     local resume=()
     [[ -f $run/checkpoint.pt ]] && resume=(--resume "$run/checkpoint.pt")
+    local init=()
+    if [[ -n ${WARM_START:-} ]]; then
+      local from
+      from=$(find "$WARM_START/$arch" -mindepth 2 -maxdepth 2 -name model.onnx 2>/dev/null |
+        sort -V | tail -n 1)
+      [[ -n $from ]] || { echo "WARM_START=$WARM_START: no $arch/<version>/model.onnx" >&2; return 1; }
+      init=(--init-onnx "$from")
+    fi
     step "train $arch (width $width, fc $FC_SIZE, encoding $ENCODING, t=$RANGE, weight $WEIGHT)"
     "$PYTHON" -m dogtrain.train --data "$WORK/shards" --out "$run" --arch "$arch" --heads \
       --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
       --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
       --time-budget-s "$TIME_BUDGET" --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp} \
-      ${RESIDENT:+--resident} --stop-after-s "${STOP_AFTER:-0}" "${resume[@]}"
+      ${RESIDENT:+--resident} --stop-after-s "${STOP_AFTER:-0}" "${init[@]}" "${resume[@]}"
     if ! finished "$run"; then
       echo "$arch: training not finished yet; run the pipeline again with WORK=$WORK to go on"
       return 0

@@ -107,6 +107,17 @@ def errors_section(errors):
     return text + "\n![false positives](errors.png)\n"
 
 
+def warm_start_row(cfg):
+    """The recipe row naming the exported model the run continued from (its last three path
+    components, models/<name>/<version>), or nothing."""
+    path = cfg.get("init_onnx")
+    if not path:
+        return ""
+    shown = "/".join(os.path.normpath(path).split(os.sep)[-3:])
+    return (f"| warm start | the weights of `{shown}` (batch norms folded there, frozen as the "
+            f"identity here) |\n")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--run", required=True)
@@ -133,7 +144,7 @@ def main(argv=None):
     overall = report["overall"]
     text = f"""# {cfg['arch']} — model card
 
-Trained with `dogtrain` (the steps of `training/pipeline.sh`) from scratch on simulator
+Trained with `dogtrain` (the steps of `training/pipeline.sh`) {'on from the exported model of the warm start below, itself trained from scratch,' if cfg.get('init_onnx') else 'from scratch'} on simulator
 recordings; exported to `model.onnx` with the metadata of docs/model-format.md.
 {(chr(10) + '**Status.** ' + args.note + chr(10)) if args.note else ''}
 ## Recipe
@@ -145,7 +156,7 @@ recordings; exported to `model.onnx` with the metadata of docs/model-format.md.
 | loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
 | optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg.get('iterations_done', cfg['iters'])} iterations (of {cfg['iters']}{time_budget(cfg)}), batch {cfg['batch']}, batch norm in training (folded into the convolutions at export): {cfg.get('batch_norm', False)} |
 | augmentation | crops {cfg['crop'] or 'none'}, rotation in 10° steps: {cfg['rotate']}, zoom: {cfg['zoom'] or 'off'}, batches assembled on the device: {cfg.get('resident', False)} |
-| seed / device | {cfg['seed']} / {cfg['device']}{(' — ' + args.trained_on) if args.trained_on else ''} |
+{warm_start_row(cfg)}| seed / device | {cfg['seed']} / {cfg['device']}{(' — ' + args.trained_on) if args.trained_on else ''} |
 | data | {training_data(args.model)} (training splits: {cfg['splits']}) |
 
 Last training window: loss {num(last.get('loss'))}, accuracy {pct(last.get('accuracy'))}

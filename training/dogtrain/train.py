@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
-from . import data, losses, nets, plots, resident
+from . import data, losses, nets, plots, resident, warm_start
 
 
 def parse_args(argv=None):
@@ -60,6 +60,10 @@ def parse_args(argv=None):
     p.add_argument("--zoom", type=int, default=0, help="zoom crop size in cells (§3.1.4); 0 off")
     p.add_argument("--splits", default="train", help="comma-separated training splits")
     p.add_argument("--init", default="", help="checkpoint to initialise from (incremental 32s->16s)")
+    p.add_argument("--init-onnx", default="",
+                   help="exported model.onnx of the same configuration to continue from (its "
+                        "weights, batch norms frozen as the identity: dogtrain.warm_start); "
+                        "give it again with --resume")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     p.add_argument("--workers", type=int, default=2)
@@ -161,6 +165,10 @@ def train(args):
     net = make_net(args).to(args.device)
     if args.init:
         print(f"initialised {load_init(net, args.init)} tensors from {args.init}", flush=True)
+    if args.init_onnx:
+        copied = warm_start.load_onnx_weights(net, args.init_onnx, vars(args))
+        print(f"warm start: {copied} tensors from {args.init_onnx}, batch norms frozen",
+              flush=True)
     if args.optimizer == "adam":
         opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     else:
@@ -184,6 +192,8 @@ def train(args):
     elapsed = lambda: done_before + time.time() - start  # noqa: E731 (training seconds so far)
     window, window_n = new_window(args.device), 0
     net.train()
+    if args.init_onnx:
+        warm_start.freeze_batch_norm(net)
     stopped = finished = False
     while not (stopped or finished):
         for batch in next(epochs):

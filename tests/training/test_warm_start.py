@@ -1,0 +1,94 @@
+"""Warm start from an exported model.onnx: the continued net computes what the export computed,
+its batch norms stay frozen while it trains, and a model of another configuration is refused."""
+import os
+import tempfile
+import unittest
+
+import torch
+
+import shards
+from dogtrain import export, nets, train, warm_start
+
+
+def train_args(data, run, *extra):
+    return train.parse_args([
+        "--data", data, "--out", run, "--arch", "alex_fcn32s", "--width", "8", "--fc-size", "16",
+        "--heads", "--batch", "2", "--crop", "32", "--rotate", "--workers", "0", "--log-every",
+        "2", "--device", "cpu", *extra])
+
+
+class WarmStartTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.data = os.path.join(cls.tmp.name, "data")
+        shards.write_dataset(cls.data, rows=64, cols=64, frames=4)
+        cls.first_run = os.path.join(cls.tmp.name, "first")
+        train.train(train_args(cls.data, cls.first_run, "--iters", "4"))
+        cls.model_dir = os.path.join(cls.tmp.name, "models", "alex_fcn32s", "1")
+        export.main(["--checkpoint", os.path.join(cls.first_run, "checkpoint.pt"), "--out",
+                     cls.model_dir, "--rows", "64", "--cols", "64"])
+        cls.onnx = os.path.join(cls.model_dir, "model.onnx")
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def trained_first_net(self):
+        state = torch.load(os.path.join(self.first_run, "checkpoint.pt"))
+        net = nets.from_config(state["config"])
+        net.load_state_dict(state["model"])
+        return net.eval(), state["config"]
+
+    def test_the_warm_net_computes_the_exported_function(self):
+        first, cfg = self.trained_first_net()
+        warm = nets.from_config(cfg)
+        copied = warm_start.load_onnx_weights(warm, self.onnx, cfg)
+        self.assertGreater(copied, 10)
+        x = torch.rand(2, 3, 64, 64)
+        with torch.no_grad():
+            want = first(x)
+            warm.train()  # as train.py runs it: dropout off below, batch norms frozen
+            warm_start.freeze_batch_norm(warm)
+            for m in warm.modules():
+                if isinstance(m, torch.nn.Dropout2d):
+                    m.eval()
+            got = warm(x)
+        for key in ("score", "sin", "cos"):
+            torch.testing.assert_close(got[key], want[key], rtol=1e-4, atol=1e-4)
+
+    def test_training_from_the_export_keeps_the_batch_norms_frozen(self):
+        run = os.path.join(self.tmp.name, "continued")
+        _, history = train.train(train_args(self.data, run, "--iters", "4", "--init-onnx",
+                                            self.onnx))
+        self.assertEqual([h["iter"] for h in history], [2, 4])
+        state = torch.load(os.path.join(run, "checkpoint.pt"))
+        self.assertEqual(state["config"]["init_onnx"], self.onnx)
+        means = [v for k, v in state["model"].items() if k.endswith("running_mean")]
+        variances = [v for k, v in state["model"].items() if k.endswith("running_var")]
+        self.assertTrue(means)
+        self.assertTrue(all(torch.count_nonzero(m) == 0 for m in means))
+        self.assertTrue(all(torch.allclose(v, torch.full_like(v, 1 - 1e-5)) for v in variances))
+        # The weights moved on from the export's.
+        first, _ = self.trained_first_net()
+        folded = nets.fold_batch_norm(first).state_dict()
+        self.assertFalse(torch.equal(state["model"]["fc.0.weight"], folded["fc.0.weight"]))
+
+    def test_a_model_of_another_configuration_is_refused(self):
+        _, cfg = self.trained_first_net()
+        wider = dict(cfg, width=16)
+        with self.assertRaisesRegex(ValueError, r"dog\.width is '8'; this run needs '16'"):
+            warm_start.load_onnx_weights(nets.from_config(wider), self.onnx, wider)
+        other = dict(cfg, arch="vgg_fcn32s")
+        with self.assertRaisesRegex(ValueError, r"dog\.architecture is 'alex_fcn32s'"):
+            warm_start.load_onnx_weights(nets.from_config(other), self.onnx, other)
+
+    def test_a_net_without_batch_norm_is_refused(self):
+        _, cfg = self.trained_first_net()
+        plain = dict(cfg, batch_norm=False)
+        with self.assertRaisesRegex(ValueError, "--no-batch-norm"):
+            warm_start.load_onnx_weights(nets.from_config(plain), self.onnx, plain)
+
+
+if __name__ == "__main__":
+    unittest.main()

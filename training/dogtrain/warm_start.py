@@ -1,0 +1,82 @@
+"""Warm start from an exported model: a training run continues from the weights of a shipped
+`model.onnx` (dogtrain.export) when the run that produced it left no checkpoint.
+
+The export folded every batch norm into its convolution, so the exported weights are the whole
+function. They are copied into a net of the same configuration built with batch norm, whose
+batch norms are then made the identity and frozen (`freeze_batch_norm`): they keep their
+trainable scale and shift but never normalise with batch statistics, which would change the
+function the weights were trained for. The export of the continued run folds them again.
+"""
+import onnx
+import torch
+from onnx import numpy_helper
+from torch import nn
+
+# Metadata of the exported model (docs/model-format.md) that must match the run's configuration,
+# as (key, run config -> the value the key must have).
+_MATCHING_METADATA = (
+    ("dog.architecture", lambda cfg: cfg["arch"]),
+    ("dog.width", lambda cfg: str(cfg["width"])),
+    ("dog.fc", lambda cfg: f"{cfg['fc6_kernel']}x{cfg['fc6_kernel']}x{cfg['fc_size']}"),
+    ("dog.orientation_heads", lambda cfg: "linear" if cfg["heads"] else "none"),
+    ("dog.input_encoding", lambda cfg: str(cfg["encoding"])),
+)
+# dogtrain.export wraps the net in nets.ExportWrapper, whose attribute is `net`.
+_PREFIX = "net."
+
+
+def check_compatible(model, cfg, path):
+    """Raises ValueError naming the first metadata key of `model` that the run config `cfg`
+    (train.py arguments) contradicts, with both values."""
+    props = {p.key: p.value for p in model.metadata_props}
+    for key, expected in _MATCHING_METADATA:
+        want = expected(cfg)
+        if props.get(key) != want:
+            raise ValueError(f"--init-onnx {path}: metadata {key} is {props.get(key)!r}; this "
+                             f"run needs {want!r} (train with the exported model's settings)")
+
+
+def freeze_batch_norm(net):
+    """Puts every BatchNorm2d of `net` in eval mode: it applies its running statistics and its
+    trainable affine, and does not update the statistics. Call after every `net.train()`."""
+    for module in net.modules():
+        if isinstance(module, nn.BatchNorm2d):
+            module.eval()
+
+
+def load_onnx_weights(net, path, cfg):
+    """Copies the weights of the exported model at `path` into `net` (built from `cfg` with batch
+    norm) and makes its batch norms the identity. Returns the number of tensors copied. Raises
+    ValueError when the model does not fit the configuration or a weight is missing or of
+    another shape."""
+    if not cfg.get("batch_norm", False):
+        raise ValueError(f"--init-onnx {path}: needs batch norm in training (leave out "
+                         "--no-batch-norm); the frozen batch norms carry the warm start")
+    model = onnx.load(path)
+    check_compatible(model, cfg, path)
+    weights = {init.name[len(_PREFIX):]: numpy_helper.to_array(init)
+               for init in model.graph.initializer if init.name.startswith(_PREFIX)}
+    own = net.state_dict()
+    copied = 0
+    for name, tensor in own.items():
+        if name in weights:
+            value = torch.from_numpy(weights[name].copy())
+            if value.shape != tensor.shape:
+                raise ValueError(f"--init-onnx {path}: {name} has shape {tuple(value.shape)}; "
+                                 f"the net needs {tuple(tensor.shape)}")
+            own[name] = value
+            copied += 1
+    missing = [n for n, m in net.named_modules() if isinstance(m, nn.Conv2d | nn.ConvTranspose2d)
+               and f"{n}.weight" not in weights]
+    if missing:
+        raise ValueError(f"--init-onnx {path}: no weights for {', '.join(missing)}")
+    net.load_state_dict(own)
+    with torch.no_grad():
+        for module in net.modules():
+            if isinstance(module, nn.BatchNorm2d):
+                # scale = weight / sqrt(running_var + eps) = 1 exactly, shift = 0.
+                module.weight.fill_(1.0)
+                module.bias.zero_()
+                module.running_mean.zero_()
+                module.running_var.fill_(1.0 - module.eps)
+    return copied
