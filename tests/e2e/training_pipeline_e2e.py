@@ -4,7 +4,8 @@ one iteration with a resumable checkpoint and exports nothing; the same command 
 the training, then evaluates, runs the error analysis, exports and writes the card. Every step
 must leave its artefact: the shards (with
 objects.json), the run's checkpoint, history and reports, the exported model with its metadata
-and a card holding the test metrics, the error analysis and the pictures it names.
+and a card holding the test metrics, the error analysis and the pictures it names. A third run
+with WARM_START continues from the exported model and says so in its card.
 
   training_pipeline_e2e.py --bin DIR --source DIR
 """
@@ -76,8 +77,20 @@ def main():
             assert section in card, f"card has no '{section}'"
         for picture in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", card):
             assert os.path.exists(os.path.join(model, picture)), f"card names missing {picture}"
+
+        # WARM_START: a fresh run continues from the highest exported version of its arch.
+        os.rename(run, run + ".first")
+        warm = dog_e2e.run(pipeline, timeout_s=240,
+                           env=dict(env, WARM_START=os.path.join(work, "models"), VERSION="8",
+                                    ERROR_FRAME_STEP="0"))
+        assert re.search(r"warm start: \d+ tensors from .*alex_fcn32s/7/model\.onnx",
+                         warm.stdout), warm.stdout[-2000:]
+        with open(os.path.join(work, "models", "alex_fcn32s", "8", "model.md"),
+                  encoding="utf-8") as f:
+            warm_card = f.read()
+        assert "| warm start | the weights of `alex_fcn32s/7/model.onnx`" in warm_card, warm_card
         print(f"pipeline.sh: stopped after {sliced['config']['iterations_done']} iteration(s), "
-              f"resumed to 4; {len(recordings)} shards, model and card with the error analysis")
+              f"resumed to 4; {len(recordings)} shards, model and card with the error analysis; warm start from it")
 
 
 if __name__ == "__main__":

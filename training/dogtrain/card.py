@@ -144,7 +144,7 @@ def main(argv=None):
     overall = report["overall"]
     text = f"""# {cfg['arch']} — model card
 
-Trained with `dogtrain` (the steps of `training/pipeline.sh`) {'on from the exported model of the warm start below, itself trained from scratch,' if cfg.get('init_onnx') else 'from scratch'} on simulator
+Trained with `dogtrain` (the steps of `training/pipeline.sh`) {'from the weights of an exported model (recipe row "warm start")' if cfg.get('init_onnx') else 'from scratch'} on simulator
 recordings; exported to `model.onnx` with the metadata of docs/model-format.md.
 {(chr(10) + '**Status.** ' + args.note + chr(10)) if args.note else ''}
 ## Recipe
