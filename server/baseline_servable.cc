@@ -81,10 +81,10 @@ absl::StatusOr<FrameResult> BaselineServable::Run(v1::Task task,
   if (absl::Status s = ClassifyBaseline(grid, params, result.labels, distance); !s.ok()) return s;
   timing->infer_us = clock.LapUs();
 
-  absl::StatusOr<std::vector<uint32_t>> ids =
-      ClusterDynamicCells(grid.geometry(), result.labels, clustering);
-  if (!ids.ok()) return ids.status();
-  result.objects = ExtractObjects(grid, *ids);
+  absl::StatusOr<DynamicCellClusters> clusters =
+      ClusterDynamicCellsSparse(grid.geometry(), result.labels, clustering);
+  if (!clusters.ok()) return clusters.status();
+  result.objects = ExtractObjects(grid, *clusters);
   for (DynamicObject& object : result.objects) {
     object.score = BaselineObjectScore(object, distance, params.mahalanobis_threshold);
   }

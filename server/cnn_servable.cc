@@ -242,10 +242,10 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   result.occupancy_threshold = baseline.occupancy_threshold;
   result.decision_threshold =
       request.has_decision_threshold() ? request.decision_threshold() : info_.decision_threshold();
-  absl::StatusOr<std::vector<uint32_t>> ids =
-      ClusterDynamicCells(grid.geometry(), result.labels, clustering);
-  if (!ids.ok()) return ids.status();
-  result.objects = ExtractObjects(grid, *ids);
+  absl::StatusOr<DynamicCellClusters> clusters =
+      ClusterDynamicCellsSparse(grid.geometry(), result.labels, clustering);
+  if (!clusters.ok()) return clusters.status();
+  result.objects = ExtractObjects(grid, *clusters);
   const bool orient = work.task == v1::TASK_ORIENT && frame.orientation.size() == grid.cell_count();
   for (DynamicObject& object : result.objects) {
     object.score = float_probability ? CnnObjectScore(object, frame.dynamic_probability)

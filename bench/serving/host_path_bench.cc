@@ -1,7 +1,8 @@
 // dog_host_path_bench: the server's per-frame host work outside the network, stage by stage, on
 // one simulated 600 x 600 frame (intersection family, seed 1, labelled by the Nuss baseline):
 // protobuf parse of the request, wire planes -> Grid (GridFromProto, validation included),
-// clustering of the dynamic cells and object extraction, and encoding of the answer. The peer
+// clustering of the dynamic cells and object extraction (sparse, as dogserve runs it, against the
+// dense plane of ids), and encoding of the answer. The peer
 // measured in the same run is a memcpy of the request's plane bytes, the floor of any decoder that
 // reads every byte once: each GridFromProto row reports it as `memcpy_ms` and their ratio as
 // `x_memcpy`. Like dogserve, the benchmark first calls KeepFreedFrameMemory
@@ -10,6 +11,7 @@
 //   dog_host_path_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -188,6 +190,42 @@ void BM_ExtractObjects(benchmark::State& state) {
   state.counters["objects"] = static_cast<double>(objects);
 }
 
+// Seconds per clustering and object extraction through the dense plane of rows * cols ids
+// (ClusterDynamicCells, ExtractObjects of the plane): the peer of BM_ClusterAndObjects.
+double DenseClusterAndObjectsSeconds(const Frame& frame) {
+  constexpr int kRepeats = 200;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < kRepeats; ++k) {
+    const std::vector<uint32_t> ids =
+        *dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, dog::ClusterParams{});
+    std::vector<dog::DynamicObject> found = dog::ExtractObjects(*frame.grid, ids);
+    benchmark::DoNotOptimize(found);
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / kRepeats;
+}
+
+// Clustering and object extraction as dogserve runs them: the sparse form (the dynamic cells and
+// their ids), against the dense plane measured in the same run (`dense_ms`, ratio `x_dense`).
+void BM_ClusterAndObjects(benchmark::State& state) {
+  const Frame& frame = SimulatedFrame();
+  std::size_t objects = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    const dog::DynamicCellClusters clusters =
+        *dog::ClusterDynamicCellsSparse(frame.grid->geometry(), frame.labels, dog::ClusterParams{});
+    std::vector<dog::DynamicObject> found = dog::ExtractObjects(*frame.grid, clusters);
+    objects = found.size();
+    benchmark::DoNotOptimize(found);
+  }
+  const double per_frame_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+      static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  const double dense_s = DenseClusterAndObjectsSeconds(frame);
+  state.counters["objects"] = static_cast<double>(objects);
+  state.counters["dense_ms"] = dense_s * 1e3;
+  state.counters["x_dense"] = per_frame_s / dense_s;
+}
+
 void BM_EncodeResponse(benchmark::State& state) {
   const Frame& frame = SimulatedFrame();
   const std::vector<uint32_t> ids =
@@ -228,6 +266,7 @@ BENCHMARK(BM_DecodeAndObjects)
 BENCHMARK(BM_ValidateGrid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClusterDynamicCells)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ExtractObjects)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClusterAndObjects)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodeResponse)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -5,6 +5,7 @@ add_library(dog_core_objects
   dbscan.cc
   hull.cc
   objects.cc
+  sparse_clusters.cc
 )
 target_include_directories(dog_core_objects PUBLIC ${CMAKE_SOURCE_DIR})
 target_include_directories(dog_core_objects SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

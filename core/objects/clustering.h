@@ -51,6 +51,16 @@ std::optional<FastPath> ConnectedComponentsFastPath(const ClusterParams& params)
 // order among those with a core cell within eps. O(N * k) for N dynamic cells and k offsets.
 std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<const uint8_t> labels,
                                      const ClusterParams& params);
+// The same clusters in sparse form. Its scratch plane of rows * cols ids is left uninitialised
+// except at the dynamic cells, the only cells it reads.
+DynamicCellClusters DbscanClustersSparse(const GridGeometry& geometry,
+                                         std::span<const uint8_t> labels,
+                                         const ClusterParams& params);
+
+// Conversions between the dense plane of ids and the sparse form. ToSparse gathers the ids of
+// the cells labelled dynamic; ToDense scatters into a zeroed plane of `cell_count` ids.
+DynamicCellClusters ToSparse(std::span<const uint32_t> ids, std::span<const uint8_t> labels);
+std::vector<uint32_t> ToDense(const DynamicCellClusters& clusters, std::size_t cell_count);
 
 // Connected components of the dynamic cells (OpenCV, `path.connectivity`), components smaller
 // than path.min_component dropped as noise.

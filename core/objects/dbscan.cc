@@ -2,6 +2,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -9,8 +10,9 @@
 
 namespace dog::objects_internal {
 
-std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<const uint8_t> labels,
-                                     const ClusterParams& params) {
+DynamicCellClusters DbscanClustersSparse(const GridGeometry& geometry,
+                                         std::span<const uint8_t> labels,
+                                         const ClusterParams& params) {
   const int rows = geometry.rows;
   const int cols = geometry.cols;
   const std::size_t n = labels.size();
@@ -48,14 +50,18 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
 
   // Dynamic cells in row-major order and, for each, whether it is a core cell (at least min_pts
   // dynamic cells within eps, itself included).
-  std::vector<int> dynamic_cells;
+  DynamicCellClusters out;
+  std::vector<int>& dynamic_cells = out.cells;
   ForEachMatch(
       labels, [](uint8_t label) { return label == kDynamic; },
       [&](std::size_t i) { dynamic_cells.push_back(static_cast<int>(i)); });
   // ids doubles as the core flags until a cell is assigned: kCore marks an unassigned core
-  // cell, 0 an unassigned non-core (or non-dynamic) cell, anything else a cluster id.
+  // cell, 0 an unassigned non-core cell, anything else a cluster id. Only dynamic cells are
+  // ever read (every neighbour visit checks the label first), so only they are initialised.
   constexpr uint32_t kCore = std::numeric_limits<uint32_t>::max();
-  std::vector<uint32_t> ids(n, 0);
+  const std::unique_ptr<uint32_t[]> scratch = std::make_unique_for_overwrite<uint32_t[]>(n);
+  const std::span<uint32_t> ids(scratch.get(), n);
+  for (const int cell : dynamic_cells) ids[cell] = 0;
   for (const int cell : dynamic_cells) {
     int count = 0;
     for_each_dynamic_neighbour(cell, [&](int) {
@@ -86,7 +92,14 @@ std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<con
     }
   }
   RelabelByFirstCell(ids, cluster, dynamic_cells);
-  return ids;
+  out.ids.reserve(dynamic_cells.size());
+  for (const int cell : dynamic_cells) out.ids.push_back(ids[cell]);
+  return out;
+}
+
+std::vector<uint32_t> DbscanClusters(const GridGeometry& geometry, std::span<const uint8_t> labels,
+                                     const ClusterParams& params) {
+  return ToDense(DbscanClustersSparse(geometry, labels, params), labels.size());
 }
 
 }  // namespace dog::objects_internal

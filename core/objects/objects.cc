@@ -44,9 +44,11 @@ absl::Status CheckClusterParams(const ClusterParams& params) {
   return absl::OkStatus();
 }
 
-absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& geometry,
-                                                          std::span<const uint8_t> labels,
-                                                          const ClusterParams& params) {
+namespace {
+
+// INVALID_ARGUMENT for the inputs ClusterDynamicCells(Sparse) refuse.
+absl::Status CheckClusterInputs(const GridGeometry& geometry, std::span<const uint8_t> labels,
+                                const ClusterParams& params) {
   if (absl::Status status = CheckClusterParams(params); !status.ok()) return status;
   if (geometry.rows < 1 || geometry.rows > kMaxGridDim || geometry.cols < 1 ||
       geometry.cols > kMaxGridDim) {
@@ -58,25 +60,21 @@ absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& ge
     return absl::InvalidArgumentError(absl::StrFormat(
         "labels has %d elements, expected %d (rows * cols)", labels.size(), geometry.cell_count()));
   }
-  if (const auto fast = objects_internal::ConnectedComponentsFastPath(params)) {
-    return objects_internal::ConnectedComponentClusters(geometry, labels, *fast);
-  }
-  return objects_internal::DbscanClusters(geometry, labels, params);
+  return absl::OkStatus();
 }
 
-std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint32_t> cluster_ids) {
-  Require(cluster_ids.size() == grid.cell_count(), "ExtractObjects",
-          "cluster_ids.size() == grid.cell_count()");
+// The objects of the cells that for_each_cell passes to its visitor as (cell, id), cells in
+// ascending order and ids nonzero.
+template <typename ForEachCell>
+std::vector<DynamicObject> ObjectsOfCells(const Grid& grid, ForEachCell&& for_each_cell) {
   const int cols = grid.cols();
-
   // Objects in order of their first cell; cells are visited in ascending (row-major) order.
   // ClusterDynamicCells numbers clusters 1..K by first cell, so id k is slot k - 1 and a new id
   // is the next one; other numberings go through a map from the first id out of that order on.
   std::vector<Accumulator> acc;
   absl::flat_hash_map<uint32_t, std::size_t> slot_of;
   bool by_first_cell = true;
-  objects_internal::ForEachNonZero(cluster_ids, [&](std::size_t i) {
-    const uint32_t id = cluster_ids[i];
+  for_each_cell([&](std::size_t i, uint32_t id) {
     std::size_t slot = 0;
     if (by_first_cell && id <= acc.size()) {
       slot = id - 1;
@@ -122,6 +120,58 @@ std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint
   std::sort(objects.begin(), objects.end(),
             [](const DynamicObject& a, const DynamicObject& b) { return a.id < b.id; });
   return objects;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& geometry,
+                                                          std::span<const uint8_t> labels,
+                                                          const ClusterParams& params) {
+  if (absl::Status status = CheckClusterInputs(geometry, labels, params); !status.ok()) {
+    return status;
+  }
+  if (const auto fast = objects_internal::ConnectedComponentsFastPath(params)) {
+    return objects_internal::ConnectedComponentClusters(geometry, labels, *fast);
+  }
+  return objects_internal::DbscanClusters(geometry, labels, params);
+}
+
+absl::StatusOr<DynamicCellClusters> ClusterDynamicCellsSparse(const GridGeometry& geometry,
+                                                              std::span<const uint8_t> labels,
+                                                              const ClusterParams& params) {
+  if (absl::Status status = CheckClusterInputs(geometry, labels, params); !status.ok()) {
+    return status;
+  }
+  if (const auto fast = objects_internal::ConnectedComponentsFastPath(params)) {
+    return objects_internal::ToSparse(
+        objects_internal::ConnectedComponentClusters(geometry, labels, *fast), labels);
+  }
+  return objects_internal::DbscanClustersSparse(geometry, labels, params);
+}
+
+std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint32_t> cluster_ids) {
+  Require(cluster_ids.size() == grid.cell_count(), "ExtractObjects",
+          "cluster_ids.size() == grid.cell_count()");
+  return ObjectsOfCells(grid, [&](auto&& visit) {
+    objects_internal::ForEachNonZero(cluster_ids, [&](std::size_t i) { visit(i, cluster_ids[i]); });
+  });
+}
+
+std::vector<DynamicObject> ExtractObjects(const Grid& grid, const DynamicCellClusters& clusters) {
+  Require(clusters.ids.size() == clusters.cells.size(), "ExtractObjects",
+          "clusters.ids.size() == clusters.cells.size()");
+  const std::size_t n = grid.cell_count();
+  int previous = -1;
+  for (const int cell : clusters.cells) {
+    Require(cell > previous && static_cast<std::size_t>(cell) < n, "ExtractObjects",
+            "clusters.cells ascending and inside the grid");
+    previous = cell;
+  }
+  return ObjectsOfCells(grid, [&](auto&& visit) {
+    for (std::size_t k = 0; k < clusters.cells.size(); ++k) {
+      if (clusters.ids[k] != 0) visit(static_cast<std::size_t>(clusters.cells[k]), clusters.ids[k]);
+    }
+  });
 }
 
 std::optional<double> MeanHeading(std::span<const int> cells, std::span<const float> sin_plane,

@@ -54,6 +54,21 @@ absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& ge
                                                           std::span<const uint8_t> labels,
                                                           const ClusterParams& params);
 
+// The clusters of a frame's dynamic cells in sparse form: cells[k] is the k-th dynamic cell in
+// row-major order (ascending) and ids[k] its cluster id, 0 = noise, numbered as
+// ClusterDynamicCells numbers them.
+struct DynamicCellClusters {
+  std::vector<int> cells;
+  std::vector<uint32_t> ids;  // ids.size() == cells.size()
+};
+
+// ClusterDynamicCells without the plane of rows * cols ids: the same ids, at the dynamic cells
+// only. Past the one pass over `labels` that finds the dynamic cells, its cost grows with their
+// number, not with the grid's. Same errors as ClusterDynamicCells.
+absl::StatusOr<DynamicCellClusters> ClusterDynamicCellsSparse(const GridGeometry& geometry,
+                                                              std::span<const uint8_t> labels,
+                                                              const ClusterParams& params);
+
 // Objects from a cluster-id plane: hull, centroid, count, mean velocity, velocity heading.
 // `grid` supplies geometry and the velocities of the object cells (read cell by cell, so planes
 // pending decode stay pending). One object per distinct non-zero id, sorted by id
@@ -61,6 +76,9 @@ absl::StatusOr<std::vector<uint32_t>> ClusterDynamicCells(const GridGeometry& ge
 // a line); score 0 and heading_cnn_rad empty (callers fill them). Precondition (aborts):
 // cluster_ids.size() == grid.cell_count().
 std::vector<DynamicObject> ExtractObjects(const Grid& grid, std::span<const uint32_t> cluster_ids);
+// The same objects from the sparse form (ClusterDynamicCellsSparse), visiting only its cells.
+// Preconditions (abort): ids.size() == cells.size(), cells ascending and each < cell_count().
+std::vector<DynamicObject> ExtractObjects(const Grid& grid, const DynamicCellClusters& clusters);
 
 // Mean heading of a cluster from per-cell sin/cos planes: atan2(mean sin, mean cos) (thesis
 // §3.2.1). Returns nullopt for an empty cluster or when both means are 0. Preconditions (abort):

@@ -40,10 +40,25 @@ struct Plane {
   }
 };
 
+// The dense ids, after checking that the sparse form (what the servers use) holds exactly the
+// dynamic cells, ascending, with the dense plane's ids.
 std::vector<uint32_t> Cluster(const Plane& p, const ClusterParams& params) {
   absl::StatusOr<std::vector<uint32_t>> ids = ClusterDynamicCells(p.geometry, p.labels, params);
   EXPECT_TRUE(ids.ok()) << ids.status();
-  return ids.ok() ? *ids : std::vector<uint32_t>();
+  if (!ids.ok()) return {};
+  absl::StatusOr<DynamicCellClusters> sparse =
+      ClusterDynamicCellsSparse(p.geometry, p.labels, params);
+  EXPECT_TRUE(sparse.ok()) << sparse.status();
+  if (!sparse.ok()) return {};
+  std::vector<int> dynamic_cells;
+  for (int i = 0; i < static_cast<int>(p.labels.size()); ++i) {
+    if (p.labels[i] == kDynamic) dynamic_cells.push_back(i);
+  }
+  EXPECT_EQ(sparse->cells, dynamic_cells);
+  EXPECT_EQ(sparse->ids.size(), sparse->cells.size());
+  EXPECT_EQ(objects_internal::ToDense(*sparse, p.labels.size()), *ids)
+      << "eps " << params.eps_cells << " min_pts " << params.min_pts;
+  return *ids;
 }
 
 TEST(ClusteringTest, TwoSeparatedBlobsAreTwoClusters) {
@@ -284,6 +299,16 @@ TEST(ClusteringTest, RejectsBadInputNamingTheField) {
   r = ClusterDynamicCells(Geometry(0, 5), {}, {});
   EXPECT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_TRUE(ClusterDynamicCells(p.geometry, p.labels, {.eps_cells = kMaxClusterEpsCells}).ok());
+  // The sparse form refuses the same inputs with the same messages.
+  EXPECT_THAT(
+      ClusterDynamicCellsSparse(p.geometry, p.labels, {.eps_cells = -1.0f}).status().message(),
+      HasSubstr("eps_cells"));
+  EXPECT_THAT(ClusterDynamicCellsSparse(p.geometry, p.labels, {.min_pts = 0}).status().message(),
+              HasSubstr("min_pts"));
+  EXPECT_THAT(ClusterDynamicCellsSparse(p.geometry, short_labels, {}).status().message(),
+              HasSubstr("labels"));
+  EXPECT_EQ(ClusterDynamicCellsSparse(Geometry(0, 5), {}, {}).status().code(),
+            absl::StatusCode::kInvalidArgument);
 }
 
 TEST(ClusteringTest, FullGridOfDynamicCellsIsOneCluster) {

@@ -96,6 +96,14 @@ TEST(ExtractObjectsDeathTest, WrongPlaneSizeIsAProgrammingError) {
   EXPECT_DEATH(ExtractObjects(grid, ids), "cluster_ids.size");
 }
 
+TEST(ExtractObjectsDeathTest, SparseCellsOutOfOrderOrOutsideAreAProgrammingError) {
+  const Grid grid = MakeGrid(4, 5);
+  EXPECT_DEATH(ExtractObjects(grid, DynamicCellClusters{.cells = {3, 2}, .ids = {1, 1}}),
+               "ascending");
+  EXPECT_DEATH(ExtractObjects(grid, DynamicCellClusters{.cells = {20}, .ids = {1}}), "inside");
+  EXPECT_DEATH(ExtractObjects(grid, DynamicCellClusters{.cells = {1}, .ids = {}}), "ids.size");
+}
+
 TEST(MeanHeadingTest, KnownAnswers) {
   std::vector<float> sin_plane(8, 0.0f);
   std::vector<float> cos_plane(8, 0.0f);
@@ -143,6 +151,21 @@ TEST(ObjectsPipelineTest, DemoSceneVehiclesBecomeObjects) {
   absl::StatusOr<std::vector<uint32_t>> ids = ClusterDynamicCells(grid.geometry(), labels, {});
   ASSERT_TRUE(ids.ok()) << ids.status();
   const std::vector<DynamicObject> objects = ExtractObjects(grid, *ids);
+  // The sparse form, as the servers run it, gives the same objects.
+  absl::StatusOr<DynamicCellClusters> sparse =
+      ClusterDynamicCellsSparse(grid.geometry(), labels, {});
+  ASSERT_TRUE(sparse.ok()) << sparse.status();
+  const std::vector<DynamicObject> from_sparse = ExtractObjects(grid, *sparse);
+  ASSERT_EQ(from_sparse.size(), objects.size());
+  for (std::size_t k = 0; k < objects.size(); ++k) {
+    EXPECT_EQ(from_sparse[k].id, objects[k].id);
+    EXPECT_EQ(from_sparse[k].cells, objects[k].cells);
+    EXPECT_EQ(from_sparse[k].centroid.x, objects[k].centroid.x);
+    EXPECT_EQ(from_sparse[k].centroid.y, objects[k].centroid.y);
+    EXPECT_EQ(from_sparse[k].mean_vx, objects[k].mean_vx);
+    EXPECT_EQ(from_sparse[k].mean_vy, objects[k].mean_vy);
+    EXPECT_EQ(from_sparse[k].hull.size(), objects[k].hull.size());
+  }
   const std::vector<testing::BoxSpec> boxes = scene.moving_boxes();
   ASSERT_EQ(objects.size(), boxes.size());
   for (const testing::BoxSpec& box : boxes) {
