@@ -161,15 +161,14 @@ std::vector<DynamicObject> ExtractObjects(const Grid& grid, const DynamicCellClu
   Require(clusters.ids.size() == clusters.cells.size(), "ExtractObjects",
           "clusters.ids.size() == clusters.cells.size()");
   const std::size_t n = grid.cell_count();
-  int previous = -1;
-  for (const int cell : clusters.cells) {
-    Require(cell > previous && static_cast<std::size_t>(cell) < n, "ExtractObjects",
-            "clusters.cells ascending and inside the grid");
-    previous = cell;
-  }
   return ObjectsOfCells(grid, [&](auto&& visit) {
+    int previous = -1;
     for (std::size_t k = 0; k < clusters.cells.size(); ++k) {
-      if (clusters.ids[k] != 0) visit(static_cast<std::size_t>(clusters.cells[k]), clusters.ids[k]);
+      const int cell = clusters.cells[k];
+      Require(cell > previous && static_cast<std::size_t>(cell) < n, "ExtractObjects",
+              "clusters.cells ascending and inside the grid");
+      previous = cell;
+      if (clusters.ids[k] != 0) visit(static_cast<std::size_t>(cell), clusters.ids[k]);
     }
   });
 }

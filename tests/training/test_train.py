@@ -6,14 +6,8 @@ import unittest
 import torch
 
 import shards
+from tiny_run import train_args
 from dogtrain import train
-
-
-def args(data, run, *extra):
-    return train.parse_args([
-        "--data", data, "--out", run, "--arch", "alex_fcn32s", "--width", "8", "--fc-size", "16",
-        "--heads", "--batch", "2", "--crop", "32", "--rotate", "--workers", "0", "--log-every",
-        "2", "--device", "cpu", *extra])
 
 
 class SlicedTrainingTest(unittest.TestCase):
@@ -28,11 +22,11 @@ class SlicedTrainingTest(unittest.TestCase):
         self.tmp.cleanup()
 
     def test_resume_continues_iterations_history_and_optimizer(self):
-        train.train(args(self.data, self.run_dir, "--iters", "4"))
+        train.train(train_args(self.data, self.run_dir, "--iters", "4"))
         first = torch.load(self.checkpoint)
         self.assertTrue(first["finished"])
         self.assertEqual(first["config"]["iterations_done"], 4)
-        _, history = train.train(args(self.data, self.run_dir, "--iters", "8", "--resume",
+        _, history = train.train(train_args(self.data, self.run_dir, "--iters", "8", "--resume",
                                       self.checkpoint))
         self.assertEqual([h["iter"] for h in history], [2, 4, 6, 8])
         second = torch.load(self.checkpoint)
@@ -47,22 +41,22 @@ class SlicedTrainingTest(unittest.TestCase):
                                      second["model"]["sin_head.score_fr.weight"]))
 
     def test_stop_after_leaves_a_resumable_unfinished_checkpoint(self):
-        train.train(args(self.data, self.run_dir, "--iters", "1000", "--stop-after-s", "1e-9"))
+        train.train(train_args(self.data, self.run_dir, "--iters", "1000", "--stop-after-s", "1e-9"))
         state = torch.load(self.checkpoint)
         self.assertFalse(state["finished"])
         self.assertLess(state["config"]["iterations_done"], 1000)
 
     def test_resume_refuses_a_checkpoint_without_optimizer_state(self):
-        train.train(args(self.data, self.run_dir, "--iters", "2"))
+        train.train(train_args(self.data, self.run_dir, "--iters", "2"))
         state = torch.load(self.checkpoint)
         del state["optimizer"]
         old = os.path.join(self.tmp.name, "old.pt")
         torch.save(state, old)
         with self.assertRaisesRegex(ValueError, "no optimizer state"):
-            train.train(args(self.data, self.run_dir, "--iters", "4", "--resume", old))
+            train.train(train_args(self.data, self.run_dir, "--iters", "4", "--resume", old))
 
     def test_resident_frames_train(self):
-        _, history = train.train(args(self.data, self.run_dir, "--iters", "4", "--resident"))
+        _, history = train.train(train_args(self.data, self.run_dir, "--iters", "4", "--resident"))
         self.assertEqual([h["iter"] for h in history], [2, 4])
         self.assertTrue(all(h["loss"] > 0 for h in history))
         self.assertTrue(torch.load(self.checkpoint)["config"]["resident"])

@@ -7,14 +7,8 @@ import unittest
 import torch
 
 import shards
+from tiny_run import train_args
 from dogtrain import export, nets, train, warm_start
-
-
-def train_args(data, run, *extra):
-    return train.parse_args([
-        "--data", data, "--out", run, "--arch", "alex_fcn32s", "--width", "8", "--fc-size", "16",
-        "--heads", "--batch", "2", "--crop", "32", "--rotate", "--workers", "0", "--log-every",
-        "2", "--device", "cpu", *extra])
 
 
 class WarmStartTest(unittest.TestCase):

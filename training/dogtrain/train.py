@@ -63,7 +63,7 @@ def parse_args(argv=None):
     p.add_argument("--init-onnx", default="",
                    help="exported model.onnx of the same configuration to continue from (its "
                         "weights, batch norms frozen as the identity: dogtrain.warm_start); "
-                        "give it again with --resume")
+                        "give it again with --resume, which keeps the batch norms frozen")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     p.add_argument("--workers", type=int, default=2)
@@ -165,7 +165,7 @@ def train(args):
     net = make_net(args).to(args.device)
     if args.init:
         print(f"initialised {load_init(net, args.init)} tensors from {args.init}", flush=True)
-    if args.init_onnx:
+    if args.init_onnx and not args.resume:  # a resumed run's weights come from its checkpoint
         copied = warm_start.load_onnx_weights(net, args.init_onnx, vars(args))
         print(f"warm start: {copied} tensors from {args.init_onnx}, batch norms frozen",
               flush=True)
