@@ -2,7 +2,9 @@
 // one simulated 600 x 600 frame (intersection family, seed 1, labelled by the Nuss baseline):
 // protobuf parse of the request, wire planes -> Grid (GridFromProto, validation included),
 // clustering of the dynamic cells and object extraction (sparse, as dogserve runs it, against the
-// dense plane of ids), and encoding of the answer. The peer
+// dense plane of ids), and encoding of the answer. The clustering and object rows also run on
+// `frame:1`, the first frame `dogctl bench` generates (ten vehicles; more dynamic cells, as in
+// the serving tables). The peer
 // measured in the same run is a memcpy of the request's plane bytes, the floor of any decoder that
 // reads every byte once: each GridFromProto row reports it as `memcpy_ms` and their ratio as
 // `x_memcpy`. Like dogserve, the benchmark first calls KeepFreedFrameMemory
@@ -21,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "client/dogctl/bench_frames.h"
 #include "core/baseline/nuss_baseline.h"
 #include "core/grid/grid.h"
 #include "core/grid/plane_codec.h"
@@ -71,6 +74,36 @@ Frame Simulate() {
 const Frame& SimulatedFrame() {
   static const Frame frame = Simulate();  // built on first use, read-only afterwards
   return frame;
+}
+
+// The first frame `dogctl bench` sends by default, labelled by the Nuss baseline.
+Frame BenchClientFrame() {
+  const dog::dogctl::BenchFrames frames = dog::dogctl::GenerateBenchFrames(600, 600, 1, 0);
+  absl::StatusOr<dog::Grid> grid = dog::wire::GridFromProto(frames.requests[0].grid());
+  if (!grid.ok()) {
+    std::fprintf(stderr, "bench frame: %s\n", grid.status().ToString().c_str());
+    std::exit(1);
+  }
+  Frame out;
+  out.grid = std::make_unique<dog::Grid>(*std::move(grid));
+  out.labels.resize(out.grid->cell_count());
+  if (absl::Status s = dog::ClassifyBaseline(*out.grid, dog::BaselineParams{}, out.labels);
+      !s.ok()) {
+    std::fprintf(stderr, "baseline: %s\n", s.ToString().c_str());
+    std::exit(1);
+  }
+  return out;
+}
+
+// frame:0 the simulated frame, frame:1 the bench client's.
+const Frame& FrameArg(const benchmark::State& state) {
+  static const Frame bench_frame = BenchClientFrame();  // built on first use, read-only afterwards
+  return state.range(0) == 0 ? SimulatedFrame() : bench_frame;
+}
+
+double DynamicCells(const Frame& frame) {
+  return static_cast<double>(std::count(frame.labels.begin(), frame.labels.end(),
+                                        static_cast<uint8_t>(dog::CellLabel::kDynamic)));
 }
 
 dog::PlaneDtype DtypeArg(const benchmark::State& state) {
@@ -169,16 +202,17 @@ void BM_ValidateGrid(benchmark::State& state) {
 }
 
 void BM_ClusterDynamicCells(benchmark::State& state) {
-  const Frame& frame = SimulatedFrame();
+  const Frame& frame = FrameArg(state);
   const dog::ClusterParams params;
   for (auto _ : state) {
     auto ids = dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, params);
     benchmark::DoNotOptimize(ids);
   }
+  state.counters["dynamic_cells"] = DynamicCells(frame);
 }
 
 void BM_ExtractObjects(benchmark::State& state) {
-  const Frame& frame = SimulatedFrame();
+  const Frame& frame = FrameArg(state);
   const std::vector<uint32_t> ids =
       *dog::ClusterDynamicCells(frame.grid->geometry(), frame.labels, dog::ClusterParams{});
   std::size_t objects = 0;
@@ -207,7 +241,7 @@ double DenseClusterAndObjectsSeconds(const Frame& frame) {
 // Clustering and object extraction as dogserve runs them: the sparse form (the dynamic cells and
 // their ids), against the dense plane measured in the same run (`dense_ms`, ratio `x_dense`).
 void BM_ClusterAndObjects(benchmark::State& state) {
-  const Frame& frame = SimulatedFrame();
+  const Frame& frame = FrameArg(state);
   std::size_t objects = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (auto _ : state) {
@@ -222,6 +256,7 @@ void BM_ClusterAndObjects(benchmark::State& state) {
       static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
   const double dense_s = DenseClusterAndObjectsSeconds(frame);
   state.counters["objects"] = static_cast<double>(objects);
+  state.counters["dynamic_cells"] = DynamicCells(frame);
   state.counters["dense_ms"] = dense_s * 1e3;
   state.counters["x_dense"] = per_frame_s / dense_s;
 }
@@ -264,9 +299,12 @@ BENCHMARK(BM_DecodeAndObjects)
     ->ArgsProduct({{3, 2, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ValidateGrid)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ClusterDynamicCells)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ExtractObjects)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ClusterAndObjects)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClusterDynamicCells)
+    ->ArgName("frame")
+    ->DenseRange(0, 1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ExtractObjects)->ArgName("frame")->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClusterAndObjects)->ArgName("frame")->DenseRange(0, 1)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_EncodeResponse)->Unit(benchmark::kMillisecond);
 
 }  // namespace
