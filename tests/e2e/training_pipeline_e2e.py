@@ -48,7 +48,10 @@ def main():
 
         with open(os.path.join(work, "shards", "manifest.json"), encoding="utf-8") as f:
             recordings = json.load(f)["recordings"]
-        assert len(recordings) == 15, recordings  # 5 families x (1 + 1 + 1) seeds
+        # 5 families x (1 train + 4 validation + 1 test) seeds: four validation seeds by default.
+        splits = [r["split"] for r in recordings]
+        assert (splits.count("train"), splits.count("validation"), splits.count("test")) == (
+            5, 20, 5), recordings
         for r in recordings:
             with open(os.path.join(work, "shards", r["name"], "objects.json"),
                       encoding="utf-8") as f:

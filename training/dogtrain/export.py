@@ -45,6 +45,18 @@ def metadata(arch, encoding, range_t, discretized, rows, cols, orientation, thre
     }
 
 
+def metrics_summary(report):
+    """The dog.metrics value of a dogtrain.evaluate report: the test metrics of the CNN and the
+    baseline as 'name=number' pairs separated by ';' (docs/model-format.md)."""
+    cnn = report["overall"].get("cnn", {})
+    base = report["overall"].get("baseline", {})
+    values = {"test_accuracy": cnn.get("accuracy"), "test_precision": cnn.get("precision"),
+              "test_recall": cnn.get("recall"), "test_f1_dynamic": cnn.get("f1"),
+              "test_auc": cnn.get("auc"), "baseline_accuracy": base.get("accuracy"),
+              "baseline_f1_dynamic": base.get("f1")}
+    return ";".join(f"{k}={v:.6g}" for k, v in sorted(values.items()) if v is not None)
+
+
 def export_onnx(module, output_names, rows, cols, path, props, producer):
     """Exports `module` (input [N, 3, H, W] padded to the stride, batch symbolic) and attaches
     the metadata. Returns the sorted list of op types in the graph."""
@@ -83,26 +95,18 @@ def main(argv=None):
     net = nets.from_config(cfg)
     net.load_state_dict(state["model"])
     wrapper = nets.ExportWrapper(nets.fold_batch_norm(net)).eval()
-    metrics_summary, threshold = "", args.threshold
+    summary, threshold = "", args.threshold
     if args.metrics:
         with open(args.metrics, encoding="utf-8") as f:
             report = json.load(f)
         if threshold is None:
             threshold = report.get("cnn_threshold")
-        cnn = report["overall"].get("cnn", {})
-        base = report["overall"].get("baseline", {})
-        values = {"test_accuracy": cnn.get("accuracy"), "test_precision": cnn.get("precision"),
-                  "test_recall": cnn.get("recall"), "test_f1_dynamic": cnn.get("f1"),
-                  "test_auc": cnn.get("auc"), "baseline_accuracy": base.get("accuracy"),
-                  "baseline_f1_dynamic": base.get("f1")}
-        # docs/model-format.md: 'name=number' pairs separated by ';'.
-        metrics_summary = ";".join(f"{k}={v:.6g}" for k, v in sorted(values.items())
-                                   if v is not None)
+        summary = metrics_summary(report)
     if threshold is None:
         threshold = 0.5
     props = metadata(cfg["arch"], cfg["encoding"], cfg["range_t"], not cfg["no_discretize"],
                      args.rows, args.cols, "linear" if cfg["heads"] else "none", threshold,
-                     args.training_data, metrics_summary, cfg["width"], cfg["fc6_kernel"],
+                     args.training_data, summary, cfg["width"], cfg["fc6_kernel"],
                      cfg["fc_size"])
     path = os.path.join(args.out, "model.onnx")
     ops = export_onnx(wrapper, wrapper.output_names(), args.rows, args.cols, path, props,

@@ -53,7 +53,8 @@ def best_threshold(scores, positives, metric="f1", candidates=None):
     scores = np.asarray(scores, dtype=np.float64).ravel()
     positives = np.asarray(positives, dtype=bool).ravel()
     if candidates is None:
-        candidates = np.linspace(0.0, 1.0, 101)
+        # 0.00 ... 1.00 as the decimals they name (linspace alone gives 0.9400000000000001).
+        candidates = np.round(np.linspace(0.0, 1.0, 101), 2)
     best, best_t = -1.0, 0.5
     for t in candidates:
         value = classification_metrics(scores >= t, positives)[metric]

@@ -1,0 +1,94 @@
+"""Recalibration of an exported model: the new version has the old graph and weights, the
+threshold that validation chooses, the test metrics of that threshold, and a card; an existing
+version is never overwritten."""
+import os
+import tempfile
+import unittest
+
+import onnx
+
+import shards
+from tiny_run import train_args
+from dogtrain import data, evaluate, export, metrics, recalibrate, train
+
+
+def metadata(path):
+    return {p.key: p.value for p in onnx.load(path).metadata_props}
+
+
+class RecalibrateTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.data = os.path.join(cls.tmp.name, "data")
+        shards.write_dataset(cls.data, rows=64, cols=64, frames=4)
+        run = os.path.join(cls.tmp.name, "run")
+        train.train(train_args(cls.data, run, "--iters", "4"))
+        cls.src = os.path.join(cls.tmp.name, "models", "alex_fcn32s", "1")
+        export.main(["--checkpoint", os.path.join(run, "checkpoint.pt"), "--out", cls.src,
+                     "--rows", "64", "--cols", "64", "--threshold", "0.5", "--training-data",
+                     "demo data"])
+        cls.out = os.path.join(cls.tmp.name, "models", "alex_fcn32s", "2")
+        cls.work = os.path.join(cls.tmp.name, "work")
+        cls.report = recalibrate.main(["--model", cls.src, "--data", cls.data, "--out", cls.out,
+                                       "--work", cls.work, "--device", "cpu"])
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_the_graph_and_weights_are_the_source_models(self):
+        old = onnx.load(os.path.join(self.src, "model.onnx"))
+        new = onnx.load(os.path.join(self.out, "model.onnx"))
+        self.assertEqual(new.graph.SerializeToString(), old.graph.SerializeToString())
+
+    def test_the_threshold_is_the_one_validation_chooses(self):
+        state_cfg = recalibrate.config_from_metadata(metadata(os.path.join(self.src,
+                                                                           "model.onnx")))
+        net, cfg = evaluate.load_net(os.path.join(self.work, "checkpoint.pt"), "cpu")
+        self.assertEqual(cfg["arch"], state_cfg["arch"])
+        val = evaluate.merge(evaluate.collect(
+            data.open_split(self.data, "validation"),
+            lambda planes: evaluate.predict(net, cfg, planes, "cpu")))
+        want, _ = metrics.best_threshold(val["cnn"], val["truth"])
+        props = metadata(os.path.join(self.out, "model.onnx"))
+        self.assertEqual(float(props["dog.decision_threshold"]), want)
+        self.assertEqual(self.report["cnn_threshold"], want)
+        self.assertEqual(self.report["split"], "test")
+
+    def test_the_metadata_carries_the_new_test_metrics_and_keeps_the_rest(self):
+        old = metadata(os.path.join(self.src, "model.onnx"))
+        new = metadata(os.path.join(self.out, "model.onnx"))
+        self.assertEqual(new["dog.metrics"], export.metrics_summary(self.report))
+        self.assertIn(f"test_f1_dynamic={self.report['overall']['cnn']['f1']:.6g}",
+                      new["dog.metrics"])
+        self.assertEqual(new["dog.training_data"], "demo data; decision threshold chosen on "
+                         "validation recordings, 1 per family (dogtrain.recalibrate)")
+        rewritten = {"dog.decision_threshold", "dog.metrics", "dog.training_data"}
+        self.assertEqual({k: v for k, v in new.items() if k not in rewritten},
+                         {k: v for k, v in old.items() if k not in rewritten})
+
+    def test_the_net_is_rebuilt_from_the_metadata(self):
+        cfg = recalibrate.config_from_metadata(metadata(os.path.join(self.src, "model.onnx")))
+        self.assertEqual((cfg["arch"], cfg["width"], cfg["fc_size"], cfg["fc6_kernel"],
+                          cfg["heads"], cfg["encoding"], cfg["range_t"], cfg["no_discretize"]),
+                         ("alex_fcn32s", 8, 16, 3, True, 2, 20.0, False))
+        with self.assertRaisesRegex(ValueError, "dog.fc"):
+            recalibrate.config_from_metadata({"dog.architecture": "alex_fcn32s"})
+
+    def test_the_card_names_the_source_and_both_thresholds(self):
+        with open(os.path.join(self.out, "model.md"), encoding="utf-8") as f:
+            text = f.read()
+        self.assertIn("`models/alex_fcn32s/1`", text)
+        self.assertIn(f"{self.report['cnn_threshold']:.2f} (was 0.50)", text)
+        self.assertIn("Validation recordings per family: demo 1.", text)
+        self.assertTrue(os.path.exists(os.path.join(self.out, "roc.png")))
+
+    def test_an_existing_version_is_not_overwritten(self):
+        with self.assertRaisesRegex(SystemExit, "holds a model.onnx already"):
+            recalibrate.main(["--model", self.src, "--data", self.data, "--out", self.src,
+                              "--work", self.work, "--device", "cpu"])
+
+
+if __name__ == "__main__":
+    unittest.main()
