@@ -95,7 +95,7 @@ def card_text(src_dir, out_dir, report, errors, old_threshold, val_counts, note)
     seeds = ", ".join(f"{k} {v}" for k, v in val_counts.items())
     return f"""# {name} — model card
 
-`{src}` with its decision threshold chosen again on a larger validation split
+`{src}` with its decision threshold chosen again on a validation split
 (`dogtrain.recalibrate`). The graph and the weights are those of `{src}` (its card gives the
 recipe, the training data and the learning curve); only the metadata `dog.decision_threshold`,
 `dog.metrics` and `dog.training_data` differ.
