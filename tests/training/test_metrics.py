@@ -42,6 +42,11 @@ class MetricsTest(unittest.TestCase):
         self.assertAlmostEqual(f1, 1.0)
         self.assertTrue(0.35 < t <= 0.4)
 
+    def test_best_threshold_is_the_decimal_it_names(self):
+        # Exported as dog.decision_threshold: 0.94, not linspace's 0.9400000000000001.
+        t, _ = metrics.best_threshold(np.array([0.935, 0.945]), [0, 1])
+        self.assertEqual(repr(t), "0.94")
+
 
 if __name__ == "__main__":
     unittest.main()
