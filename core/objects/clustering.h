@@ -79,8 +79,10 @@ void ForEachMatch(std::span<const T> values, Match match, Visit&& visit) {
   const T* p = values.data();
   std::size_t i = 0;
   for (; i + kBlock <= n; i += kBlock) {
-    int any = 0;
-    for (std::size_t k = 0; k < kBlock; ++k) any |= match(p[i + k]) ? 1 : 0;
+    // A byte-wide accumulator keeps the OR in the values' own lanes (an int one made the
+    // compiler widen every byte of the block first).
+    unsigned char any = 0;
+    for (std::size_t k = 0; k < kBlock; ++k) any |= static_cast<unsigned char>(match(p[i + k]));
     if (any == 0) continue;
     for (std::size_t k = 0; k < kBlock; ++k) {
       if (match(p[i + k])) visit(i + k);
