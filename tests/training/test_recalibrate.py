@@ -84,6 +84,15 @@ class RecalibrateTest(unittest.TestCase):
         self.assertIn("Validation recordings per family: demo 1.", text)
         self.assertTrue(os.path.exists(os.path.join(self.out, "roc.png")))
 
+    def test_a_missing_model_or_validation_split_is_named(self):
+        missing = os.path.join(self.tmp.name, "models", "alex_fcn32s", "9")
+        with self.assertRaisesRegex(SystemExit, "--model .*9: no model.onnx there"):
+            recalibrate.main(["--model", missing, "--data", self.data, "--out", missing + "0",
+                              "--work", self.work, "--device", "cpu"])
+        with self.assertRaisesRegex(SystemExit, "no recordings in split 'val'"):
+            recalibrate.main(["--model", self.src, "--data", self.data, "--out", missing,
+                              "--work", self.work, "--val-split", "val", "--device", "cpu"])
+
     def test_an_existing_version_is_not_overwritten(self):
         with self.assertRaisesRegex(SystemExit, "holds a model.onnx already"):
             recalibrate.main(["--model", self.src, "--data", self.data, "--out", self.src,

@@ -146,10 +146,13 @@ def main(argv=None):
     if os.path.exists(os.path.join(args.out, "model.onnx")):
         raise SystemExit(f"--out {args.out}: holds a model.onnx already (versions are not "
                          "overwritten)")
+    src_onnx = os.path.join(args.model, "model.onnx")
+    if not os.path.isfile(src_onnx):
+        raise SystemExit(f"--model {args.model}: no model.onnx there (expected "
+                         "models/<name>/<version>)")
     val_counts = seeds_per_family(args.data, args.val_split)
     if not val_counts:
         raise SystemExit(f"--data {args.data}: no recordings in split {args.val_split!r}")
-    src_onnx = os.path.join(args.model, "model.onnx")
     _, props = read_metadata(src_onnx)
     os.makedirs(args.work, exist_ok=True)
     checkpoint = os.path.join(args.work, "checkpoint.pt")
