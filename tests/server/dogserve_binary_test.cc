@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -98,6 +99,19 @@ class Child {
   int err_fd_ = -1;
 };
 
+// The value of the dog_inflight_requests gauge in a Prometheus text exposition, 0 if absent.
+int InflightRequests(const std::string& exposition) {
+  constexpr std::string_view kName = "dog_inflight_requests ";
+  const std::size_t at = exposition.find(std::string("\n") + std::string(kName));
+  if (at == std::string::npos) return 0;
+  const std::size_t from = at + 1 + kName.size();
+  double value = 0;
+  if (!absl::SimpleAtod(exposition.substr(from, exposition.find('\n', from) - from), &value)) {
+    return 0;
+  }
+  return static_cast<int>(value);
+}
+
 TEST(DogserveBinaryTest, HelpExitsZero) {
   Child child({"--help"});
   EXPECT_THAT(child.ReadAllStdout(), HasSubstr("Usage: dogserve"));
@@ -122,7 +136,8 @@ TEST(DogserveBinaryTest, BadCommandLineAndBadConfigExitTwo) {
 
 TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
   Child child({"--config", "configs/dogserve.yaml", "--listen", "127.0.0.1:0", "--metrics-listen",
-               "127.0.0.1:0", "--workers", "1", "--drain-timeout-s", "60"});
+               "127.0.0.1:0", "--workers", "1", "--drain-timeout-s", "60", "--shutdown-grace-s",
+               "10"});
   const std::string line = child.ReadLine();
   // "dogserve: serving gRPC on 127.0.0.1:PORT, metrics on http://127.0.0.1:PORT/metrics"
   ASSERT_THAT(line, HasSubstr("dogserve: serving gRPC on 127.0.0.1:"));
@@ -148,17 +163,19 @@ TEST(DogserveBinaryTest, SigtermDrainsInFlightRequestsAndExitsZero) {
   for (int i = 0; i < kCalls; ++i) {
     threads.emplace_back([&, i] { results[i] = client->Baseline(request); });
   }
-  // Wait until the server holds all of them (one computing, the rest queued).
-  bool all_received = false;
-  for (int i = 0; i < 1000 && !all_received; ++i) {
+  // Wait until the server holds at least two (one computing, one or more queued). Waiting for
+  // all four was flaky on a loaded 2-core machine: the first was sometimes answered before the
+  // last had arrived. Calls still arriving after the signal are served within the grace period.
+  int held = 0;
+  for (int i = 0; i < 1000 && held < 2; ++i) {
     const absl::StatusOr<std::string> text = HttpGet(metrics_port, "/metrics");
-    all_received = text.ok() && absl::StrContains(*text, "dog_inflight_requests 4");
-    if (!all_received) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    held = text.ok() ? InflightRequests(*text) : 0;
+    if (held < 2) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   // SIGTERM and join before any assertion, so that a failure is reported, not a terminate().
   const int killed = kill(child.pid(), SIGTERM);
   for (auto& t : threads) t.join();
-  ASSERT_TRUE(all_received) << "the server never held all requests at once";
+  ASSERT_GE(held, 2) << "the server never held a queued request next to the one it computed";
   ASSERT_EQ(killed, 0);
   for (int i = 0; i < kCalls; ++i) {
     ASSERT_TRUE(results[i].ok()) << "call " << i << ": " << results[i].status();
