@@ -43,6 +43,19 @@ struct Frame {
   std::vector<uint8_t> labels;  // dog::CellLabel per cell: the Nuss baseline's decision
 };
 
+// `grid` with the Nuss baseline's decision per cell.
+Frame LabelledByBaseline(dog::Grid grid) {
+  Frame out;
+  out.grid = std::make_unique<dog::Grid>(std::move(grid));
+  out.labels.resize(out.grid->cell_count());
+  if (absl::Status s = dog::ClassifyBaseline(*out.grid, dog::BaselineParams{}, out.labels);
+      !s.ok()) {
+    std::fprintf(stderr, "baseline: %s\n", s.ToString().c_str());
+    std::exit(1);
+  }
+  return out;
+}
+
 Frame Simulate() {
   dog::sim::SimulatorConfig config;
   config.scenario = "intersection";
@@ -60,15 +73,7 @@ Frame Simulate() {
       std::exit(1);
     }
   }
-  Frame out;
-  out.grid = std::make_unique<dog::Grid>(f.grid);
-  out.labels.resize(out.grid->cell_count());
-  if (absl::Status s = dog::ClassifyBaseline(*out.grid, dog::BaselineParams{}, out.labels);
-      !s.ok()) {
-    std::fprintf(stderr, "baseline: %s\n", s.ToString().c_str());
-    std::exit(1);
-  }
-  return out;
+  return LabelledByBaseline(std::move(f.grid));
 }
 
 const Frame& SimulatedFrame() {
@@ -84,15 +89,7 @@ Frame BenchClientFrame() {
     std::fprintf(stderr, "bench frame: %s\n", grid.status().ToString().c_str());
     std::exit(1);
   }
-  Frame out;
-  out.grid = std::make_unique<dog::Grid>(*std::move(grid));
-  out.labels.resize(out.grid->cell_count());
-  if (absl::Status s = dog::ClassifyBaseline(*out.grid, dog::BaselineParams{}, out.labels);
-      !s.ok()) {
-    std::fprintf(stderr, "baseline: %s\n", s.ToString().c_str());
-    std::exit(1);
-  }
-  return out;
+  return LabelledByBaseline(*std::move(grid));
 }
 
 // frame:0 the simulated frame, frame:1 the bench client's.
