@@ -7,9 +7,8 @@ import unittest
 
 import onnx
 
-import shards
-from tiny_run import train_args
-from dogtrain import data, evaluate, export, metrics, recalibrate, train
+from tiny_run import exported_tiny_model
+from dogtrain import data, evaluate, export, metrics, recalibrate
 
 
 def metadata(path):
@@ -20,14 +19,8 @@ class RecalibrateTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory()
-        cls.data = os.path.join(cls.tmp.name, "data")
-        shards.write_dataset(cls.data, rows=64, cols=64, frames=4)
-        run = os.path.join(cls.tmp.name, "run")
-        train.train(train_args(cls.data, run, "--iters", "4"))
-        cls.src = os.path.join(cls.tmp.name, "models", "alex_fcn32s", "1")
-        export.main(["--checkpoint", os.path.join(run, "checkpoint.pt"), "--out", cls.src,
-                     "--rows", "64", "--cols", "64", "--threshold", "0.5", "--training-data",
-                     "demo data"])
+        cls.data, _, cls.src = exported_tiny_model(cls.tmp.name, "run", "--threshold", "0.5",
+                                                   "--training-data", "demo data")
         cls.out = os.path.join(cls.tmp.name, "models", "alex_fcn32s", "2")
         cls.work = os.path.join(cls.tmp.name, "work")
         cls.report = recalibrate.main(["--model", cls.src, "--data", cls.data, "--out", cls.out,

@@ -6,22 +6,15 @@ import unittest
 
 import torch
 
-import shards
-from tiny_run import train_args
-from dogtrain import export, nets, train, warm_start
+from tiny_run import exported_tiny_model, train_args
+from dogtrain import nets, train, warm_start
 
 
 class WarmStartTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         cls.tmp = tempfile.TemporaryDirectory()
-        cls.data = os.path.join(cls.tmp.name, "data")
-        shards.write_dataset(cls.data, rows=64, cols=64, frames=4)
-        cls.first_run = os.path.join(cls.tmp.name, "first")
-        train.train(train_args(cls.data, cls.first_run, "--iters", "4"))
-        cls.model_dir = os.path.join(cls.tmp.name, "models", "alex_fcn32s", "1")
-        export.main(["--checkpoint", os.path.join(cls.first_run, "checkpoint.pt"), "--out",
-                     cls.model_dir, "--rows", "64", "--cols", "64"])
+        cls.data, cls.first_run, cls.model_dir = exported_tiny_model(cls.tmp.name, "first")
         cls.onnx = os.path.join(cls.model_dir, "model.onnx")
 
     @classmethod
