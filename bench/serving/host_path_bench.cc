@@ -190,6 +190,41 @@ void BM_DecodeAndObjects(benchmark::State& state) {
   }
 }
 
+// ValidateGrid's m(O) + m(F) <= 1 check on the frame's two mass planes as UINT8 bytes (1 / 255
+// per step), as dogserve runs it for a cuda model's grid (CheckUint8MassSum, planes not decoded);
+// `memcpy_ms` is a copy of the two planes' bytes.
+void BM_CheckUint8MassSum(benchmark::State& state) {
+  const dog::Grid& grid = *SimulatedFrame().grid;
+  const std::string occ = dog::EncodePlane(grid.plane(dog::Channel::kOccMass),
+                                           dog::PlaneDtype::kUint8, 1.0f / 255.0f, 0.0f);
+  const std::string free_mass = dog::EncodePlane(grid.plane(dog::Channel::kFreeMass),
+                                                 dog::PlaneDtype::kUint8, 1.0f / 255.0f, 0.0f);
+  const dog::WirePlaneView occ_view{dog::PlaneDtype::kUint8, occ, 1.0f / 255.0f, 0.0f};
+  const dog::WirePlaneView free_view{dog::PlaneDtype::kUint8, free_mass, 1.0f / 255.0f, 0.0f};
+  const auto started = std::chrono::steady_clock::now();
+  for (auto _ : state) {
+    absl::Status s = dog::CheckUint8MassSum(occ_view, free_view, grid.geometry().cols, {}, "grid.");
+    if (!s.ok()) state.SkipWithError(s.ToString().c_str());
+    benchmark::DoNotOptimize(s);
+  }
+  const double per_frame_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() /
+      static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  std::string to(2 * occ.size(), '\0');
+  constexpr int kRepeats = 200;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int k = 0; k < kRepeats; ++k) {
+    std::memcpy(to.data(), occ.data(), occ.size());
+    std::memcpy(to.data() + occ.size(), free_mass.data(), free_mass.size());
+    benchmark::DoNotOptimize(to.data());
+    benchmark::ClobberMemory();
+  }
+  const double memcpy_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / kRepeats;
+  state.counters["memcpy_ms"] = memcpy_s * 1e3;
+  state.counters["x_memcpy"] = per_frame_s / memcpy_s;
+}
+
 void BM_ValidateGrid(benchmark::State& state) {
   const dog::Grid& grid = *SimulatedFrame().grid;
   for (auto _ : state) {
@@ -295,6 +330,7 @@ BENCHMARK(BM_DecodeAndObjects)
     ->ArgNames({"dtype", "keep"})
     ->ArgsProduct({{3, 2, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_CheckUint8MassSum)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ValidateGrid)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClusterDynamicCells)
     ->ArgName("frame")

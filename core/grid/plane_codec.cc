@@ -1,8 +1,10 @@
 #include "core/grid/plane_codec.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 
@@ -99,6 +101,18 @@ DOG_VECTOR_CLONES int AnyPairSumAbove(const unsigned char* __restrict a, float s
     any |= Uint8Value(a[i], scale_a, offset_a) + Uint8Value(b[i], scale_b, offset_b) > limit;
   }
   return any;
+}
+
+// max(a[i] + b[i]) over i < n, 0 for n == 0 (16-bit lanes: the sums fit, and signed ones keep
+// the maximum one instruction on every x86 level).
+DOG_VECTOR_CLONES int MaxByteSum(const unsigned char* __restrict a,
+                                 const unsigned char* __restrict b, std::size_t n) {
+  int16_t max_sum = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto sum = static_cast<int16_t>(a[i] + b[i]);
+    max_sum = sum > max_sum ? sum : max_sum;
+  }
+  return max_sum;
 }
 
 DOG_VECTOR_CLONES void EncodeFloat16(const float* __restrict values, std::size_t n,
@@ -270,9 +284,34 @@ bool EncodePlaneInto(std::span<const float> values, PlaneDtype dtype, float scal
 
 bool AnyUint8SumAbove(const WirePlaneView& a, const WirePlaneView& b, float limit) {
   const std::size_t n = std::min(a.data.size(), b.data.size());
-  return AnyPairSumAbove(reinterpret_cast<const unsigned char*>(a.data.data()), a.scale, a.offset,
-                         reinterpret_cast<const unsigned char*>(b.data.data()), b.scale, b.offset,
-                         n, limit) != 0;
+  const auto* qa = reinterpret_cast<const unsigned char*>(a.data.data());
+  const auto* qb = reinterpret_cast<const unsigned char*>(b.data.data());
+  auto exact = [&] {
+    return AnyPairSumAbove(qa, a.scale, a.offset, qb, b.scale, b.offset, n, limit) != 0;
+  };
+  const auto increasing = [](const WirePlaneView& p) {
+    return std::isfinite(p.scale) && p.scale > 0.0f && std::isfinite(p.offset);
+  };
+  if (!increasing(a) || !increasing(b)) return exact();
+  // With both maps increasing, decoded(a) + decoded(b) is non-decreasing in either byte (IEEE
+  // rounding is monotone), so for each byte x of `a` the bytes y of `b` whose sum exceeds the
+  // limit are y >= first_above(x). Every such pair has x + y >= min_sum, the smallest x +
+  // first_above(x): when no cell's byte sum reaches it, no cell exceeds the limit, and a byte-wide
+  // maximum, a quarter of the float pass's work, says so. Otherwise the float pass decides.
+  std::array<float, 256> b_values;
+  for (int y = 0; y < 256; ++y)
+    b_values[y] = Uint8Value(static_cast<unsigned char>(y), b.scale, b.offset);
+  int min_sum = 2 * 255 + 1;
+  for (int x = 0; x < 256; ++x) {
+    const float a_value = Uint8Value(static_cast<unsigned char>(x), a.scale, a.offset);
+    const float* first_above =
+        std::partition_point(b_values.begin(), b_values.end(),
+                             [&](float b_value) { return !(a_value + b_value > limit); });
+    min_sum = std::min(min_sum, x + static_cast<int>(first_above - b_values.begin()));
+  }
+  if (min_sum > 2 * 255) return false;
+  if (MaxByteSum(qa, qb, n) < min_sum) return false;
+  return exact();
 }
 
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale,

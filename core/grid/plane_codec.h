@@ -59,7 +59,9 @@ float DecodeCell(const WirePlaneView& plane, std::size_t cell);
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale = 1.0f,
                         float offset = 0.0f);
 // Whether any cell i of two UINT8 planes has decoded(a[i]) + decoded(b[i]) > limit, each value
-// decoded bit for bit as DecodePlane decodes it (over the shorter plane). One vectorised pass.
+// decoded bit for bit as DecodePlane decodes it (over the shorter plane). Exact. With valid maps
+// (scale > 0) it first bounds the byte sums of the failing pairs and reads the planes once as
+// bytes; the vectorised float pass runs only when some cell's byte sum reaches that bound.
 bool AnyUint8SumAbove(const WirePlaneView& a, const WirePlaneView& b, float limit);
 
 // EncodePlane into `out`, which must hold exactly values.size() * DtypeSize(dtype) bytes (e.g.

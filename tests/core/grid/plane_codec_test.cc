@@ -3,6 +3,7 @@
 #include <bit>
 #include <cfloat>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -352,6 +353,57 @@ TEST(DecodeCell, EqualsThePlaneDecoderBitForBit) {
     }
   }
   EXPECT_TRUE(std::isnan(DecodeCell({PlaneDtype::kUnspecified, u8}, 0)));
+}
+
+// AnyUint8SumAbove against the float sums of the decoded bytes, at every byte of `a` and right
+// at the first byte of `b` whose sum exceeds the limit, alone and hidden in a long plane (so the
+// vector body, its tail and the byte-sum bound all decide it).
+TEST(AnyUint8SumAbove, ExactAtEveryBoundary) {
+  struct Case {
+    float a_scale, a_offset, b_scale, b_offset, limit;
+  };
+  const Case cases[] = {
+      {1.0f / 255, 0.0f, 1.0f / 255, 0.0f, 1.0f},          // sums of exactly 1 at x + y = 255
+      {1.0f / 255, 0.0f, 1.0f / 255, 0.0f, 1.0f + 1e-3f},  // the server's tolerance
+      {3.1e-3f, 0.05f, 2.2e-3f, 0.1f, 0.9f},               // per-plane affine maps
+      {7.0e-3f, -0.4f, 1.0e-3f, 0.3f, 0.75f},              // a negative offset
+      {-1.0f / 255, 1.0f, 1.0f / 255, 0.0f, 1.0f},         // a decreasing map: the float pass
+      {1.0e-6f, 0.0f, 1.0e-6f, 0.0f, 1.0f},                // no byte pair can exceed
+  };
+  // DecodeCell: DecodePlane's value bit for bit, without its checks (which refuse scale <= 0).
+  auto decoded = [](int q, float scale, float offset) {
+    const std::string byte(1, static_cast<char>(q));
+    return DecodeCell({PlaneDtype::kUint8, byte, scale, offset}, 0);
+  };
+  std::mt19937 rng(5);
+  int exceeding = 0;
+  for (const Case& c : cases) {
+    for (int x = 0; x < 256; ++x) {
+      const float ax = decoded(x, c.a_scale, c.a_offset);
+      for (int y = 0; y < 256; ++y) {
+        const bool above = ax + decoded(y, c.b_scale, c.b_offset) > c.limit;
+        const bool previous_above = y > 0 && ax + decoded(y - 1, c.b_scale, c.b_offset) > c.limit;
+        // Only where the answer changes along y (and at y = 0): the boundaries.
+        if (y > 0 && above == previous_above) continue;
+        exceeding += above;
+        const std::string one_a(1, static_cast<char>(x)), one_b(1, static_cast<char>(y));
+        ASSERT_EQ(AnyUint8SumAbove({PlaneDtype::kUint8, one_a, c.a_scale, c.a_offset},
+                                   {PlaneDtype::kUint8, one_b, c.b_scale, c.b_offset}, c.limit),
+                  above)
+            << "x " << x << " y " << y << " limit " << c.limit;
+        // The pair among 1000 cells of zeros (never above in these cases), at a random place.
+        std::string long_a(1000, '\0'), long_b(1000, '\0');
+        const std::size_t at = rng() % long_a.size();
+        long_a[at] = static_cast<char>(x);
+        long_b[at] = static_cast<char>(y);
+        ASSERT_EQ(AnyUint8SumAbove({PlaneDtype::kUint8, long_a, c.a_scale, c.a_offset},
+                                   {PlaneDtype::kUint8, long_b, c.b_scale, c.b_offset}, c.limit),
+                  above)
+            << "x " << x << " y " << y << " at " << at;
+      }
+    }
+  }
+  EXPECT_GT(exceeding, 500);  // the cases reach the limit
 }
 
 TEST(DecodePlane, ByteCountMessageWithShape) {
