@@ -187,8 +187,11 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
     timing.preprocess_us = preprocess_us;
     timing.infer_us = batch.infer_us;
     timing.batch_size = batch.batch_size;
+    // An inline batch runs on the thread that submitted it (an executor thread), which can
+    // answer at once: no hand-off back to the executor.
+    const bool answer_here = post_inline || batch.ran_inline;
     if (!status.ok()) {
-      if (post_inline) {
+      if (answer_here) {
         std::move(done)(status, timing);
         return;
       }
@@ -206,7 +209,7 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
       absl::StatusOr<FrameResult> result = Postprocess(work, std::move(frame), &timing);
       std::move(done)(std::move(result), timing);
     };
-    if (post_inline) {
+    if (answer_here) {
       post();
     } else {
       executor_(std::move(post));
