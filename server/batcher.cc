@@ -1,6 +1,5 @@
 #include "server/batcher.h"
 
-#include <algorithm>
 #include <span>
 #include <utility>
 
@@ -28,12 +27,11 @@ Batcher::Batcher(const Options& options, std::vector<DeviceSessions> devices,
     devices_[d].load.device = sessions_[d].device;
     devices_[d].load.sessions = static_cast<int>(sessions_[d].sessions.size());
     devices_[d].idle = devices_[d].load.sessions;  // before the threads start: all take work
-    devices_[d].busy.assign(sessions_[d].sessions.size(), 0);
     if (observer_ != nullptr) observer_->OnDeviceInFlight(sessions_[d].device, 0);  // 0 series
   }
   for (std::size_t d = 0; d < sessions_.size(); ++d) {
-    for (std::size_t k = 0; k < sessions_[d].sessions.size(); ++k) {
-      threads_.emplace_back([this, d, k] { SessionLoop(d, k); });
+    for (auto& session : sessions_[d].sessions) {
+      threads_.emplace_back([this, d, s = session.get()] { SessionLoop(d, s); });
     }
   }
 }
@@ -61,7 +59,6 @@ absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
   // sees this frame and its announcement, and waits for the release's notification.
   ExpectedFrame expected = std::move(job->expected);
   absl::Status refused;
-  std::optional<std::pair<std::size_t, std::size_t>> inline_session;
   const SteadyTime now = std::chrono::steady_clock::now();
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -81,11 +78,8 @@ absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
                           oldest_us / 1000.0, options_.max_queue_wait_us / 1000));
     } else {
       job->enqueued = now;
-      inline_session = TakeSessionForInlineLocked(expected.held());
-      if (!inline_session) {
-        queue_.push_back(std::move(job));
-        if (observer_ != nullptr) observer_->OnQueueDepth(queue_.size());
-      }
+      queue_.push_back(std::move(job));
+      if (observer_ != nullptr) observer_->OnQueueDepth(queue_.size());
     }
   }
   expected.Release();
@@ -93,64 +87,8 @@ absl::Status Batcher::Submit(std::unique_ptr<BatchJob> job) {
     std::move(job->done)(refused, engine::FrameResult{}, BatchTiming{});
     return refused;
   }
-  if (inline_session) {
-    const auto [device, index] = *inline_session;
-    std::vector<std::unique_ptr<BatchJob>> batch;
-    batch.push_back(std::move(job));
-    RunBatch(
-        sessions_[device].device, sessions_[device].sessions[index].get(), std::move(batch),
-        [this, device, index] { MarkIdle(device, index, 1, /*inline_run=*/true); },
-        /*ran_inline=*/true);
-    return absl::OkStatus();  // nothing of the Batcher is touched after the frame's answer
-  }
   cv_.notify_all();  // session threads waiting for a batch to fill re-check the count
   return absl::OkStatus();
-}
-
-std::optional<std::pair<std::size_t, std::size_t>> Batcher::TakeSessionForInlineLocked(
-    bool announced) {
-  if (!options_.run_lone_frames_inline || stopping_ || !queue_.empty()) return std::nullopt;
-  if (options_.max_batch > 1) {
-    // Only a batch of one can form when the model is idle and no other frame is announced
-    // (TakeBatchLocked would let this frame leave at once).
-    if (options_.wait_when_idle || expected_ - (announced ? 1 : 0) > 0) return std::nullopt;
-    for (const DeviceState& d : devices_) {
-      if (d.load.in_flight > 0) return std::nullopt;
-    }
-  }
-  const std::size_t device = PreferredDeviceLocked();
-  if (device == devices_.size()) return std::nullopt;  // every session is busy
-  const std::vector<char>& busy = devices_[device].busy;
-  const std::size_t index =
-      static_cast<std::size_t>(std::find(busy.begin(), busy.end(), 0) - busy.begin());
-  MarkBusyLocked(device, index, 1);
-  ++inline_runs_;
-  return std::make_pair(device, index);
-}
-
-void Batcher::MarkBusyLocked(std::size_t device, std::size_t index, int frames) {
-  DeviceState& state = devices_[device];
-  state.busy[index] = 1;
-  --state.idle;
-  state.load.in_flight += frames;
-  state.load.frames += frames;
-  state.last_take = ++take_count_;
-  if (observer_ != nullptr) observer_->OnDeviceInFlight(state.load.device, state.load.in_flight);
-}
-
-void Batcher::MarkIdle(std::size_t device, std::size_t index, int frames, bool inline_run) {
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    DeviceState& state = devices_[device];
-    state.busy[index] = 0;
-    ++state.idle;
-    state.load.in_flight -= frames;
-    if (inline_run) --inline_runs_;
-    if (observer_ != nullptr) {
-      observer_->OnDeviceInFlight(state.load.device, state.load.in_flight);
-    }
-  }
-  cv_.notify_all();
 }
 
 bool Batcher::WaitedTooLong(double waited_us) const {
@@ -195,9 +133,6 @@ void Batcher::Shutdown() {
     if (t.joinable()) t.join();
   }
   threads_.clear();
-  // An inline run still on its session: the sessions must outlive it.
-  std::unique_lock<std::mutex> lock(mu_);
-  cv_.wait(lock, [this] { return inline_runs_ == 0; });
 }
 
 std::vector<std::unique_ptr<BatchJob>> Batcher::TakeBatchLocked(SteadyTime now, SteadyTime* wake) {
@@ -231,9 +166,8 @@ std::vector<std::unique_ptr<BatchJob>> Batcher::TakeBatchLocked(SteadyTime now, 
   return batch;
 }
 
-void Batcher::SessionLoop(std::size_t device, std::size_t index) {
+void Batcher::SessionLoop(std::size_t device, engine::Session* session) {
   DeviceState& state = devices_[device];  // counted idle from the constructor on
-  engine::Session* const session = sessions_[device].sessions[index].get();
   for (;;) {
     std::vector<std::unique_ptr<BatchJob>> batch;
     {
@@ -241,14 +175,9 @@ void Batcher::SessionLoop(std::size_t device, std::size_t index) {
       for (;;) {
         if (queue_.empty()) {
           if (stopping_) {
-            if (state.busy[index] == 0) --state.idle;  // else its inline run's release counts
+            --state.idle;
             return;
           }
-          cv_.wait(lock);
-          continue;
-        }
-        // This session runs an inline frame (Submit's caller has it): wait for its release.
-        if (state.busy[index] != 0) {
           cv_.wait(lock);
           continue;
         }
@@ -264,7 +193,12 @@ void Batcher::SessionLoop(std::size_t device, std::size_t index) {
         if (!batch.empty()) break;
         cv_.wait_until(lock, wake);
       }
-      MarkBusyLocked(device, index, static_cast<int>(batch.size()));
+      --state.idle;
+      state.load.in_flight += static_cast<int>(batch.size());
+      state.load.frames += static_cast<int64_t>(batch.size());
+      state.last_take = ++take_count_;
+      if (observer_ != nullptr)
+        observer_->OnDeviceInFlight(state.load.device, state.load.in_flight);
     }
     // The queue and the devices' loads changed: another session may now have a full batch, or
     // be the preferred one.
@@ -272,23 +206,29 @@ void Batcher::SessionLoop(std::size_t device, std::size_t index) {
     const int taken = static_cast<int>(batch.size());
     // The device is free again before the frames are answered, so that a caller who sends its
     // next frame on the answer finds this device idle and unloaded.
-    RunBatch(
-        sessions_[device].device, session, std::move(batch),
-        [this, device, index, taken] { MarkIdle(device, index, taken, /*inline_run=*/false); },
-        /*ran_inline=*/false);
+    RunBatch(sessions_[device].device, session, std::move(batch), [this, &state, taken] {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        state.load.in_flight -= taken;
+        ++state.idle;
+        if (observer_ != nullptr) {
+          observer_->OnDeviceInFlight(state.load.device, state.load.in_flight);
+        }
+      }
+      cv_.notify_all();
+    });
   }
 }
 
 void Batcher::RunBatch(const std::string& device, engine::Session* session,
                        std::vector<std::unique_ptr<BatchJob>> batch,
-                       absl::FunctionRef<void()> release, bool ran_inline) {
+                       absl::FunctionRef<void()> release) {
   const SteadyTime start = std::chrono::steady_clock::now();
   const auto wall_now = std::chrono::system_clock::now();
   std::vector<std::unique_ptr<BatchJob>> live;
   live.reserve(batch.size());
   for (auto& job : batch) {
     BatchTiming timing;
-    timing.ran_inline = ran_inline;
     timing.queue_us = MicrosBetween(job->enqueued, start);
     const bool waited_too_long = WaitedTooLong(timing.queue_us);
     if (waited_too_long && job->deadline > wall_now) {
@@ -341,7 +281,6 @@ void Batcher::RunBatch(const std::string& device, engine::Session* session,
   if (observer_ != nullptr) observer_->OnBatch(device, static_cast<int>(live.size()), infer_us);
   for (std::size_t i = 0; i < live.size(); ++i) {
     BatchTiming timing;
-    timing.ran_inline = ran_inline;
     timing.queue_us = MicrosBetween(live[i]->enqueued, infer_start);
     timing.infer_us = infer_us;
     timing.batch_size = static_cast<int>(live.size());

@@ -16,19 +16,9 @@
 //
 // Before any device work every frame of a batch is checked: a passed deadline is answered
 // DEADLINE_EXCEEDED, a cancelled call CANCELLED and a superseded stream frame ABORTED; none of
-// them reaches the engine (expiries are counted by the observer).
-//
-// Lone frames inline (Options::run_lone_frames_inline): a frame that would leave at once on an
-// idle session (nothing queued before it, and a batch of one is all that can form: max_batch 1,
-// or an idle model with nothing announced) runs on the thread that calls Submit(), on that
-// session, instead of waking the session's thread; its `done` runs there too. This saves two
-// thread hand-offs per frame at low load (Submit -> session thread -> the caller's executor); under
-// load frames queue and batch as before.
-//
-// Thread-safety: Submit() and Shutdown() may be called from any thread; the caller of Submit()
-// keeps the Batcher alive until it returns. Callbacks run on the session threads (or, for an
-// inline run, on Submit()'s caller) and must be cheap on a session thread (hand heavy work to
-// another executor; BatchTiming::ran_inline says where it runs) and must not destroy the Batcher.
+// them reaches the engine (expiries are counted by the observer). Thread-safety: Submit() and
+// Shutdown() may be called from any thread; callbacks run on the session threads and must be cheap
+// (hand heavy work to another executor) and must not destroy the Batcher.
 #ifndef DOG_SERVER_BATCHER_H_
 #define DOG_SERVER_BATCHER_H_
 
@@ -39,10 +29,8 @@
 #include <functional>
 #include <memory>
 #include <mutex>
-#include <optional>
 #include <string>
 #include <thread>
-#include <utility>
 #include <vector>
 
 #include "absl/functional/any_invocable.h"
@@ -60,9 +48,6 @@ struct BatchTiming {
   double queue_us = 0.0;  // Submit() to the start of the engine call (or the drop)
   double infer_us = 0.0;  // the engine call (shared by the whole batch)
   int batch_size = 0;     // 0 when the frame was dropped before device work
-  // The batch ran on the thread that called Submit() (Options::run_lone_frames_inline), which
-  // is also the thread `done` runs on; false: on a session thread.
-  bool ran_inline = false;
 };
 
 struct BatchJob {
@@ -122,10 +107,6 @@ class Batcher {
     // A lone frame of an idle model waits max_queue_delay_us too (Triton's rule); false: it
     // leaves at once (see the header comment).
     bool wait_when_idle = false;
-    // Run a frame that would leave alone at once on the caller's thread (see the header
-    // comment). For device backends, whose sessions may run on any thread; the cpu backend's
-    // sessions keep their own threads (and OpenMP teams).
-    bool run_lone_frames_inline = false;
   };
 
   // One thread per session; `devices` non-empty, each with at least one session; `observer` may
@@ -158,24 +139,15 @@ class Batcher {
  private:
   struct DeviceState {
     DeviceLoad load;
-    int idle = 0;            // sessions with no batch (neither their thread's nor an inline one)
+    int idle = 0;            // session threads waiting for a batch
     uint64_t last_take = 0;  // take_count_ when it last took a batch; 0: never
-    std::vector<char> busy;  // per session: running a batch (its thread's or an inline one)
   };
 
   // True when a frame that has waited `waited_us` is beyond the wait bound (max-queue-wait-ms on
   // top of the batch fill delay); never without a bound.
   bool WaitedTooLong(double waited_us) const;
   void EndExpectation();
-  void SessionLoop(std::size_t device, std::size_t index);
-  // With mu_ held, for a job about to be queued: the (device, session) that runs it inline now
-  // (marked busy and its frame counted in flight), or nullopt to queue it.
-  std::optional<std::pair<std::size_t, std::size_t>> TakeSessionForInlineLocked(bool announced);
-  // With mu_ held: marks the session `index` of `device` busy with `frames` frames.
-  void MarkBusyLocked(std::size_t device, std::size_t index, int frames);
-  // Frees the session and wakes the session threads (the release of RunBatch); `inline_run`:
-  // the batch ran on Submit()'s caller.
-  void MarkIdle(std::size_t device, std::size_t index, int frames, bool inline_run);
+  void SessionLoop(std::size_t device, engine::Session* session);
   // With mu_ held: the device that should take the next batch (see the header comment).
   std::size_t PreferredDeviceLocked() const;
   // With mu_ held: the frames of the next batch, or empty when the caller should wait until
@@ -184,8 +156,7 @@ class Batcher {
   // Drops or runs `batch`, calls `release` once (after the engine call, or when nothing is
   // left to run), then answers the frames.
   void RunBatch(const std::string& device, engine::Session* session,
-                std::vector<std::unique_ptr<BatchJob>> batch, absl::FunctionRef<void()> release,
-                bool ran_inline);
+                std::vector<std::unique_ptr<BatchJob>> batch, absl::FunctionRef<void()> release);
 
   const Options options_;
   BatchObserver* const observer_;
@@ -195,8 +166,7 @@ class Batcher {
   std::deque<std::unique_ptr<BatchJob>> queue_;
   std::vector<DeviceState> devices_;  // parallel to sessions_
   uint64_t take_count_ = 0;
-  int expected_ = 0;     // announced frames not yet submitted or abandoned
-  int inline_runs_ = 0;  // inline runs still using their session (Shutdown waits for them)
+  int expected_ = 0;  // announced frames not yet submitted or abandoned
   bool stopping_ = false;
   std::vector<std::thread> threads_;
 };

@@ -190,12 +190,9 @@ absl::StatusOr<std::unique_ptr<CnnServable>> LoadCnnServable(const CnnLoadReques
       EstimateModelBytes(*imported, options.precision, settings.max_batch, settings.sessions) *
       static_cast<int64_t>(instances.size());
   parts.devices = std::move(instances);
-  parts.batching = Batcher::Options{settings.max_batch,
-                                    settings.max_queue_delay_us,
-                                    settings.queue_size,
-                                    request.max_queue_wait_ms * 1000,
-                                    settings.wait_when_idle,
-                                    /*run_lone_frames_inline=*/described.name != "cpu"};
+  parts.batching =
+      Batcher::Options{settings.max_batch, settings.max_queue_delay_us, settings.queue_size,
+                       request.max_queue_wait_ms * 1000, settings.wait_when_idle};
   parts.baseline_defaults = request.baseline_defaults;
   parts.clustering_defaults = request.clustering_defaults;
   parts.executor = request.executor;

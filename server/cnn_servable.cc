@@ -187,11 +187,8 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
     timing.preprocess_us = preprocess_us;
     timing.infer_us = batch.infer_us;
     timing.batch_size = batch.batch_size;
-    // An inline batch runs on the thread that submitted it (an executor thread), which can
-    // answer at once: no hand-off back to the executor.
-    const bool answer_here = post_inline || batch.ran_inline;
     if (!status.ok()) {
-      if (answer_here) {
+      if (post_inline) {
         std::move(done)(status, timing);
         return;
       }
@@ -209,7 +206,7 @@ void CnnServable::Enqueue(FrameWork work, FrameDone done, bool post_inline) cons
       absl::StatusOr<FrameResult> result = Postprocess(work, std::move(frame), &timing);
       std::move(done)(std::move(result), timing);
     };
-    if (answer_here) {
+    if (post_inline) {
       post();
     } else {
       executor_(std::move(post));

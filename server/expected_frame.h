@@ -31,9 +31,6 @@ class ExpectedFrame {
   ExpectedFrame& operator=(const ExpectedFrame&) = delete;
   ~ExpectedFrame() { Release(); }
 
-  // Whether this still announces a frame (not released, not moved from, not default).
-  bool held() const { return static_cast<bool>(release_); }
-
   // The frame has arrived (or will not come); idempotent.
   void Release() {
     if (release_) std::exchange(release_, nullptr)();

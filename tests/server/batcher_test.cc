@@ -3,13 +3,9 @@
 //  - a frame announced with Expect() (a request still being decoded) is waited for, and joins
 //    the queued frame's batch; an announcement that is abandoned ends the wait;
 //  - a busy model (a batch in flight) waits max_queue_delay_us for company, as before;
-//  - wait_when_idle restores the wait for lone frames;
-//  - run_lone_frames_inline runs such a lone frame on the submitting thread, and only then: a
-//    busy session or an announced frame sends it through the queue, and Shutdown() waits for an
-//    inline run to leave its session.
+//  - wait_when_idle restores the wait for lone frames.
 #include "server/batcher.h"
 
-#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <future>
@@ -64,13 +60,11 @@ class GatedSession final : public engine::Session {
 struct Answer {
   absl::Status status;
   BatchTiming timing;
-  std::thread::id answered_on;  // the thread `done` ran on
 };
 
 class BatcherTest : public ::testing::Test {
  protected:
-  void Start(int sessions, int max_queue_delay_us, bool wait_when_idle,
-             bool run_lone_frames_inline = false) {
+  void Start(int sessions, int max_queue_delay_us, bool wait_when_idle) {
     DeviceSessions device;
     device.device = "cpu";
     for (int i = 0; i < sessions; ++i) {
@@ -82,7 +76,6 @@ class BatcherTest : public ::testing::Test {
     options.max_batch = 4;
     options.max_queue_delay_us = max_queue_delay_us;
     options.wait_when_idle = wait_when_idle;
-    options.run_lone_frames_inline = run_lone_frames_inline;
     batcher_ = std::make_unique<Batcher>(options, std::move(devices), nullptr);
   }
 
@@ -94,7 +87,7 @@ class BatcherTest : public ::testing::Test {
     job->options.want_orientation = want_orientation;
     job->expected = std::move(expected);
     job->done = [promise](absl::Status s, engine::FrameResult, BatchTiming t) {
-      promise->set_value({std::move(s), t, std::this_thread::get_id()});
+      promise->set_value({std::move(s), t});
     };
     batcher_->Submit(std::move(job)).IgnoreError();
     return answer;
@@ -203,77 +196,6 @@ TEST_F(BatcherTest, WaitWhenIdleMakesALoneFrameWaitOutTheDelay) {
   EXPECT_TRUE(a.status.ok()) << a.status;
   EXPECT_EQ(a.timing.batch_size, 1);
   EXPECT_GE(a.timing.queue_us, kDelayUs * 0.9);
-}
-
-TEST_F(BatcherTest, InlineALoneFrameRunsAndIsAnsweredOnTheSubmittingThread) {
-  Start(/*sessions=*/1, kLongDelayUs, /*wait_when_idle=*/false, /*run_lone_frames_inline=*/true);
-  std::future<Answer> answer = Submit();
-  // Answered before Submit() returned, on this thread.
-  ASSERT_EQ(answer.wait_for(milliseconds(0)), std::future_status::ready);
-  const Answer a = answer.get();
-  EXPECT_TRUE(a.status.ok()) << a.status;
-  EXPECT_TRUE(a.timing.ran_inline);
-  EXPECT_EQ(a.timing.batch_size, 1);
-  EXPECT_EQ(a.answered_on, std::this_thread::get_id());
-  EXPECT_THAT(Batches(), ElementsAre(1));
-}
-
-TEST_F(BatcherTest, InlineAFrameForABusySessionGoesThroughTheQueue) {
-  Start(/*sessions=*/1, /*max_queue_delay_us=*/1000, /*wait_when_idle=*/false,
-        /*run_lone_frames_inline=*/true);
-  Hold(true);
-  std::future<Answer> first;
-  std::thread submitter([&] { first = Submit(); });  // runs inline there, and blocks
-  WaitUntilRunning(1);
-  // The only session is lent to the inline run: this frame queues, and its session thread
-  // runs it once the inline run gives the session back.
-  std::future<Answer> second = Submit();
-  EXPECT_EQ(second.wait_for(milliseconds(100)), std::future_status::timeout);
-  Hold(false);
-  submitter.join();
-  const Answer a = first.get();
-  const Answer b = second.get();
-  EXPECT_TRUE(a.timing.ran_inline);
-  EXPECT_FALSE(b.timing.ran_inline);
-  EXPECT_TRUE(b.status.ok()) << b.status;
-  EXPECT_NE(b.answered_on, std::this_thread::get_id());
-  EXPECT_THAT(Batches(), ElementsAre(1, 1));
-}
-
-TEST_F(BatcherTest, InlineAnAnnouncedFrameKeepsALoneFrameInTheQueueToBatch) {
-  Start(/*sessions=*/1, kLongDelayUs, /*wait_when_idle=*/false, /*run_lone_frames_inline=*/true);
-  ExpectedFrame second = batcher_->Expect();
-  std::future<Answer> first = Submit();
-  EXPECT_EQ(first.wait_for(milliseconds(100)), std::future_status::timeout);
-  std::future<Answer> joined = Submit(std::move(second));
-  ASSERT_EQ(first.wait_for(std::chrono::seconds(5)), std::future_status::ready);
-  ASSERT_EQ(joined.wait_for(std::chrono::seconds(5)), std::future_status::ready);
-  const Answer a = first.get();
-  EXPECT_EQ(a.timing.batch_size, 2);
-  EXPECT_FALSE(a.timing.ran_inline);
-  EXPECT_THAT(Batches(), ElementsAre(2));
-}
-
-TEST_F(BatcherTest, InlineShutdownWaitsForAnInlineRunToLeaveItsSession) {
-  Start(/*sessions=*/1, kLongDelayUs, /*wait_when_idle=*/false, /*run_lone_frames_inline=*/true);
-  Hold(true);
-  std::future<Answer> running;
-  std::thread submitter([&] { running = Submit(); });
-  WaitUntilRunning(1);
-  std::atomic<bool> shut{false};
-  std::thread stopper([&] {
-    batcher_->Shutdown();
-    shut = true;
-  });
-  std::this_thread::sleep_for(milliseconds(200));
-  EXPECT_FALSE(shut) << "Shutdown() returned while an inline run was still on its session";
-  Hold(false);
-  stopper.join();
-  submitter.join();
-  EXPECT_TRUE(shut);
-  EXPECT_TRUE(running.get().status.ok());
-  // After Shutdown() nothing runs inline or otherwise.
-  EXPECT_TRUE(absl::IsUnavailable(Submit().get().status));
 }
 
 }  // namespace
