@@ -78,11 +78,13 @@ absl::StatusOr<FrameResult> BaselineServable::Run(v1::Task task,
   result.mahalanobis_threshold = params.mahalanobis_threshold;
   timing->preprocess_us = clock.LapUs();
 
-  if (absl::Status s = ClassifyBaseline(grid, params, result.labels, distance); !s.ok()) return s;
+  if (absl::Status s = ClassifyBaseline(grid, params, MutableLabelBytes(result.labels), distance);
+      !s.ok())
+    return s;
   timing->infer_us = clock.LapUs();
 
   absl::StatusOr<DynamicCellClusters> clusters =
-      ClusterDynamicCellsSparse(grid.geometry(), result.labels, clustering);
+      ClusterDynamicCellsSparse(grid.geometry(), LabelBytes(result.labels), clustering);
   if (!clusters.ok()) return clusters.status();
   result.objects = ExtractObjects(grid, *clusters);
   for (DynamicObject& object : result.objects) {

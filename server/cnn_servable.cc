@@ -235,15 +235,12 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   const ClusterParams clustering =
       *wire::ClusterParamsFromProto(request.clustering(), clustering_defaults_);
   FrameResult result;
-  // CellLabel is a uint8_t enum: the plane is copied as bytes.
-  static_assert(sizeof(CellLabel) == sizeof(uint8_t));
-  const auto* labels = reinterpret_cast<const uint8_t*>(frame.labels.data());
-  result.labels.assign(labels, labels + frame.labels.size());
+  result.labels = std::move(frame.labels);
   result.occupancy_threshold = baseline.occupancy_threshold;
   result.decision_threshold =
       request.has_decision_threshold() ? request.decision_threshold() : info_.decision_threshold();
   absl::StatusOr<DynamicCellClusters> clusters =
-      ClusterDynamicCellsSparse(grid.geometry(), result.labels, clustering);
+      ClusterDynamicCellsSparse(grid.geometry(), LabelBytes(result.labels), clustering);
   if (!clusters.ok()) return clusters.status();
   result.objects = ExtractObjects(grid, *clusters);
   const bool orient = work.task == v1::TASK_ORIENT && frame.orientation.size() == grid.cell_count();
@@ -254,7 +251,7 @@ absl::StatusOr<FrameResult> CnnServable::Postprocess(const FrameWork& work,
   }
   if (request.compare_with_baseline()) {
     absl::StatusOr<BaselineAgreement> agreement =
-        CompareWithBaseline(grid, result.labels, result.objects, baseline, clustering);
+        CompareWithBaseline(grid, LabelBytes(result.labels), result.objects, baseline, clustering);
     if (!agreement.ok()) return agreement.status();
     result.comparison = *std::move(agreement);
     result.mahalanobis_threshold = baseline.mahalanobis_threshold;

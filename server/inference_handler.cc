@@ -195,9 +195,9 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
                                                  ? std::span<const float>(result->orientation)
                                                  : std::span<const float>();
   if (output.region != nullptr) {
-    output.Write(result->labels, probability, orientation, response);
+    output.Write(LabelBytes(result->labels), probability, orientation, response);
   } else {
-    response->set_labels(wire::LabelsToBytes(result->labels));
+    response->set_labels(wire::LabelsToBytes(LabelBytes(result->labels)));
     if (!probability.empty()) {
       wire::SetProbabilityPlane(probability, request.probability_dtype(),
                                 response->mutable_dynamic_probability());
@@ -234,7 +234,7 @@ void InferenceHandler::Finish(v1::Task task, absl::string_view rpc,
   timing->set_batch_size(static_cast<uint32_t>(stages.batch_size));
   timing->set_total_us(MicrosBetween(received, std::chrono::steady_clock::now()));
 
-  const LabelCounts counts = CountLabels(result->labels);
+  const LabelCounts counts = CountLabels(LabelBytes(result->labels));
   metrics_.ObserveFrame(outcome.model, result->objects.size(), counts.dynamic,
                         counts.dynamic + counts.is_static);
   outcome.status = absl::OkStatus();

@@ -27,7 +27,7 @@ namespace dog::server {
 
 // What a servable computed for one frame, in core types; the handler encodes it.
 struct FrameResult {
-  std::vector<uint8_t> labels;             // one CellLabel per cell
+  std::vector<CellLabel> labels;           // one per cell (LabelBytes: as bytes)
   std::vector<float> dynamic_probability;  // P(dynamic) per cell; empty when not produced
   // The same as the answer's UINT8 plane (kUnitIntervalUint8), when the servable produced
   // it that way; a UINT8 answer is taken from here when it is not empty.

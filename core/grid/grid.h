@@ -15,6 +15,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -204,6 +205,16 @@ enum class CellLabel : uint8_t {
   kStatic = 1,
   kDynamic = 2,
 };
+
+// A label plane as its bytes, for the functions that take label bytes (CellLabel is one byte,
+// and unsigned char may view any object). The views alias `labels`.
+static_assert(sizeof(CellLabel) == 1 && std::is_same_v<uint8_t, unsigned char>);
+inline std::span<const uint8_t> LabelBytes(std::span<const CellLabel> labels) {
+  return {reinterpret_cast<const uint8_t*>(labels.data()), labels.size()};
+}
+inline std::span<uint8_t> MutableLabelBytes(std::span<CellLabel> labels) {
+  return {reinterpret_cast<uint8_t*>(labels.data()), labels.size()};
+}
 
 // Cells per class of a label plane whose every byte is a CellLabel value (0, 1 or 2; other
 // values are not counted correctly). One vectorisable pass: a 600 x 600 plane in ~20 us, ten

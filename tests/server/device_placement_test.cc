@@ -316,7 +316,7 @@ TEST_F(DevicePlacementTest, AllLoadsACopyWithItsSessionsOnEveryDevice) {
   // Frames one after another alternate between the devices, with the same answer on each.
   const Grid grid = testing::FixtureGrid(7);
   v1::InferenceRequest request;
-  std::vector<std::vector<uint8_t>> labels;
+  std::vector<std::vector<CellLabel>> labels;
   for (int i = 0; i < 4; ++i) {
     ServableTiming timing;
     absl::StatusOr<FrameResult> result = (*servable)->Run(v1::TASK_ORIENT, request, grid, &timing);
