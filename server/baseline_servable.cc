@@ -78,9 +78,9 @@ absl::StatusOr<FrameResult> BaselineServable::Run(v1::Task task,
   result.mahalanobis_threshold = params.mahalanobis_threshold;
   timing->preprocess_us = clock.LapUs();
 
-  if (absl::Status s = ClassifyBaseline(grid, params, MutableLabelBytes(result.labels), distance);
-      !s.ok())
-    return s;
+  const absl::Status classified =
+      ClassifyBaseline(grid, params, MutableLabelBytes(result.labels), distance);
+  if (!classified.ok()) return classified;
   timing->infer_us = clock.LapUs();
 
   absl::StatusOr<DynamicCellClusters> clusters =
