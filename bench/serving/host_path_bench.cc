@@ -117,9 +117,15 @@ std::size_t PlaneBytes(dog::PlaneDtype dtype) {
   return SimulatedFrame().grid->cell_count() * dog::kNumChannels * dog::DtypeSize(dtype);
 }
 
-// Seconds per memcpy of the plane bytes of `dtype` (the floor the decoders are held against).
-double MemcpySeconds(dog::PlaneDtype dtype) {
-  const std::size_t bytes = PlaneBytes(dtype);
+// Wall seconds per iteration of `state`'s loop, which started at `started`.
+double SecondsPerIteration(const benchmark::State& state,
+                           std::chrono::steady_clock::time_point started) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() /
+         static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+}
+
+// Seconds per memcpy of `bytes` bytes (the floor the decoders are held against).
+double MemcpySeconds(std::size_t bytes) {
   std::vector<char> from(bytes, 1), to(bytes);
   constexpr int kRepeats = 50;
   const auto t0 = std::chrono::steady_clock::now();
@@ -161,10 +167,8 @@ void BM_GridFromProto(benchmark::State& state) {
     if (!grid.ok()) state.SkipWithError(grid.status().ToString().c_str());
     benchmark::DoNotOptimize(grid);
   }
-  const double per_frame_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() /
-      static_cast<double>(state.iterations());
-  const double memcpy_s = MemcpySeconds(dtype);
+  const double per_frame_s = SecondsPerIteration(state, started);
+  const double memcpy_s = MemcpySeconds(PlaneBytes(dtype));
   state.counters["memcpy_ms"] = memcpy_s * 1e3;
   state.counters["x_memcpy"] = per_frame_s / memcpy_s;
 }
@@ -195,32 +199,21 @@ void BM_DecodeAndObjects(benchmark::State& state) {
 // `memcpy_ms` is a copy of the two planes' bytes.
 void BM_CheckUint8MassSum(benchmark::State& state) {
   const dog::Grid& grid = *SimulatedFrame().grid;
-  const std::string occ = dog::EncodePlane(grid.plane(dog::Channel::kOccMass),
-                                           dog::PlaneDtype::kUint8, 1.0f / 255.0f, 0.0f);
-  const std::string free_mass = dog::EncodePlane(grid.plane(dog::Channel::kFreeMass),
-                                                 dog::PlaneDtype::kUint8, 1.0f / 255.0f, 0.0f);
-  const dog::WirePlaneView occ_view{dog::PlaneDtype::kUint8, occ, 1.0f / 255.0f, 0.0f};
-  const dog::WirePlaneView free_view{dog::PlaneDtype::kUint8, free_mass, 1.0f / 255.0f, 0.0f};
+  constexpr float kStep = 1.0f / 255.0f;
+  const std::string occ =
+      dog::EncodePlane(grid.plane(dog::Channel::kOccMass), dog::PlaneDtype::kUint8, kStep, 0.0f);
+  const std::string free_mass =
+      dog::EncodePlane(grid.plane(dog::Channel::kFreeMass), dog::PlaneDtype::kUint8, kStep, 0.0f);
+  const dog::WirePlaneView occ_view{dog::PlaneDtype::kUint8, occ, kStep, 0.0f};
+  const dog::WirePlaneView free_view{dog::PlaneDtype::kUint8, free_mass, kStep, 0.0f};
   const auto started = std::chrono::steady_clock::now();
   for (auto _ : state) {
     absl::Status s = dog::CheckUint8MassSum(occ_view, free_view, grid.geometry().cols, {}, "grid.");
     if (!s.ok()) state.SkipWithError(s.ToString().c_str());
     benchmark::DoNotOptimize(s);
   }
-  const double per_frame_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() /
-      static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
-  std::string to(2 * occ.size(), '\0');
-  constexpr int kRepeats = 200;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int k = 0; k < kRepeats; ++k) {
-    std::memcpy(to.data(), occ.data(), occ.size());
-    std::memcpy(to.data() + occ.size(), free_mass.data(), free_mass.size());
-    benchmark::DoNotOptimize(to.data());
-    benchmark::ClobberMemory();
-  }
-  const double memcpy_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / kRepeats;
+  const double per_frame_s = SecondsPerIteration(state, started);
+  const double memcpy_s = MemcpySeconds(occ.size() + free_mass.size());
   state.counters["memcpy_ms"] = memcpy_s * 1e3;
   state.counters["x_memcpy"] = per_frame_s / memcpy_s;
 }
@@ -283,9 +276,7 @@ void BM_ClusterAndObjects(benchmark::State& state) {
     objects = found.size();
     benchmark::DoNotOptimize(found);
   }
-  const double per_frame_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
-      static_cast<double>(std::max<benchmark::IterationCount>(state.iterations(), 1));
+  const double per_frame_s = SecondsPerIteration(state, t0);
   const double dense_s = DenseClusterAndObjectsSeconds(frame);
   state.counters["objects"] = static_cast<double>(objects);
   state.counters["dynamic_cells"] = DynamicCells(frame);

@@ -282,6 +282,14 @@ bool EncodePlaneInto(std::span<const float> values, PlaneDtype dtype, float scal
   return true;
 }
 
+std::array<float, 256> Uint8ByteValues(const WirePlaneView& plane) {
+  std::array<float, 256> values;
+  for (int q = 0; q < 256; ++q) {
+    values[q] = Uint8Value(static_cast<unsigned char>(q), plane.scale, plane.offset);
+  }
+  return values;
+}
+
 bool AnyUint8SumAbove(const WirePlaneView& a, const WirePlaneView& b, float limit) {
   const std::size_t n = std::min(a.data.size(), b.data.size());
   const auto* qa = reinterpret_cast<const unsigned char*>(a.data.data());
@@ -298,15 +306,13 @@ bool AnyUint8SumAbove(const WirePlaneView& a, const WirePlaneView& b, float limi
   // limit are y >= first_above(x). Every such pair has x + y >= min_sum, the smallest x +
   // first_above(x): when no cell's byte sum reaches it, no cell exceeds the limit, and a byte-wide
   // maximum, a quarter of the float pass's work, says so. Otherwise the float pass decides.
-  std::array<float, 256> b_values;
-  for (int y = 0; y < 256; ++y)
-    b_values[y] = Uint8Value(static_cast<unsigned char>(y), b.scale, b.offset);
+  const std::array<float, 256> a_values = Uint8ByteValues(a);
+  const std::array<float, 256> b_values = Uint8ByteValues(b);
   int min_sum = 2 * 255 + 1;
   for (int x = 0; x < 256; ++x) {
-    const float a_value = Uint8Value(static_cast<unsigned char>(x), a.scale, a.offset);
     const float* first_above =
         std::partition_point(b_values.begin(), b_values.end(),
-                             [&](float b_value) { return !(a_value + b_value > limit); });
+                             [&](float b_value) { return !(a_values[x] + b_value > limit); });
     min_sum = std::min(min_sum, x + static_cast<int>(first_above - b_values.begin()));
   }
   if (min_sum > 2 * 255) return false;

@@ -3,6 +3,7 @@
 #ifndef DOG_CORE_GRID_PLANE_CODEC_H_
 #define DOG_CORE_GRID_PLANE_CODEC_H_
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -58,6 +59,10 @@ float DecodeCell(const WirePlaneView& plane, std::size_t cell);
 // empty for kUnspecified or unknown dtypes.
 std::string EncodePlane(std::span<const float> values, PlaneDtype dtype, float scale = 1.0f,
                         float offset = 0.0f);
+// The value DecodePlane gives each of the 256 bytes under `plane`'s UINT8 map (scale, offset),
+// bit for bit; the map is not checked.
+std::array<float, 256> Uint8ByteValues(const WirePlaneView& plane);
+
 // Whether any cell i of two UINT8 planes has decoded(a[i]) + decoded(b[i]) > limit, each value
 // decoded bit for bit as DecodePlane decodes it (over the shorter plane). Exact. With valid maps
 // (scale > 0) it first bounds the byte sums of the failing pairs and reads the planes once as

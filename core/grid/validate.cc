@@ -118,22 +118,6 @@ absl::Status CheckMassSum(const Grid& grid, const ValidationOptions& options,
   return absl::OkStatus();
 }
 
-// The 256 values DecodePlane gives the bytes of a UINT8 plane.
-constexpr std::array<char, 256> kEveryByte = [] {
-  std::array<char, 256> bytes{};
-  for (int q = 0; q < 256; ++q) bytes[q] = static_cast<char>(q);
-  return bytes;
-}();
-
-std::array<float, 256> Uint8Values(const WirePlaneView& plane) {
-  std::array<float, 256> values;
-  const WirePlaneView all{PlaneDtype::kUint8, std::string_view(kEveryByte.data(), 256), plane.scale,
-                          plane.offset};
-  // The map passed DecodePlane's checks on the real plane (precondition), so this cannot fail.
-  DecodePlane(all, "", values).IgnoreError();
-  return values;
-}
-
 // Every check in the documented order (finiteness of all channels first), naming the first
 // offending cell. Only run on grids that fail AllChannelsInside.
 absl::Status NameTheError(const Grid& grid, const ValidationOptions& options,
@@ -195,8 +179,8 @@ absl::Status CheckUint8MassSum(const WirePlaneView& occ, const WirePlaneView& fr
   // The sums as ValidateGrid would form them from the decoded planes, in one vectorised pass;
   // only a grid that fails looks for the first bad cell below.
   if (!AnyUint8SumAbove(occ, free_mass, hi)) return absl::OkStatus();
-  const std::array<float, 256> occ_values = Uint8Values(occ);
-  const std::array<float, 256> free_values = Uint8Values(free_mass);
+  const std::array<float, 256> occ_values = Uint8ByteValues(occ);
+  const std::array<float, 256> free_values = Uint8ByteValues(free_mass);
   const auto* o = reinterpret_cast<const unsigned char*>(occ.data.data());
   const auto* f = reinterpret_cast<const unsigned char*>(free_mass.data.data());
   const std::size_t n = occ.data.size();

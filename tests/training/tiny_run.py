@@ -1,6 +1,9 @@
 """The training arguments of the tiny CPU runs the training tests make (Alex-32s with heads at
 width 8 on 32-cell crops of tests' shards, batch 2, no loader processes)."""
-from dogtrain import train
+import os
+
+import shards
+from dogtrain import export, train
 
 
 def train_args(data, run, *extra):
@@ -15,9 +18,6 @@ def exported_tiny_model(root, run_name, *export_extra):
     """Writes the 64 x 64 test shards to root/data, trains a 4-iteration tiny run into
     root/run_name and exports it to root/models/alex_fcn32s/1 (then `export_extra`). Returns
     (data dir, run dir, model dir)."""
-    import os
-    import shards
-    from dogtrain import export
     data = os.path.join(root, "data")
     shards.write_dataset(data, rows=64, cols=64, frames=4)
     run = os.path.join(root, run_name)
