@@ -67,6 +67,11 @@ def _normalized(xp, v, var):
     return xp.where(var > 0, v / xp.sqrt(safe), 0.0)
 
 
+def normalized(v, var):
+    """v / sqrt(var) per cell, 0 where var <= 0: the thesis' normalised velocity (encodings 2, 3)."""
+    return _normalized(array_ops(v), v, var)
+
+
 def _range(xp, x, t):
     return (xp.clip(x, -t, t) + t) / (2.0 * t)
 
