@@ -135,6 +135,8 @@ class SeparabilityTest(unittest.TestCase):
                 saved = json.load(f)
             self.assertEqual(saved["features"], list(separability.FEATURES))
             self.assertNotIn("model_auc", saved["classes"]["pedestrian"])
+            with open(os.path.join(out, "separability.png"), "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
             with self.assertRaises(SystemExit):
                 separability.main(["--data", root, "--out", out, "--scenario", "arterial"])
             os.remove(os.path.join(folder, "objects.json"))

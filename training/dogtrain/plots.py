@@ -91,3 +91,34 @@ def error_map_figure(occupied, truth, pred, path, title="", margin=10):
     fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path)
     plt.close(fig)
+
+
+def separability_figure(samples, path, classes=None):
+    """Per object class (a row): histograms of the normalised speed and, where the samples carry
+    it, of the model's probability, for standing and for moving objects (dogtrain.separability's
+    samples: {class: [{"moving", "normalized_speed", "probability"?}, ...]})."""
+    classes = [c for c in (classes or sorted(samples)) if c in samples]
+    with_model = any("probability" in s for c in classes for s in samples[c])
+    panels = 2 if with_model else 1
+    rows = max(len(classes), 1)
+    fig, axes = plt.subplots(rows, panels, figsize=(4.5 * panels, 2.6 * rows + 0.6), dpi=100,
+                             squeeze=False)
+    for row, cls in enumerate(classes):
+        for col, (key, label, bins) in enumerate(
+                [("normalized_speed", "normalised speed |v / σ| (≥ 3 in the last bin)",
+                  np.linspace(0, 3, 31)),
+                 ("probability", "model: dynamic probability", np.linspace(0, 1, 26))][:panels]):
+            ax = axes[row][col]
+            for moving, colour, name in ((False, "tab:blue", "standing"),
+                                         (True, "tab:red", "moving")):
+                values = [s[key] for s in samples[cls] if s["moving"] == moving and key in s]
+                if values:
+                    ax.hist(np.clip(values, bins[0], bins[-1]), bins=bins, density=True,
+                            alpha=0.5, color=colour, label=f"{name} ({len(values)})")
+            ax.set_title(f"{cls}: {label}", fontsize=10)
+            ax.set_yticks([])
+            ax.legend(fontsize=8, frameon=False)
+    fig.suptitle("one sample per object and frame: median over its occupied cells", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

@@ -12,7 +12,8 @@ its dynamic probability. Per object class with both standing and moving samples:
     folds' AUCs are averaged;
   - the model's AUC from its median probability (no fitting).
 The labels are the simulator's `moving` flags (speed >= the truth's dynamic speed). Writes
-`separability.json` to DIR and prints a table.
+`separability.json` and `separability.png` (per class, the normalised speed's and the model's
+probability's histograms, standing against moving) to DIR and prints a table.
 
     python3 -m dogtrain.separability --data DATASET (--checkpoint RUN/checkpoint.pt |
         --model MODELS/NAME/VERSION/model.onnx) --out DIR [--split test] [--frame-step 1]
@@ -27,7 +28,7 @@ import torch
 from matplotlib.path import Path
 
 from . import channels as ch
-from . import data, encoding, evaluate, metrics
+from . import data, encoding, evaluate, metrics, plots
 
 # Per-object statistics of the DOG over the object's occupied cells (medians unless named).
 FEATURES = ("normalized_speed",      # |(v_x / sigma_x, v_y / sigma_y)|, what encoding 2 carries
@@ -248,6 +249,8 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "separability.json"), "w", encoding="utf-8") as f:
         json.dump(report, f, indent=1)
+    plots.separability_figure(samples, os.path.join(args.out, "separability.png"),
+                              list(report["classes"]))
     print("AUC for 'moving' among the objects of one class (samples (objects)):")
     print(table(report["classes"]))
     return report
