@@ -1,10 +1,11 @@
 // Worker queue behaviour seen through the RPC: a full queue answers UNAVAILABLE with a retry hint,
 // a deadline that passes in the queue is dropped without compute.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <initializer_list>
 #include <string>
 #include <thread>
-#include <vector>
 
 #include "absl/strings/match.h"
 #include "gmock/gmock.h"
@@ -17,39 +18,58 @@ namespace {
 
 using ::testing::HasSubstr;
 
-class SchedulingTest : public ServerTest {};
+class SchedulingTest : public ServerTest {
+ protected:
+  // Polls the exposition every 2 ms until it contains every one of `parts`; false once
+  // `timeout` has passed without.
+  bool WaitForMetrics(std::initializer_list<absl::string_view> parts,
+                      std::chrono::milliseconds timeout = std::chrono::milliseconds(2000)) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (true) {
+      const std::string text = server().metrics().SerializeText();
+      if (std::all_of(parts.begin(), parts.end(),
+                      [&](absl::string_view part) { return absl::StrContains(text, part); })) {
+        return true;
+      }
+      if (std::chrono::steady_clock::now() > end) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+};
 
 TEST_F(SchedulingTest, FullQueueIsUnavailableWithRetryHint) {
   ServerConfig config = TestConfig();
   config.workers = 1;
   config.queue_size = 1;
   StartServer(config);
-  const v1::InferenceRequest request =
-      RequestFor(dog::testing::MakeDemoGrid(800, 800, 2), PlaneDtype::kUint8);
-  constexpr int kCalls = 16;
-  std::vector<absl::Status> results(kCalls);
-  std::vector<std::thread> threads;
-  for (int i = 0; i < kCalls; ++i) {
-    threads.emplace_back([&, i] { results[i] = client().Baseline(request).status(); });
+  const v1::InferenceRequest long_frame =
+      RequestFor(dog::testing::MakeDemoGrid(2000, 2000, 2), PlaneDtype::kUint8);
+  const v1::InferenceRequest small_frame = RequestFor(dog::testing::MakeDemoGrid(16, 16, 1));
+  // The only worker computes a long frame and a second frame fills the one-slot queue: a third
+  // is refused. Where the long frame ends before the third call arrives (a loaded machine), the
+  // third is queued and answered instead; the round proves nothing and runs again.
+  int refusals = 0;
+  for (int round = 0; round < 5 && refusals == 0; ++round) {
+    std::atomic<bool> long_ok{false};
+    std::atomic<bool> queued_ok{false};
+    std::thread computing([&] { long_ok = client().Baseline(long_frame).ok(); });
+    ASSERT_TRUE(WaitForMetrics({"dog_inflight_requests 1", "dog_queue_depth 0"}));
+    std::thread queued([&] { queued_ok = client().Baseline(small_frame).ok(); });
+    WaitForMetrics({"dog_queue_depth 1"});
+    const absl::Status third = client().Baseline(small_frame).status();
+    computing.join();
+    queued.join();
+    EXPECT_TRUE(long_ok);
+    EXPECT_TRUE(queued_ok);
+    if (third.ok()) continue;
+    EXPECT_EQ(third.code(), absl::StatusCode::kUnavailable) << third;
+    EXPECT_THAT(std::string(third.message()), HasSubstr("worker queue is full"));
+    EXPECT_THAT(std::string(third.message()), HasSubstr("retry"));
+    ++refusals;
   }
-  for (auto& t : threads) t.join();
-  int ok = 0;
-  int unavailable = 0;
-  for (const absl::Status& s : results) {
-    if (s.ok()) {
-      ++ok;
-    } else {
-      EXPECT_EQ(s.code(), absl::StatusCode::kUnavailable) << s;
-      EXPECT_THAT(std::string(s.message()), HasSubstr("worker queue is full"));
-      EXPECT_THAT(std::string(s.message()), HasSubstr("retry"));
-      ++unavailable;
-    }
-  }
-  EXPECT_GE(ok, 1);
-  EXPECT_GE(unavailable, 1);
+  EXPECT_EQ(refusals, 1);
   EXPECT_THAT(server().metrics().SerializeText(),
-              HasSubstr("dog_rejected_requests_total{reason=\"queue_full\"} " +
-                        std::to_string(unavailable)));
+              HasSubstr("dog_rejected_requests_total{reason=\"queue_full\"} 1"));
 }
 
 TEST_F(SchedulingTest, DeadlinePassedInQueueIsDroppedWithoutCompute) {

@@ -121,15 +121,17 @@ TEST_F(StreamRpcTest, LatestWinsSkipsQueuedFramesButAnswersEveryOne) {
   config.workers = 1;
   config.stream_window = 32;
   StartServer(config);
-  // UINT8 transport: small on the wire, large to compute, so frames queue behind the worker.
-  const v1::InferenceRequest request =
-      RequestFor(dog::testing::MakeDemoGrid(800, 800, 5), PlaneDtype::kUint8);
-  // Enough frames that some are still queued even when a parallel test slows the writer down.
+  // A long first frame keeps the only worker busy while the small ones behind it arrive, so
+  // frames queue however slowly the writer runs next to other tests.
+  const v1::InferenceRequest long_frame =
+      RequestFor(dog::testing::MakeDemoGrid(2000, 2000, 5), PlaneDtype::kUint8);
+  const v1::InferenceRequest small_frame =
+      RequestFor(dog::testing::MakeDemoGrid(64, 64, 5), PlaneDtype::kUint8);
   constexpr int kFrames = 24;
   absl::StatusOr<std::unique_ptr<client::StreamSession>> session = client().OpenStream();
   ASSERT_TRUE(session.ok()) << session.status();
   for (int i = 0; i < kFrames; ++i) {
-    v1::StreamRequest frame = Frame(i, v1::TASK_BASELINE, request);
+    v1::StreamRequest frame = Frame(i, v1::TASK_BASELINE, i == 0 ? long_frame : small_frame);
     frame.set_latest_wins(true);
     ASSERT_TRUE((*session)->Write(frame));
   }
@@ -150,7 +152,7 @@ TEST_F(StreamRpcTest, LatestWinsSkipsQueuedFramesButAnswersEveryOne) {
   }
   EXPECT_EQ(n, kFrames);
   EXPECT_EQ(last_code, 0);   // the newest frame is never superseded
-  EXPECT_GT(superseded, 0);  // one worker, 24 large frames written at once: some were queued
+  EXPECT_GT(superseded, 0);  // small frames waited behind the long frame 0
   EXPECT_TRUE((*session)->Finish().ok());
 }
 
