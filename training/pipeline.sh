@@ -17,7 +17,8 @@
 # training in this invocation; the run stops with a resumable checkpoint and running the
 # pipeline again with the same WORK continues it, then evaluates and exports once training is
 # finished), WARM_START (a models root: each arch continues from the weights of its highest
-# version there, dogtrain.warm_start; same width, fc, heads and encoding).
+# version there, dogtrain.warm_start; same width, fc, heads and encoding; an arch with no version
+# there, e.g. alex_fcn4s, starts incrementally from its family's fcn32s export).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -83,9 +84,20 @@ model_pipeline() {
     local init=()
     if [[ -n ${WARM_START:-} ]]; then
       local from
+      local source=$arch
       from=$(find "$WARM_START/$arch" -mindepth 2 -maxdepth 2 -name model.onnx 2>/dev/null |
-        sort -V | tail -n 1)
-      [[ -n $from ]] || { echo "WARM_START=$WARM_START: no $arch/<version>/model.onnx" >&2; return 1; }
+        sort -V | tail -n 1) || true  # no such folder: find fails, and so would set -e
+      if [[ -z $from ]]; then  # incremental (thesis §5.1.4): from the family's 32s export
+        source=${arch%%fcn*}fcn32s
+        from=$(find "$WARM_START/$source" -mindepth 2 -maxdepth 2 -name model.onnx 2>/dev/null |
+          sort -V | tail -n 1) || true
+      fi
+      if [[ -z $from ]]; then
+        echo "WARM_START=$WARM_START: no $arch/<version>/model.onnx (nor $source/...)" >&2
+        return 1
+      fi
+      [[ $source == "$arch" ]] ||
+        echo "$arch: no export of its own in $WARM_START; starting incrementally from $from"
       init=(--init-onnx "$from")
     fi
     step "train $arch (width $width, fc $FC_SIZE, encoding $ENCODING, t=$RANGE, weight $WEIGHT)"

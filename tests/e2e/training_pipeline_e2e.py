@@ -5,7 +5,8 @@ the training, then evaluates, runs the error analysis, exports and writes the ca
 must leave its artefact: the shards (with
 objects.json), the run's checkpoint, history and reports, the exported model with its metadata
 and a card holding the test metrics, the error analysis and the pictures it names. A third run
-with WARM_START continues from the exported model and says so in its card.
+with WARM_START continues from the exported model and says so in its card; a fourth, of
+alex_fcn4s, starts incrementally from that export.
 
   training_pipeline_e2e.py --bin DIR --source DIR
 """
@@ -92,8 +93,19 @@ def main():
                   encoding="utf-8") as f:
             warm_card = f.read()
         assert "| warm start | the weights of `alex_fcn32s/7/model.onnx`" in warm_card, warm_card
+        # An arch with no export of its own starts incrementally from its family's 32s export.
+        finer = dog_e2e.run(pipeline, timeout_s=240,
+                            env=dict(env, ARCHS="alex_fcn4s", VERSION="1", ERROR_FRAME_STEP="0",
+                                     WARM_START=os.path.join(work, "models")))
+        assert re.search(r"alex_fcn4s: no export of its own .*; starting incrementally from "
+                         r".*alex_fcn32s/8/model\.onnx", finer.stdout), finer.stdout[-2000:]
+        with open(os.path.join(work, "models", "alex_fcn4s", "1", "model.md"),
+                  encoding="utf-8") as f:
+            finer_card = f.read()
+        assert "incremental from `alex_fcn32s`" in finer_card, finer_card
         print(f"pipeline.sh: stopped after {sliced['config']['iterations_done']} iteration(s), "
-              f"resumed to 4; {len(recordings)} shards, model and card with the error analysis; warm start from it")
+              f"resumed to 4; {len(recordings)} shards, model and card with the error analysis; "
+              f"warm start from it; alex_fcn4s incrementally from it")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """Warm start from an exported model.onnx: the continued net computes what the export computed,
-its batch norms stay frozen while it trains, and a model of another configuration is refused."""
+its batch norms stay frozen while it trains, a finer net of the family starts incrementally
+from it, and a model of another configuration is refused."""
 import os
 import tempfile
 import unittest
@@ -7,7 +8,7 @@ import unittest
 import torch
 
 from tiny_run import exported_tiny_model, train_args
-from dogtrain import nets, train, warm_start
+from dogtrain import card, nets, train, warm_start
 
 
 class WarmStartTest(unittest.TestCase):
@@ -69,6 +70,44 @@ class WarmStartTest(unittest.TestCase):
         other = dict(cfg, arch="vgg_fcn32s")
         with self.assertRaisesRegex(ValueError, r"dog\.architecture is 'alex_fcn32s'"):
             warm_start.load_onnx_weights(nets.from_config(other), self.onnx, other)
+
+    def test_a_finer_net_starts_incrementally_from_a_coarser_export(self):
+        first, cfg = self.trained_first_net()
+        finer_cfg = dict(cfg, arch="alex_fcn4s")
+        finer = nets.from_config(finer_cfg)
+        fresh = nets.from_config(finer_cfg).state_dict()
+        copied = warm_start.load_onnx_weights(finer, self.onnx, finer_cfg)
+        exported = nets.fold_batch_norm(first).state_dict()
+        state = finer.state_dict()
+        self.assertGreater(copied, 10)
+        # Backbone, fc and score layers come from the export ...
+        for name in ("stages.0.0.weight", "fc.0.weight", "seg.score_fr.weight",
+                     "sin_head.score_fr.bias"):
+            torch.testing.assert_close(state[name], exported[name])
+        # ... the layers Alex-4s adds or resizes start as from scratch: zero skip scores,
+        # bilinear upsamplings.
+        for name in ("seg.skip_scores.0.weight", "seg.skip_scores.1.bias", "seg.ups.0.weight",
+                     "seg.ups.1.weight", "seg.final.weight", "cos_head.final.weight"):
+            torch.testing.assert_close(state[name], fresh[name])
+        self.assertEqual(tuple(state["seg.final.weight"].shape)[2:], (8, 8))  # x4, not x32
+        self.assertTrue(warm_start.is_incremental("vgg_fcn32s", "vgg_fcn8s"))
+        self.assertFalse(warm_start.is_incremental("alex_fcn16s", "alex_fcn16s"))
+
+    def test_a_finer_export_or_another_family_is_refused(self):
+        with self.assertRaisesRegex(ValueError, "'alex_fcn4s'; this run needs 'alex_fcn32s' or "
+                                                "a coarser net of its family"):
+            warm_start.is_incremental("alex_fcn4s", "alex_fcn32s")
+        with self.assertRaisesRegex(ValueError, "'vgg_fcn32s'; this run needs 'alex_fcn4s'"):
+            warm_start.is_incremental("vgg_fcn32s", "alex_fcn4s")
+
+    def test_the_card_names_an_incremental_start(self):
+        _, cfg = self.trained_first_net()
+        same = card.warm_start_row(dict(cfg, init_onnx=self.onnx))
+        self.assertIn("the weights of `alex_fcn32s/1/model.onnx`", same)
+        self.assertNotIn("incremental", same)
+        finer = card.warm_start_row(dict(cfg, arch="alex_fcn4s", init_onnx=self.onnx))
+        self.assertIn("incremental from `alex_fcn32s`: the skip scores and upsamplings of "
+                      "`alex_fcn4s` start as from scratch", finer)
 
     def test_a_net_without_batch_norm_is_refused(self):
         _, cfg = self.trained_first_net()

@@ -114,8 +114,14 @@ def warm_start_row(cfg):
     if not path:
         return ""
     shown = "/".join(os.path.normpath(path).split(os.sep)[-3:])
+    incremental = ""
+    from . import warm_start  # onnx, only for runs that started from an export
+    source = warm_start.exported_architecture(path)
+    if source and source != cfg.get("arch"):
+        incremental = (f"; incremental from `{source}`: the skip scores and upsamplings of "
+                       f"`{cfg.get('arch')}` start as from scratch")
     return (f"| warm start | the weights of `{shown}` (batch norms folded there, frozen as the "
-            f"identity here) |\n")
+            f"identity here{incremental}) |\n")
 
 
 def main(argv=None):

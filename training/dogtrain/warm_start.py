@@ -6,16 +6,23 @@ function. They are copied into a net of the same configuration built with batch 
 batch norms are then made the identity and frozen (`freeze_batch_norm`): they keep their
 trainable scale and shift but never normalise with batch statistics, which would change the
 function the weights were trained for. The export of the continued run folds them again.
+
+Incremental training (thesis §5.1.4) from an export: a run of a finer net of the same family
+(vgg_fcn32s -> vgg_fcn16s -> vgg_fcn8s, alex_fcn32s -> alex_fcn16s -> alex_fcn4s) takes the
+coarser export's backbone, fc layers and score layers; its skip scores start at zero and its
+upsamplings bilinear, as when it is trained from scratch.
 """
 import onnx
 import torch
+from google.protobuf.message import DecodeError
 from onnx import numpy_helper
 from torch import nn
 
+from . import nets
+
 # Metadata of the exported model (docs/model-format.md) that must match the run's configuration,
-# as (key, run config -> the value the key must have).
+# as (key, run config -> the value the key must have); dog.architecture is checked apart.
 _MATCHING_METADATA = (
-    ("dog.architecture", lambda cfg: cfg["arch"]),
     ("dog.width", lambda cfg: str(cfg["width"])),
     ("dog.fc", lambda cfg: f"{cfg['fc6_kernel']}x{cfg['fc6_kernel']}x{cfg['fc_size']}"),
     ("dog.orientation_heads", lambda cfg: "linear" if cfg["heads"] else "none"),
@@ -25,15 +32,47 @@ _MATCHING_METADATA = (
 _PREFIX = "net."
 
 
+# Each family's architectures, coarsest first: an export may start a run of its own or a later one.
+_FAMILIES = (nets.VGG_ARCHS, nets.ALEX_ARCHS)
+
+
+def is_incremental(model_arch, run_arch):
+    """True when a `run_arch` run may start from an export of the coarser `model_arch` (same
+    family, strictly coarser); False for the same architecture. Raises ValueError otherwise."""
+    if model_arch == run_arch:
+        return False
+    for family in _FAMILIES:
+        if model_arch in family and run_arch in family and \
+                family.index(model_arch) < family.index(run_arch):
+            return True
+    raise ValueError(f"metadata dog.architecture is {model_arch!r}; this run needs {run_arch!r} "
+                     f"or a coarser net of its family")
+
+
+def exported_architecture(path):
+    """dog.architecture of the exported model at `path`, or None when it cannot be read."""
+    try:
+        model = onnx.load(path)
+    except (OSError, ValueError, DecodeError):
+        return None
+    return {p.key: p.value for p in model.metadata_props}.get("dog.architecture")
+
+
 def check_compatible(model, cfg, path):
     """Raises ValueError naming the first metadata key of `model` that the run config `cfg`
-    (train.py arguments) contradicts, with both values."""
+    (train.py arguments) contradicts, with both values. Returns whether the start is incremental
+    (a coarser architecture of the run's family)."""
     props = {p.key: p.value for p in model.metadata_props}
+    try:
+        incremental = is_incremental(props.get("dog.architecture"), cfg["arch"])
+    except ValueError as e:
+        raise ValueError(f"--init-onnx {path}: {e}") from None
     for key, expected in _MATCHING_METADATA:
         want = expected(cfg)
         if props.get(key) != want:
             raise ValueError(f"--init-onnx {path}: metadata {key} is {props.get(key)!r}; this "
                              f"run needs {want!r} (train with the exported model's settings)")
+    return incremental
 
 
 def freeze_batch_norm(net):
@@ -48,26 +87,32 @@ def load_onnx_weights(net, path, cfg):
     """Copies the weights of the exported model at `path` into `net` (built from `cfg` with batch
     norm) and makes its batch norms the identity. Returns the number of tensors copied. Raises
     ValueError when the model does not fit the configuration or a weight is missing or of
-    another shape."""
+    another shape; from a coarser export (incremental) only the layers the finer net adds or
+    resizes (skip scores, upsamplings) may be."""
     if not cfg.get("batch_norm", False):
         raise ValueError(f"--init-onnx {path}: needs batch norm in training (leave out "
                          "--no-batch-norm); the frozen batch norms carry the warm start")
     model = onnx.load(path)
-    check_compatible(model, cfg, path)
+    incremental = check_compatible(model, cfg, path)
     weights = {init.name[len(_PREFIX):]: numpy_helper.to_array(init)
                for init in model.graph.initializer if init.name.startswith(_PREFIX)}
     own = net.state_dict()
     copied = 0
+    resized = set()
     for name, tensor in own.items():
         if name in weights:
             value = torch.from_numpy(weights[name].copy())
             if value.shape != tensor.shape:
+                if incremental and _added_by_finer_net(name):
+                    resized.add(name)
+                    continue
                 raise ValueError(f"--init-onnx {path}: {name} has shape {tuple(value.shape)}; "
                                  f"the net needs {tuple(tensor.shape)}")
             own[name] = value
             copied += 1
     missing = [n for n, m in net.named_modules() if isinstance(m, nn.Conv2d | nn.ConvTranspose2d)
-               and f"{n}.weight" not in weights]
+               and f"{n}.weight" not in weights
+               and not (incremental and _added_by_finer_net(f"{n}.weight"))]
     if missing:
         raise ValueError(f"--init-onnx {path}: no weights for {', '.join(missing)}")
     net.load_state_dict(own)
@@ -80,3 +125,9 @@ def load_onnx_weights(net, path, cfg):
                 module.running_mean.zero_()
                 module.running_var.fill_(1.0 - module.eps)
     return copied
+
+
+def _added_by_finer_net(name):
+    """Whether parameter `name` belongs to a layer that a finer net of the family adds or resizes
+    (nets.Branch: its skip scores, the upsamplings between them and the final one)."""
+    return any(f".{part}." in f".{name}" for part in ("skip_scores", "ups", "final"))
