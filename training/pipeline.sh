@@ -60,6 +60,12 @@ finished() {
 sys.exit(0 if json.load(open(sys.argv[1])).get("finished") else 1)' "$1/history.json"
 }
 
+# The model.onnx of the highest version under the model folder $1; empty when it has none (or
+# does not exist: find's failure must not end the pipeline under set -e).
+newest_export() {
+  find "$1" -mindepth 2 -maxdepth 2 -name model.onnx 2>/dev/null | sort -V | tail -n 1 || true
+}
+
 mkdir -p "$WORK"
 if [[ ! -f $WORK/recordings/manifest.json ]]; then
   step "simulate: ${FRAMES} frames x (${TRAIN_SEEDS}+${VAL_SEEDS}+${TEST_SEEDS}) seeds x 5 families"
@@ -84,19 +90,17 @@ model_pipeline() {
     local init=()
     if [[ -n ${WARM_START:-} ]]; then
       local from
-      local source=$arch
-      from=$(find "$WARM_START/$arch" -mindepth 2 -maxdepth 2 -name model.onnx 2>/dev/null |
-        sort -V | tail -n 1) || true  # no such folder: find fails, and so would set -e
+      local from_arch=$arch
+      from=$(newest_export "$WARM_START/$arch")
       if [[ -z $from ]]; then  # incremental (thesis §5.1.4): from the family's 32s export
-        source=${arch%%fcn*}fcn32s
-        from=$(find "$WARM_START/$source" -mindepth 2 -maxdepth 2 -name model.onnx 2>/dev/null |
-          sort -V | tail -n 1) || true
+        from_arch=${arch%%fcn*}fcn32s
+        from=$(newest_export "$WARM_START/$from_arch")
       fi
       if [[ -z $from ]]; then
-        echo "WARM_START=$WARM_START: no $arch/<version>/model.onnx (nor $source/...)" >&2
+        echo "WARM_START=$WARM_START: no $arch/<version>/model.onnx (nor $from_arch/...)" >&2
         return 1
       fi
-      [[ $source == "$arch" ]] ||
+      [[ $from_arch == "$arch" ]] ||
         echo "$arch: no export of its own in $WARM_START; starting incrementally from $from"
       init=(--init-onnx "$from")
     fi

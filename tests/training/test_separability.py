@@ -51,24 +51,34 @@ def write_shard(root, frames=3, rows=40, cols=40):
     return folder
 
 
+def object_cells(footprint, occupied, margin_cells):
+    """bool [H, W]: the occupied cells of separability.object_window, on the whole grid."""
+    mask = np.zeros(occupied.shape, bool)
+    window = separability.object_window(footprint, occupied.shape, margin_cells)
+    if window is not None:
+        rows, cols, near = window
+        mask[rows, cols] = near
+    return mask & occupied
+
+
 class ObjectCellsTest(unittest.TestCase):
     def test_footprint_and_margin_on_occupied_cells(self):
         occupied = np.ones((30, 30), bool)
-        inside = separability.object_cells(square(10, 10, 4), occupied, 0.0)
+        inside = object_cells(square(10, 10, 4), occupied, 0.0)
         self.assertEqual(int(inside.sum()), 25)  # centres 10..14 on both axes, edges included
         self.assertTrue(inside[10:15, 10:15].all())
         # One cell of margin: the 7 x 7 block without its four corners (sqrt(2) cells away).
-        near = separability.object_cells(square(10, 10, 4), occupied, 1.0)
+        near = object_cells(square(10, 10, 4), occupied, 1.0)
         self.assertEqual(int(near.sum()), 45)
         self.assertFalse(near[9, 9])
         self.assertTrue(near[9, 12])
         occupied[12, 12] = False
-        self.assertFalse(separability.object_cells(square(10, 10, 4), occupied, 0.0)[12, 12])
+        self.assertFalse(object_cells(square(10, 10, 4), occupied, 0.0)[12, 12])
 
     def test_a_footprint_off_the_grid_has_no_cells(self):
         occupied = np.ones((20, 20), bool)
-        self.assertFalse(separability.object_cells(square(30, 30, 4), occupied, 1.0).any())
-        edge = separability.object_cells(square(-2, -2, 4), occupied, 0.0)
+        self.assertFalse(object_cells(square(30, 30, 4), occupied, 1.0).any())
+        edge = object_cells(square(-2, -2, 4), occupied, 0.0)
         self.assertEqual(int(edge.sum()), 9)  # rows and columns 0..2
 
 

@@ -41,16 +41,15 @@ FEATURES = ("normalized_speed",      # |(v_x / sigma_x, v_y / sigma_y)|, what en
 LOG_FLOOR = 1e-3  # the regression takes log(max(x, LOG_FLOOR)) of every statistic
 
 
-def object_cells(footprint, occupied, margin_cells):
-    """bool [H, W]: the occupied cells whose centre (r, c) lies inside the polygon footprint
-    [[row, col], ...] or within margin_cells of its edges."""
-    rows, cols = occupied.shape
+def object_window(footprint, shape, margin_cells):
+    """The cells whose centre (r, c) lies inside the polygon footprint [[row, col], ...] or within
+    margin_cells of its edges, on a grid of `shape`: (rows slice, cols slice, bool mask of that
+    window), or None when no cell of the grid is that close."""
     poly = np.asarray(footprint, np.float64)
     lo = np.maximum(np.floor(poly.min(0) - margin_cells), 0).astype(int)
-    hi = np.minimum(np.ceil(poly.max(0) + margin_cells) + 1, (rows, cols)).astype(int)
-    mask = np.zeros((rows, cols), bool)
+    hi = np.minimum(np.ceil(poly.max(0) + margin_cells) + 1, shape).astype(int)
     if (hi <= lo).any():
-        return mask
+        return None
     rr, cc = np.mgrid[lo[0]:hi[0], lo[1]:hi[1]]
     p = np.c_[rr.ravel(), cc.ravel()].astype(np.float64)
     a, b = poly, np.roll(poly, -1, axis=0)
@@ -58,8 +57,7 @@ def object_cells(footprint, occupied, margin_cells):
     t = np.clip(((p[:, None, :] - a) * ab).sum(2) / np.maximum((ab * ab).sum(1), 1e-12), 0, 1)
     edge = np.hypot(*np.moveaxis(p[:, None, :] - a - t[..., None] * ab, 2, 0)).min(1)
     near = Path(poly).contains_points(p) | (edge <= margin_cells)
-    mask[lo[0]:hi[0], lo[1]:hi[1]] = near.reshape(rr.shape)
-    return mask & occupied
+    return slice(lo[0], hi[0]), slice(lo[1], hi[1]), near.reshape(rr.shape)
 
 
 def frame_features(planes):
@@ -67,9 +65,10 @@ def frame_features(planes):
     vx, vy = planes[ch.VEL_X], planes[ch.VEL_Y]
     var_x, var_y = planes[ch.VAR_VX], planes[ch.VAR_VY]
     return {"normalized_speed": np.hypot(encoding.normalized(vx, var_x),
-                                         encoding.normalized(vy, var_y)), "mahalanobis": evaluate.baseline_scores(planes),
-            "speed": np.hypot(vx, vy), "velocity_variance": var_x + var_y,
-            "occupancy_mass": planes[ch.OCC_MASS], "vx": vx, "vy": vy}
+                                         encoding.normalized(vy, var_y)),
+            "mahalanobis": evaluate.baseline_scores(planes), "speed": np.hypot(vx, vy),
+            "velocity_variance": var_x + var_y, "occupancy_mass": planes[ch.OCC_MASS],
+            "vx": vx, "vy": vy}
 
 
 def collect(shards, probability=None, frame_step=1, margin_m=0.3):
@@ -89,18 +88,22 @@ def collect(shards, probability=None, frame_step=1, margin_m=0.3):
             cell = frame_features(planes)
             prob = probability(planes) if probability is not None else None
             for o in objects[i]:
-                cells = object_cells(o["footprint_cells"], occupied, margin_cells)
+                window = object_window(o["footprint_cells"], occupied.shape, margin_cells)
+                if window is None:
+                    continue
+                rows, cols, near = window
+                cells = near & occupied[rows, cols]  # indexes the window, not the whole frame
                 n = int(cells.sum())
                 if n == 0:
                     continue
+                at = {k: v[rows, cols][cells] for k, v in cell.items()}
                 s = {"group": f"{name}/{o['id']}", "moving": bool(o["moving"]), "cells": n,
-                     "mean_velocity_speed": float(np.hypot(cell["vx"][cells].mean(),
-                                                           cell["vy"][cells].mean()))}
+                     "mean_velocity_speed": float(np.hypot(at["vx"].mean(), at["vy"].mean()))}
                 for key in ("normalized_speed", "mahalanobis", "speed", "velocity_variance",
                             "occupancy_mass"):
-                    s[key] = float(np.median(cell[key][cells]))
+                    s[key] = float(np.median(at[key]))
                 if prob is not None:
-                    s["probability"] = float(np.median(prob[cells]))
+                    s["probability"] = float(np.median(prob[rows, cols][cells]))
                 samples.setdefault(o["class"], []).append(s)
     return samples
 
