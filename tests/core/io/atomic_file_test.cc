@@ -10,9 +10,10 @@ namespace {
 
 using ::dog::io::testing::Exists;
 using ::dog::io::testing::ReadAll;
-using ::dog::io::testing::ScratchPath;
 
-TEST(AtomicFileTest, AppearsOnlyOnCommit) {
+class AtomicFileTest : public ::dog::io::testing::ScratchFiles {};
+
+TEST_F(AtomicFileTest, AppearsOnlyOnCommit) {
   const std::string path = ScratchPath("a.bin");
   absl::StatusOr<AtomicFile> file = AtomicFile::Create(path);
   ASSERT_TRUE(file.ok()) << file.status();
@@ -28,7 +29,7 @@ TEST(AtomicFileTest, AppearsOnlyOnCommit) {
   EXPECT_EQ(ReadAll(path), "hello world");
 }
 
-TEST(AtomicFileTest, UncommittedFileIsRemoved) {
+TEST_F(AtomicFileTest, UncommittedFileIsRemoved) {
   const std::string path = ScratchPath("b.bin");
   {
     absl::StatusOr<AtomicFile> file = AtomicFile::Create(path);
@@ -40,7 +41,7 @@ TEST(AtomicFileTest, UncommittedFileIsRemoved) {
   EXPECT_FALSE(Exists(path + ".partial"));
 }
 
-TEST(AtomicFileTest, MoveAssignmentAbandonsTheOverwrittenFile) {
+TEST_F(AtomicFileTest, MoveAssignmentAbandonsTheOverwrittenFile) {
   const std::string first = ScratchPath("first.bin");
   const std::string second = ScratchPath("second.bin");
   absl::StatusOr<AtomicFile> a = AtomicFile::Create(first);
@@ -54,7 +55,7 @@ TEST(AtomicFileTest, MoveAssignmentAbandonsTheOverwrittenFile) {
   EXPECT_EQ(b->Write("x").code(), absl::StatusCode::kFailedPrecondition);
 }
 
-TEST(AtomicFileTest, ErrorsNameThePath) {
+TEST_F(AtomicFileTest, ErrorsNameThePath) {
   const std::string path = ScratchPath("dir") + "/missing/c.bin";
   absl::StatusOr<AtomicFile> file = AtomicFile::Create(path);
   EXPECT_EQ(file.status().code(), absl::StatusCode::kNotFound);
@@ -63,7 +64,7 @@ TEST(AtomicFileTest, ErrorsNameThePath) {
   EXPECT_EQ(AtomicFile::Create("").status().code(), absl::StatusCode::kInvalidArgument);
 }
 
-TEST(AtomicFileTest, WriteFileAtomicReplacesWholeOrNotAtAll) {
+TEST_F(AtomicFileTest, WriteFileAtomicReplacesWholeOrNotAtAll) {
   const std::string path = ScratchPath("whole.bin");
   ASSERT_TRUE(WriteFileAtomic(path, "first version").ok());
   ASSERT_TRUE(WriteFileAtomic(path, "second").ok());

@@ -14,7 +14,6 @@ namespace {
 
 using ::dog::io::testing::Exists;
 using ::dog::io::testing::ReadAll;
-using ::dog::io::testing::ScratchPath;
 using ::testing::HasSubstr;
 
 // A parsed .npy file (independent of the writer's code).
@@ -50,7 +49,9 @@ std::string RawBytes(const std::vector<T>& v) {
   return std::string(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
 }
 
-TEST(NpyWriterTest, Float32MatrixParsesBack) {
+class NpyWriterTest : public ::dog::io::testing::ScratchFiles {};
+
+TEST_F(NpyWriterTest, Float32MatrixParsesBack) {
   const std::string path = ScratchPath("m.npy");
   const std::vector<float> values = {0.0f, 1.5f, -2.25f, 3.0e8f, 1e-7f, 42.0f};
   const int64_t shape[] = {2, 3};
@@ -64,7 +65,7 @@ TEST(NpyWriterTest, Float32MatrixParsesBack) {
   EXPECT_FALSE(Exists(path + ".partial"));
 }
 
-TEST(NpyWriterTest, EveryDtypeAndRank) {
+TEST_F(NpyWriterTest, EveryDtypeAndRank) {
   const std::vector<uint8_t> u8 = {0, 1, 2, 255};
   const std::vector<uint16_t> f16 = {0x3c00, 0xc000, 0x7bff, 0x0001};  // 1, -2, 65504, denormal
   std::vector<int32_t> i32(2 * 3 * 4);
@@ -98,7 +99,7 @@ TEST(NpyWriterTest, EveryDtypeAndRank) {
   for (const ParsedNpy* p : {&a, &b, &c, &d}) EXPECT_EQ(p->data_offset % 64, 0u);
 }
 
-TEST(NpyWriterTest, PreambleIsPaddedTo64BytesForManyShapes) {
+TEST_F(NpyWriterTest, PreambleIsPaddedTo64BytesForManyShapes) {
   std::vector<int64_t> shape;
   for (int rank = 0; rank < 20; ++rank) {
     absl::StatusOr<std::string> preamble = NpyPreamble(NpyDtype::kFloat32, shape);
@@ -115,7 +116,7 @@ TEST(NpyWriterTest, PreambleIsPaddedTo64BytesForManyShapes) {
   EXPECT_EQ(Parse(ReadAll(pe)).data, "");
 }
 
-TEST(NpyWriterTest, WrongSizeOrShapeWritesNothing) {
+TEST_F(NpyWriterTest, WrongSizeOrShapeWritesNothing) {
   const std::string path = ScratchPath("bad.npy");
   const std::vector<float> values(5);
   const int64_t shape[] = {2, 3};

@@ -27,7 +27,9 @@ std::string RecordingWithLength(uint32_t length) {
   return bytes;
 }
 
-TEST(RecordLogAllocTest, OversizedLengthIsRejectedWithoutAllocating) {
+class RecordLogAllocTest : public ::dog::io::testing::ScratchFiles {};
+
+TEST_F(RecordLogAllocTest, OversizedLengthIsRejectedWithoutAllocating) {
   for (uint32_t length : {kMaxRecordBytes + 1, 0xffffffffu}) {
     const std::string bytes = RecordingWithLength(length);
     dog::testing::ResetLargestAllocation();
@@ -40,7 +42,7 @@ TEST(RecordLogAllocTest, OversizedLengthIsRejectedWithoutAllocating) {
   }
 }
 
-TEST(RecordLogAllocTest, LengthBeyondTheDataAllocatesAtMostOneChunk) {
+TEST_F(RecordLogAllocTest, LengthBeyondTheDataAllocatesAtMostOneChunk) {
   const std::string bytes = RecordingWithLength(kMaxRecordBytes);
   dog::testing::ResetLargestAllocation();
   RecordParser parser(bytes);
@@ -49,7 +51,7 @@ TEST(RecordLogAllocTest, LengthBeyondTheDataAllocatesAtMostOneChunk) {
   EXPECT_THAT(r.status().message(), HasSubstr("truncated payload (100 of 268435456 bytes)"));
   EXPECT_LE(dog::testing::LargestAllocation(), kChunkLimit + 64);
 
-  const std::string path = io::testing::ScratchPath("huge_length.dogrec");
+  const std::string path = ScratchPath("huge_length.dogrec");
   io::testing::WriteAll(path, bytes);
   absl::StatusOr<RecordReader> reader = RecordReader::Open(path);
   ASSERT_TRUE(reader.ok()) << reader.status();

@@ -18,7 +18,6 @@ namespace {
 
 using ::dog::io::testing::Exists;
 using ::dog::io::testing::ReadAll;
-using ::dog::io::testing::ScratchPath;
 using ::dog::io::testing::WriteAll;
 using ::testing::HasSubstr;
 
@@ -117,7 +116,10 @@ void ExpectIntactPrefix(Source& source, const std::vector<Spec>& specs, std::siz
   }
 }
 
-TEST(RecordLogTest, RoundTripAllTypesThroughReaderAndParser) {
+class RecordLogTest : public ::dog::io::testing::ScratchFiles {};
+class RecordWriterTest : public ::dog::io::testing::ScratchFiles {};
+
+TEST_F(RecordLogTest, RoundTripAllTypesThroughReaderAndParser) {
   const std::vector<Spec> specs = MakeSpecs(12);
   const std::string path = ScratchPath("round.dogrec");
   const std::string bytes = WriteRecording(path, specs);
@@ -138,7 +140,7 @@ TEST(RecordLogTest, RoundTripAllTypesThroughReaderAndParser) {
   EXPECT_FALSE(end->has_value());
 }
 
-TEST(RecordLogTest, FrameIndexCountsPrecedingGrids) {
+TEST_F(RecordLogTest, FrameIndexCountsPrecedingGrids) {
   const std::vector<Spec> specs = {{RecordType::kHeader, "h"},       {RecordType::kGrid, "g0"},
                                    {RecordType::kGroundTruth, "t0"}, {RecordType::kGrid, "g1"},
                                    {RecordType::kResult, "r1"},      {RecordType::kGrid, "g2"}};
@@ -152,12 +154,12 @@ TEST(RecordLogTest, FrameIndexCountsPrecedingGrids) {
   }
 }
 
-TEST(RecordLogTest, WriterLayoutMatchesIndependentEncoding) {
+TEST_F(RecordLogTest, WriterLayoutMatchesIndependentEncoding) {
   const std::vector<Spec> specs = MakeSpecs(4);
   EXPECT_EQ(WriteRecording(ScratchPath("layout.dogrec"), specs), EncodeRecording(specs));
 }
 
-TEST(RecordLogTest, MagicOnlyIsAnEmptyRecording) {
+TEST_F(RecordLogTest, MagicOnlyIsAnEmptyRecording) {
   RecordParser parser(kRecordingMagic);
   absl::StatusOr<std::optional<Record>> r = parser.Next();
   ASSERT_TRUE(r.ok()) << r.status();
@@ -189,19 +191,19 @@ void ExpectTruncationAtEveryByteOfLastRecord(const std::vector<Spec>& specs) {
   }
 }
 
-TEST(RecordLogTest, TruncatedGridAtEveryByteKeepsEarlierFrames) {
+TEST_F(RecordLogTest, TruncatedGridAtEveryByteKeepsEarlierFrames) {
   std::vector<Spec> specs = MakeSpecs(6);
   specs.push_back({RecordType::kGrid, Payload(40, 7)});
   ExpectTruncationAtEveryByteOfLastRecord(specs);
 }
 
-TEST(RecordLogTest, TruncatedGroundTruthAtEveryByteKeepsEarlierFrames) {
+TEST_F(RecordLogTest, TruncatedGroundTruthAtEveryByteKeepsEarlierFrames) {
   std::vector<Spec> specs = MakeSpecs(3);
   specs.push_back({RecordType::kGroundTruth, Payload(25, 8)});
   ExpectTruncationAtEveryByteOfLastRecord(specs);
 }
 
-TEST(RecordLogTest, ReaderReportsTruncatedFileWithFrame) {
+TEST_F(RecordLogTest, ReaderReportsTruncatedFileWithFrame) {
   std::vector<Spec> specs = MakeSpecs(5);
   specs.push_back({RecordType::kGrid, Payload(64, 9)});
   const std::string bytes = EncodeRecording(specs);
@@ -241,7 +243,7 @@ void ExpectFlipDetected(const std::vector<Spec>& specs, std::size_t index, std::
   EXPECT_EQ(parser.Next().status(), r.status());  // sticky
 }
 
-TEST(RecordLogTest, EveryPayloadBitFlipIsAChecksumMismatch) {
+TEST_F(RecordLogTest, EveryPayloadBitFlipIsAChecksumMismatch) {
   const std::vector<Spec> specs = MakeSpecs(4);
   const std::size_t index = 4;  // a grid record in the middle
   ASSERT_EQ(specs[index].type, RecordType::kGrid);
@@ -253,7 +255,7 @@ TEST(RecordLogTest, EveryPayloadBitFlipIsAChecksumMismatch) {
   }
 }
 
-TEST(RecordLogTest, CrcAndTypeBitFlipsAreChecksumMismatches) {
+TEST_F(RecordLogTest, CrcAndTypeBitFlipsAreChecksumMismatches) {
   const std::vector<Spec> specs = MakeSpecs(4);
   const std::size_t index = 3;
   const uint64_t offset = Offsets(specs)[index];
@@ -262,7 +264,7 @@ TEST(RecordLogTest, CrcAndTypeBitFlipsAreChecksumMismatches) {
   }
 }
 
-TEST(RecordLogTest, ChecksumMessageNamesStoredAndComputedValues) {
+TEST_F(RecordLogTest, ChecksumMessageNamesStoredAndComputedValues) {
   const std::vector<Spec> specs = {{RecordType::kHeader, "hdr"}, {RecordType::kGrid, "abc"}};
   std::string bytes = EncodeRecording(specs);
   const uint64_t offset = Offsets(specs)[1];
@@ -281,7 +283,7 @@ TEST(RecordLogTest, ChecksumMessageNamesStoredAndComputedValues) {
                 offset, static_cast<uint32_t>(stored), static_cast<uint32_t>(computed))));
 }
 
-TEST(RecordLogTest, LengthBitFlipsAreDetected) {
+TEST_F(RecordLogTest, LengthBitFlipsAreDetected) {
   const std::vector<Spec> specs = MakeSpecs(4);
   const std::size_t index = 5;
   const uint64_t offset = Offsets(specs)[index];
@@ -300,7 +302,7 @@ TEST(RecordLogTest, LengthBitFlipsAreDetected) {
   }
 }
 
-TEST(RecordLogTest, LengthAboveLimitIsRejected) {
+TEST_F(RecordLogTest, LengthAboveLimitIsRejected) {
   std::string bytes(kRecordingMagic);
   PutLe32(kMaxRecordBytes + 1, bytes);
   PutLe32(0, bytes);
@@ -313,7 +315,7 @@ TEST(RecordLogTest, LengthAboveLimitIsRejected) {
                 kMaxRecordBytes + 1, kMaxRecordBytes)));
 }
 
-TEST(RecordLogTest, UnknownTypeWithValidChecksumIsRejected) {
+TEST_F(RecordLogTest, UnknownTypeWithValidChecksumIsRejected) {
   std::string bytes = EncodeRecording({{RecordType::kHeader, "h"}, {RecordType::kGrid, "g"}});
   const std::size_t offset = bytes.size();
   bytes += EncodeRecord(9, "payload");
@@ -330,7 +332,7 @@ TEST(RecordLogTest, UnknownTypeWithValidChecksumIsRejected) {
   }
 }
 
-TEST(RecordLogTest, BadMagicIsDataLoss) {
+TEST_F(RecordLogTest, BadMagicIsDataLoss) {
   std::string wrong_version(kRecordingMagic);
   wrong_version[7] = 2;
   for (const std::string& bytes :
@@ -345,7 +347,7 @@ TEST(RecordLogTest, BadMagicIsDataLoss) {
             absl::DataLossError("not a .dogrec file (bad magic)"));
 }
 
-TEST(RecordLogTest, ReaderOpenChecksExistenceAndMagic) {
+TEST_F(RecordLogTest, ReaderOpenChecksExistenceAndMagic) {
   const std::string missing = ScratchPath("missing.dogrec");
   EXPECT_EQ(RecordReader::Open(missing).status().code(), absl::StatusCode::kNotFound);
 
@@ -360,7 +362,7 @@ TEST(RecordLogTest, ReaderOpenChecksExistenceAndMagic) {
   EXPECT_EQ(RecordReader::Open(empty).status().code(), absl::StatusCode::kDataLoss);
 }
 
-TEST(RecordLogTest, ReaderIsMovable) {
+TEST_F(RecordLogTest, ReaderIsMovable) {
   const std::vector<Spec> specs = MakeSpecs(2);
   const std::string path = ScratchPath("move.dogrec");
   WriteRecording(path, specs);
@@ -374,7 +376,7 @@ TEST(RecordLogTest, ReaderIsMovable) {
   EXPECT_EQ((*second)->record_index, 1u);
 }
 
-TEST(RecordWriterTest, NothingAtFinalPathBeforeClose) {
+TEST_F(RecordWriterTest, NothingAtFinalPathBeforeClose) {
   const std::string path = ScratchPath("atomic.dogrec");
   absl::StatusOr<RecordWriter> writer = RecordWriter::Create(path);
   ASSERT_TRUE(writer.ok()) << writer.status();
@@ -392,7 +394,7 @@ TEST(RecordWriterTest, NothingAtFinalPathBeforeClose) {
   EXPECT_EQ(writer->Close().code(), absl::StatusCode::kFailedPrecondition);
 }
 
-TEST(RecordWriterTest, AbandonedWriterLeavesNothing) {
+TEST_F(RecordWriterTest, AbandonedWriterLeavesNothing) {
   const std::string path = ScratchPath("abandoned.dogrec");
   {
     absl::StatusOr<RecordWriter> writer = RecordWriter::Create(path);
@@ -406,7 +408,7 @@ TEST(RecordWriterTest, AbandonedWriterLeavesNothing) {
   EXPECT_FALSE(Exists(path + ".partial"));
 }
 
-TEST(RecordWriterTest, CloseReplacesAnExistingFile) {
+TEST_F(RecordWriterTest, CloseReplacesAnExistingFile) {
   const std::string path = ScratchPath("replace.dogrec");
   WriteAll(path, "old contents");
   absl::StatusOr<RecordWriter> writer = RecordWriter::Create(path);
@@ -416,7 +418,7 @@ TEST(RecordWriterTest, CloseReplacesAnExistingFile) {
   EXPECT_EQ(ReadAll(path), std::string(kRecordingMagic));
 }
 
-TEST(RecordWriterTest, RejectsUnknownTypeAndMissingDirectory) {
+TEST_F(RecordWriterTest, RejectsUnknownTypeAndMissingDirectory) {
   const std::string path = ScratchPath("types.dogrec");
   absl::StatusOr<RecordWriter> writer = RecordWriter::Create(path);
   ASSERT_TRUE(writer.ok());

@@ -8,22 +8,36 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <system_error>
 
 #include "gtest/gtest.h"
 
 namespace dog::io::testing {
 
-// A fresh path (not created) under the GoogleTest temp directory, unique per process and name.
-inline std::string ScratchPath(const std::string& name) {
-  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  const std::string dir = ::testing::TempDir() + "dog_io_" + std::to_string(::getpid()) + "_" +
-                          info->test_suite_name() + "_" + info->name();
-  std::filesystem::create_directories(dir);
-  const std::string path = dir + "/" + name;
-  std::filesystem::remove(path);
-  std::filesystem::remove(path + ".partial");
-  return path;
-}
+// Fixture for tests that write files: each test gets its own scratch folder under the
+// GoogleTest temp directory (unique per process and test), removed with the fixture.
+class ScratchFiles : public ::testing::Test {
+ protected:
+  ~ScratchFiles() override {
+    std::error_code ignored;  // a test that failed to create the folder leaves nothing to remove
+    if (!dir_.empty()) std::filesystem::remove_all(dir_, ignored);
+  }
+
+  // A fresh path (not created) in this test's scratch folder.
+  std::string ScratchPath(const std::string& name) {
+    if (dir_.empty()) {
+      const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+      dir_ = ::testing::TempDir() + "dog_io_" + std::to_string(::getpid()) + "_" +
+             info->test_suite_name() + "_" + info->name();
+      std::filesystem::remove_all(dir_);
+      std::filesystem::create_directories(dir_);
+    }
+    return dir_ + "/" + name;
+  }
+
+ private:
+  std::string dir_;
+};
 
 inline std::string ReadAll(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
