@@ -128,12 +128,14 @@ std::string ObjectClassName(v1::ObjectClass c) {
 // col = (x - origin.x) / cell - 0.5 and row = (origin.y - y) / cell - 0.5.
 nlohmann::json FrameObjectsJson(const v1::DogGrid& grid, const v1::GroundTruth& truth,
                                 uint64_t frame_index) {
-  const double cell = grid.cell_size_m(), ox = grid.origin().x_m(), oy = grid.origin().y_m();
+  const GridGeometry geometry{.cell_size_m = grid.cell_size_m(),
+                              .origin_x_m = grid.origin().x_m(),
+                              .origin_y_m = grid.origin().y_m()};
   nlohmann::json objects = nlohmann::json::array();
   for (const v1::GroundTruthObject& o : truth.objects()) {
     nlohmann::json footprint = nlohmann::json::array();
     for (const v1::Point2D& p : o.footprint()) {
-      footprint.push_back({(oy - p.y_m()) / cell - 0.5, (p.x_m() - ox) / cell - 0.5});
+      footprint.push_back({geometry.RowAt(p.y_m()), geometry.ColAt(p.x_m())});
     }
     objects.push_back({{"id", o.id()},
                        {"class", ObjectClassName(o.object_class())},

@@ -46,8 +46,10 @@ int RunEvalCommand(std::span<const std::string> args) {
                    "CNN probability threshold (default: each model's own)", &decision, 0.0, 1.0);
   parser.AddDouble("mahalanobis-threshold", "M", "Baseline threshold (default: the server's)",
                    &mahalanobis, 0.0, 1e6);
-  parser.AddDouble("fast-speed", "MPS", "Heading errors also for objects faster than this", &fast,
-                   0.0, 1e3);
+  parser.AddDouble("fast-speed", "MPS",
+                   "Heading errors also for objects whose true speed (the ground truth's) is "
+                   "above this",
+                   &fast, 0.0, 1e3);
   parser.AddInt("every", "N", "Evaluate every N-th frame", &every, 1, 1 << 30);
   AddClientFlags(parser, &client_flags);
   const SplitArgs split = SplitPositionals(args, {});

@@ -30,8 +30,8 @@ absl::StatusOr<std::vector<float>> DecodeCellPlane(const v1::Plane& plane, const
 // One method on one frame.
 absl::Status EvaluateMethod(const client::DogClient& client, EvalMethod& method,
                             const EvalRunSettings& settings, const v1::DogGrid& msg,
-                            const Grid& grid, const TruthPlanes& truth, const std::string& group,
-                            eval::Evaluation& evaluation) {
+                            const Grid& grid, const eval::FrameTruth& truth,
+                            const std::string& group, eval::Evaluation& evaluation) {
   v1::InferenceRequest request;
   *request.mutable_grid() = msg;
   request.mutable_baseline()->set_occupancy_threshold(settings.occupancy_threshold);
@@ -70,8 +70,7 @@ absl::Status EvaluateMethod(const client::DogClient& client, EvalMethod& method,
       heading = *std::move(orientation);
     }
   }
-  return evaluation.Add(group, method.name, grid, {truth.labels, truth.heading},
-                        {scores, *labels, heading});
+  return evaluation.Add(group, method.name, grid, truth, {scores, *labels, heading});
 }
 
 }  // namespace
@@ -132,9 +131,12 @@ absl::Status RunEvaluation(const client::DogClient& client, EvalRunSettings& set
       if (!grid.ok()) return Framed(grid.status(), where);
       auto truth = TruthFromProto(*frame->truth, grid->rows(), grid->cols());
       if (!truth.ok()) return Framed(truth.status(), where);
+      const std::vector<eval::TruthObject> objects =
+          TruthObjectsFromProto(*frame->truth, grid->geometry());
+      const eval::FrameTruth frame_truth{truth->labels, truth->heading, objects};
       for (EvalMethod& method : settings.methods) {
-        absl::Status s =
-            EvaluateMethod(client, method, settings, frame->grid, *grid, *truth, group, evaluation);
+        absl::Status s = EvaluateMethod(client, method, settings, frame->grid, *grid, frame_truth,
+                                        group, evaluation);
         if (!s.ok()) return Framed(s, absl::StrCat(where, method.name, ": "));
       }
     }

@@ -1,5 +1,7 @@
 #include "client/dogctl/truth_planes.h"
 
+#include <cmath>
+
 #include "absl/strings/str_cat.h"
 #include "core/grid/plane_codec.h"
 #include "wire/grid_codec.h"
@@ -28,6 +30,19 @@ absl::StatusOr<TruthPlanes> TruthFromProto(const v1::GroundTruth& truth, int row
     if (!s.ok()) return absl::DataLossError(s.message());
   }
   return planes;
+}
+
+std::vector<eval::TruthObject> TruthObjectsFromProto(const v1::GroundTruth& truth,
+                                                     const GridGeometry& geometry) {
+  std::vector<eval::TruthObject> objects;
+  objects.reserve(truth.objects_size());
+  for (const v1::GroundTruthObject& o : truth.objects()) {
+    objects.push_back({.row = geometry.RowAt(o.pose().y_m()),
+                       .col = geometry.ColAt(o.pose().x_m()),
+                       .speed_mps = std::hypot(o.velocity().vx_mps(), o.velocity().vy_mps()),
+                       .moving = o.moving()});
+  }
+  return objects;
 }
 
 }  // namespace dog::dogctl

@@ -15,10 +15,12 @@ absl::Status CheckSize(std::size_t got, std::size_t want, std::string_view what)
       absl::StrCat(std::string(what), ": expected ", want, " cells (rows x cols), got ", got));
 }
 
-HeadingErrorStats Errors(const std::vector<ObjectHeading>& objects, double min_speed, bool cnn) {
+// Over the objects whose DOG speed (or, with `by_truth_speed`, true speed) is above min_speed.
+HeadingErrorStats Errors(const std::vector<ObjectHeading>& objects, double min_speed, bool cnn,
+                         bool by_truth_speed) {
   std::vector<double> predicted, truth;
   for (const ObjectHeading& o : objects) {
-    if (!(o.speed_mps > min_speed)) continue;
+    if (!((by_truth_speed ? o.truth_speed_mps : o.speed_mps) > min_speed)) continue;
     if (cnn && !o.cnn_rad.has_value()) continue;
     predicted.push_back(cnn ? *o.cnn_rad : o.velocity_rad);
     truth.push_back(o.truth_rad);
@@ -59,7 +61,8 @@ absl::Status Evaluation::Add(std::string_view group, std::string_view method, co
     acc.scores.push_back(output.scores[i]);
     acc.truth.push_back(is_dynamic ? 1 : 0);
   }
-  auto objects = ObjectHeadings(grid, truth.labels, truth.heading, predicted, output.cnn_heading);
+  auto objects = ObjectHeadings(grid, truth.labels, truth.heading, predicted, output.cnn_heading,
+                                truth.objects);
   if (!objects.ok()) return objects.status();
   acc.objects.insert(acc.objects.end(), objects->begin(), objects->end());
   ++acc.frames;
@@ -97,10 +100,10 @@ MethodSummary Evaluation::Summarize(std::string_view group, std::string_view met
   summary.at_threshold = MetricsOf(confusion);
   summary.roc = ComputeRoc(scores, truth);
   summary.auc = Auc(summary.roc);
-  summary.heading_velocity = Errors(objects, 0.0, false);
-  summary.heading_cnn = Errors(objects, 0.0, true);
-  summary.heading_velocity_fast = Errors(objects, settings_.fast_speed_mps, false);
-  summary.heading_cnn_fast = Errors(objects, settings_.fast_speed_mps, true);
+  summary.heading_velocity = Errors(objects, 0.0, false, false);
+  summary.heading_cnn = Errors(objects, 0.0, true, false);
+  summary.heading_velocity_fast = Errors(objects, settings_.fast_speed_mps, false, true);
+  summary.heading_cnn_fast = Errors(objects, settings_.fast_speed_mps, true, true);
   return summary;
 }
 

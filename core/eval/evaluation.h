@@ -23,13 +23,17 @@ namespace dog::eval {
 
 struct EvalSettings {
   float occupancy_threshold = kDefaultOccupancyThreshold;  // BetP(O), [0, 1]
-  double fast_speed_mps = 2.0;  // heading errors are also reported for objects faster than this
+  // Heading errors are also reported for objects whose true speed (ObjectHeading::
+  // truth_speed_mps, from FrameTruth::objects) is above this.
+  double fast_speed_mps = 2.0;
 };
 
-// Ground truth of one frame: CellClass per cell and the heading (radians) of dynamic cells.
+// Ground truth of one frame: CellClass per cell, the heading (radians) of dynamic cells and the
+// listed objects (empty: no object counts as fast).
 struct FrameTruth {
   std::span<const uint8_t> labels;
   std::span<const float> heading;
+  std::span<const TruthObject> objects = {};
 };
 
 // One method's answer on one frame, per cell: `scores` (higher = more dynamic; the ROC sweeps a
@@ -48,9 +52,9 @@ struct MethodSummary {
   ClassificationMetrics at_threshold;
   RocCurve roc;
   double auc = 0.0;
-  HeadingErrorStats heading_velocity;       // objects with a speed > 0 (as evaluate.py)
+  HeadingErrorStats heading_velocity;       // objects with a DOG speed > 0 (as evaluate.py)
   HeadingErrorStats heading_cnn;            // count 0 without CNN headings
-  HeadingErrorStats heading_velocity_fast;  // objects faster than fast_speed_mps
+  HeadingErrorStats heading_velocity_fast;  // objects truly faster than fast_speed_mps
   HeadingErrorStats heading_cnn_fast;
 };
 

@@ -8,6 +8,22 @@
 #include "core/objects/objects.h"
 
 namespace dog::eval {
+namespace {
+
+double NearestMovingSpeed(std::span<const TruthObject> objects, double row, double col) {
+  double speed = std::numeric_limits<double>::quiet_NaN();
+  double best = std::numeric_limits<double>::infinity();
+  for (const TruthObject& o : objects) {
+    const double d = std::hypot(o.row - row, o.col - col);
+    if (o.moving && d < best) {
+      best = d;
+      speed = o.speed_mps;
+    }
+  }
+  return speed;
+}
+
+}  // namespace
 
 double AngleDifference(double a, double b) {
   const double d = a - b;
@@ -37,7 +53,8 @@ HeadingErrorStats HeadingErrors(std::span<const double> predicted, std::span<con
 
 absl::StatusOr<std::vector<ObjectHeading>> ObjectHeadings(
     const Grid& grid, std::span<const uint8_t> truth_labels, std::span<const float> truth_heading,
-    std::span<const uint8_t> predicted_dynamic, std::span<const float> cnn_heading) {
+    std::span<const uint8_t> predicted_dynamic, std::span<const float> cnn_heading,
+    std::span<const TruthObject> truth_objects) {
   const std::size_t n = grid.cell_count();
   auto check = [n](std::size_t size, const char* what) -> absl::Status {
     if (size == n) return absl::OkStatus();
@@ -60,14 +77,20 @@ absl::StatusOr<std::vector<ObjectHeading>> ObjectHeadings(
   for (uint32_t id : *components) count = std::max(count, id);
   struct Sums {
     double sin_truth = 0, cos_truth = 0, vx = 0, vy = 0, sin_cnn = 0, cos_cnn = 0;
-    int cells = 0;
+    double row = 0, col = 0;  // sums over all the component's cells, for its centroid
+    int cells = 0, all_cells = 0;
   };
   std::vector<Sums> sums(count + 1);
   const auto vx = grid.plane(Channel::kVelX), vy = grid.plane(Channel::kVelY);
+  const std::size_t cols = static_cast<std::size_t>(grid.cols());
   for (std::size_t i = 0; i < n; ++i) {
     const uint32_t id = (*components)[i];
-    if (id == 0 || predicted_dynamic[i] == 0) continue;
+    if (id == 0) continue;
     Sums& s = sums[id];
+    s.row += static_cast<double>(i / cols);
+    s.col += static_cast<double>(i % cols);
+    ++s.all_cells;
+    if (predicted_dynamic[i] == 0) continue;
     s.sin_truth += std::sin(truth_heading[i]);
     s.cos_truth += std::cos(truth_heading[i]);
     s.vx += vx[i];
@@ -88,6 +111,7 @@ absl::StatusOr<std::vector<ObjectHeading>> ObjectHeadings(
     h.truth_rad = std::atan2(s.sin_truth / k, s.cos_truth / k);
     h.velocity_rad = std::atan2(s.vy / k, s.vx / k);
     h.speed_mps = std::hypot(s.vx / k, s.vy / k);
+    h.truth_speed_mps = NearestMovingSpeed(truth_objects, s.row / s.all_cells, s.col / s.all_cells);
     if (!cnn_heading.empty()) h.cnn_rad = std::atan2(s.sin_cnn / k, s.cos_cnn / k);
     out.push_back(h);
   }

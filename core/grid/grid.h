@@ -60,6 +60,9 @@ struct GridGeometry {
   // World coordinates of the centre of cell (row, col), metres.
   double CellCenterX(double col) const { return origin_x_m + (col + 0.5) * cell_size_m; }
   double CellCenterY(double row) const { return origin_y_m - (row + 0.5) * cell_size_m; }
+  // Their inverses: the (fractional) column and row whose centre lies at world x or y, metres.
+  double ColAt(double x_m) const { return (x_m - origin_x_m) / cell_size_m - 0.5; }
+  double RowAt(double y_m) const { return (origin_y_m - y_m) / cell_size_m - 0.5; }
 };
 
 // The wire form of a grid's planes, kept by a decoder for backends that upload planes to a device

@@ -7,4 +7,4 @@ dog_test(dogctl_replay_test SOURCES replay_test.cc frame_source_test.cc LIBS dog
          LABELS grpc client)
 # dogctl bench / label / eval / dataset pieces (no server needed).
 dog_test(dogctl_tools_test SOURCES annotation_formats_test.cc bench_stats_test.cc eval_report_test.cc
-         LIBS dogctl_tools LABELS client)
+         truth_planes_test.cc LIBS dogctl_tools LABELS client)

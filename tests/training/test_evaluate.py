@@ -37,6 +37,31 @@ class EvaluateHeadingCellsTest(unittest.TestCase):
             self.assertTrue(all("cnn" in o for o in low["objects"]))
             self.assertEqual(high["objects"], [])  # nothing is dynamic at 0.9
 
+    def test_fast_objects_are_chosen_by_their_true_speed(self):
+        # A 4 x 5 object the DOG shows at 6 m/s along +y; the truth lists it walking at 1.2 m/s.
+        planes = np.zeros((ch.NUM_CHANNELS, 20, 20), np.float32)
+        labels = np.zeros((20, 20), np.uint8)
+        labels[5:9, 5:10] = ch.DYNAMIC
+        planes[ch.VEL_Y][5:9, 5:10] = 6.0
+        heading = np.where(labels == ch.DYNAMIC, np.pi / 2, 0).astype(np.float32)
+
+        def listed(row, col, speed, moving=True):  # a 2 x 2-cell footprint centred at (row, col)
+            return {"id": 1, "class": "pedestrian", "moving": moving, "speed_mps": speed,
+                    "footprint_cells": [[row - 1, col - 1], [row - 1, col + 1], [row + 1, col + 1],
+                                        [row + 1, col - 1]]}
+
+        def fast_count(objects):
+            found = evaluate.object_headings(planes, labels, heading, labels == ch.DYNAMIC, None,
+                                             objects)
+            self.assertEqual(evaluate.heading_report(found)["velocity"]["count"], 1)
+            return evaluate.heading_report(found, 2.0, "truth_speed")["velocity"]["count"]
+
+        far_car = listed(18.0, 18.0, 9.0)
+        self.assertEqual(fast_count([listed(6.5, 7.0, 1.2), far_car]), 0)
+        self.assertEqual(fast_count([listed(6.5, 7.0, 2.5), far_car]), 1)
+        self.assertEqual(fast_count([listed(6.0, 7.0, 0.0, moving=False), far_car]), 1)
+        self.assertEqual(fast_count(None), 0)  # a shard without objects.json has no fast objects
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -42,7 +42,7 @@ def heading_table(headings):
         return "No orientation heads."
     lines = ["| objects | CNN heads: mean / std | mean velocity: mean / std | count |",
              "|---|---|---|---|"]
-    for key, label in (("all", "all"), ("faster_than_2mps", "faster than 2 m/s")):
+    for key, label in (("all", "all"), ("faster_than_2mps", "truly faster than 2 m/s")):
         rep = headings.get(key, {})
         cnn, vel = rep.get("cnn", {}), rep.get("velocity", {})
         lines.append(f"| {label} | {num(cnn.get('mean_deg'), '{:.1f}°')} / "

@@ -50,18 +50,37 @@ def predict(net, cfg, planes, device):
     return prob, None
 
 
-def object_headings(planes, labels, heading, pred_dynamic, sincos):
+def nearest_moving_speed(objects, row, col):
+    """True speed (m/s) of the moving object of `objects` (a frame of Shard.objects) whose
+    footprint centre lies nearest cell coordinates (row, col); NaN when none moves."""
+    best, speed = math.inf, math.nan
+    for o in objects or ():
+        if not o["moving"]:
+            continue
+        r, c = np.mean(np.asarray(o["footprint_cells"], np.float64), axis=0)
+        d = math.hypot(r - row, c - col)
+        if d < best:
+            best, speed = d, o["speed_mps"]
+    return speed
+
+
+def object_headings(planes, labels, heading, pred_dynamic, sincos, objects=None):
     """Per ground-truth object (8-connected component of dynamic cells): ground truth, CNN and
-    mean-velocity headings over the object's cells the model calls dynamic, plus speed."""
+    mean-velocity headings over the object's cells the model calls dynamic, the DOG speed there
+    ("speed") and the true speed ("truth_speed": that of the moving object of `objects`, the
+    frame's listed objects, nearest the component's centroid; NaN without objects)."""
     comps, count = ndimage.label(labels == ch.DYNAMIC, structure=np.ones((3, 3)))
     rows = []
     for k in range(1, count + 1):
-        cells = (comps == k) & pred_dynamic
+        component = comps == k
+        cells = component & pred_dynamic
         if cells.sum() < 3:
             continue
         gt = math.atan2(np.sin(heading[cells]).mean(), np.cos(heading[cells]).mean())
         vx, vy = planes[ch.VEL_X][cells].mean(), planes[ch.VEL_Y][cells].mean()
-        row = {"truth": gt, "velocity": math.atan2(vy, vx), "speed": math.hypot(vx, vy)}
+        centroid = np.argwhere(component).mean(axis=0)
+        row = {"truth": gt, "velocity": math.atan2(vy, vx), "speed": math.hypot(vx, vy),
+               "truth_speed": nearest_moving_speed(objects, *centroid)}
         if sincos is not None:
             row["cnn"] = math.atan2(sincos[0][cells].mean(), sincos[1][cells].mean())
         rows.append(row)
@@ -75,6 +94,7 @@ def collect(shards, predictor, rotation=0.0, frame_step=1, dynamic_threshold=0.5
     out = defaultdict(lambda: {"cnn": [], "base": [], "truth": [], "objects": []})
     for shard in shards:
         scenario = shard.meta.get("scenario", "")
+        listed = shard.objects if not rotation else None  # listed unrotated
         for i in range(0, len(shard), frame_step):
             planes = np.asarray(shard.planes[i], np.float32)
             labels, heading = np.asarray(shard.labels[i]), np.asarray(shard.heading[i], np.float32)
@@ -87,8 +107,9 @@ def collect(shards, predictor, rotation=0.0, frame_step=1, dynamic_threshold=0.5
             if predictor is not None:
                 prob, sincos = predictor(planes)
                 entry["cnn"].append(prob[occ])
-                entry["objects"] += object_headings(planes, labels, heading, (prob >= dynamic_threshold) & occ,
-                                                    sincos)
+                entry["objects"] += object_headings(
+                    planes, labels, heading, (prob >= dynamic_threshold) & occ, sincos,
+                    listed[i] if listed else None)
     return {k: {n: (np.concatenate(v) if n != "objects" and v else v) for n, v in e.items()}
             for k, e in out.items()}
 
@@ -101,8 +122,10 @@ def merge(per_scenario):
     return merged
 
 
-def heading_report(objects, min_speed=0.0):
-    sel = [o for o in objects if o["speed"] > min_speed]
+def heading_report(objects, min_speed=0.0, speed="speed"):
+    """Heading errors of the objects whose `speed` ("speed": the DOG's, "truth_speed": the true
+    one) is above min_speed (m/s)."""
+    sel = [o for o in objects if o[speed] > min_speed]
     rep = {"velocity": metrics.heading_error_stats([o["velocity"] for o in sel],
                                                    [o["truth"] for o in sel])}
     if sel and "cnn" in sel[0]:
@@ -169,7 +192,8 @@ def main(argv=None):
                                for k, e in sorted(per.items())}}
     if predictor is not None:
         report["headings"] = {"all": heading_report(overall["objects"]),
-                              "faster_than_2mps": heading_report(overall["objects"], 2.0)}
+                              "faster_than_2mps": heading_report(overall["objects"], 2.0,
+                                                                 "truth_speed")}
     curves = []
     if predictor is not None:
         fpr, tpr, _ = metrics.roc_curve(overall["cnn"], overall["truth"])

@@ -71,10 +71,15 @@ TEST(EvaluationTest, CnnHeadingsGroupsAndMerging) {
     scores[i] = s.labels[i] == 2 ? 0.8f : 0.2f;
     cnn[i] = static_cast<float>(std::numbers::pi / 2 + 0.1);  // 5.73 degrees off
   }
+  // The moving box as its truth record lists it: centre of rows 5-8, columns 5-9, 6 m/s.
+  const std::vector<TruthObject> objects = {
+      {.row = 6.5, .col = 7.0, .speed_mps = 6.0, .moving = true}};
   Evaluation evaluation;
   for (const char* group : {"a", "b", "b"}) {
     ASSERT_TRUE(
-        evaluation.Add(group, "cnn", s.grid, {s.labels, s.heading}, {scores, predicted, cnn}).ok());
+        evaluation
+            .Add(group, "cnn", s.grid, {s.labels, s.heading, objects}, {scores, predicted, cnn})
+            .ok());
   }
   EXPECT_THAT(evaluation.groups(), ::testing::ElementsAre("a", "b"));
   EXPECT_THAT(evaluation.methods(), ::testing::ElementsAre("cnn"));
@@ -84,8 +89,34 @@ TEST(EvaluationTest, CnnHeadingsGroupsAndMerging) {
   EXPECT_DOUBLE_EQ(all.at_threshold.accuracy, 1.0);
   EXPECT_EQ(all.heading_cnn.count, 3);
   EXPECT_NEAR(all.heading_cnn.mean_deg, 0.1 * 180 / std::numbers::pi, 1e-4);
-  EXPECT_EQ(all.heading_cnn_fast.count, 3);  // 6 m/s > 2 m/s
+  EXPECT_EQ(all.heading_cnn_fast.count, 3);  // truly 6 m/s > 2 m/s
   EXPECT_EQ(evaluation.Summarize("b", "cnn").frames, 2);
+}
+
+// "Faster than 2 m/s" is the object's true speed, not the DOG's estimate: the DOG shows the box
+// at 6 m/s, but the nearest moving truth object walks at 1.2 m/s.
+TEST(EvaluationTest, FastObjectsAreChosenByTheirTrueSpeed) {
+  Scene s = MakeScene();
+  std::vector<float> scores(400, 0.0f);
+  for (std::size_t i = 0; i < 400; ++i) scores[i] = s.labels[i] == 2 ? 0.8f : 0.2f;
+  auto fast_count = [&](const std::vector<TruthObject>& objects) {
+    Evaluation evaluation;
+    EXPECT_TRUE(
+        evaluation.Add("g", "m", s.grid, {s.labels, s.heading, objects}, {scores, s.labels, {}})
+            .ok());
+    const MethodSummary m = evaluation.Summarize("g", "m");
+    EXPECT_EQ(m.heading_velocity.count, 1);  // every object counts in the overall errors
+    return m.heading_velocity_fast.count;
+  };
+  const TruthObject walker{.row = 6.5, .col = 7.0, .speed_mps = 1.2, .moving = true};
+  const TruthObject far_car{.row = 18.0, .col = 18.0, .speed_mps = 9.0, .moving = true};
+  const TruthObject parked_van{.row = 6.0, .col = 7.0, .speed_mps = 0.0, .moving = false};
+  EXPECT_EQ(fast_count({walker, far_car}), 0);
+  EXPECT_EQ(fast_count({{.row = 6.5, .col = 7.0, .speed_mps = 2.5, .moving = true}, far_car}), 1);
+  // The nearest *moving* object decides; a standing one nearer is passed over.
+  EXPECT_EQ(fast_count({parked_van, far_car}), 1);
+  // A frame that lists no objects has no fast ones, whatever the DOG's speed.
+  EXPECT_EQ(fast_count({}), 0);
 }
 
 TEST(EvaluationTest, RejectsWrongSizesAndNan) {
