@@ -54,9 +54,9 @@ def heading_table(headings):
 def training_data(model_dir):
     """The exported model's `dog.training_data` description (not the machine's data path)."""
     import onnx
+    from . import warm_start
     proto = onnx.load(os.path.join(model_dir, "model.onnx"), load_external_data=False)
-    props = {p.key: p.value for p in proto.metadata_props}
-    return props.get("dog.training_data") or "not described"
+    return warm_start.metadata_of(proto).get("dog.training_data") or "not described"
 
 
 def time_budget(cfg):

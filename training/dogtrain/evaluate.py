@@ -50,17 +50,21 @@ def predict(net, cfg, planes, device):
     return prob, None
 
 
-def nearest_moving_speed(objects, row, col):
-    """True speed (m/s) of the moving object of `objects` (a frame of Shard.objects) whose
-    footprint centre lies nearest cell coordinates (row, col); NaN when none moves."""
+def moving_centres(objects):
+    """[(row, col, speed m/s)] of the moving objects of `objects` (a frame of Shard.objects):
+    each footprint's centre in cell coordinates and its true speed; [] for None."""
+    return [(*np.mean(np.asarray(o["footprint_cells"], np.float64), axis=0), o["speed_mps"])
+            for o in objects or () if o["moving"]]
+
+
+def nearest_speed(centres, row, col):
+    """The speed of the entry of `centres` (moving_centres) nearest cell coordinates (row, col);
+    NaN when there is none."""
     best, speed = math.inf, math.nan
-    for o in objects or ():
-        if not o["moving"]:
-            continue
-        r, c = np.mean(np.asarray(o["footprint_cells"], np.float64), axis=0)
+    for r, c, v in centres:
         d = math.hypot(r - row, c - col)
         if d < best:
-            best, speed = d, o["speed_mps"]
+            best, speed = d, v
     return speed
 
 
@@ -70,17 +74,17 @@ def object_headings(planes, labels, heading, pred_dynamic, sincos, objects=None)
     ("speed") and the true speed ("truth_speed": that of the moving object of `objects`, the
     frame's listed objects, nearest the component's centroid; NaN without objects)."""
     comps, count = ndimage.label(labels == ch.DYNAMIC, structure=np.ones((3, 3)))
+    centres = moving_centres(objects)
+    centroids = ndimage.center_of_mass(comps > 0, comps, range(1, count + 1))  # (row, col) each
     rows = []
     for k in range(1, count + 1):
-        component = comps == k
-        cells = component & pred_dynamic
+        cells = (comps == k) & pred_dynamic
         if cells.sum() < 3:
             continue
         gt = math.atan2(np.sin(heading[cells]).mean(), np.cos(heading[cells]).mean())
         vx, vy = planes[ch.VEL_X][cells].mean(), planes[ch.VEL_Y][cells].mean()
-        centroid = np.argwhere(component).mean(axis=0)
         row = {"truth": gt, "velocity": math.atan2(vy, vx), "speed": math.hypot(vx, vy),
-               "truth_speed": nearest_moving_speed(objects, *centroid)}
+               "truth_speed": nearest_speed(centres, *centroids[k - 1])}
         if sincos is not None:
             row["cnn"] = math.atan2(sincos[0][cells].mean(), sincos[1][cells].mean())
         rows.append(row)

@@ -30,7 +30,7 @@ TRAINING_DATA_KEY = "dog.training_data"
 
 def read_metadata(onnx_path):
     proto = onnx.load(onnx_path)
-    return proto, {p.key: p.value for p in proto.metadata_props}
+    return proto, warm_start.metadata_of(proto)
 
 
 def config_from_metadata(props):

@@ -49,20 +49,25 @@ def is_incremental(model_arch, run_arch):
                      f"or a coarser net of its family")
 
 
+def metadata_of(model):
+    """The exported ONNX model's metadata_props as a dict (docs/model-format.md)."""
+    return {p.key: p.value for p in model.metadata_props}
+
+
 def exported_architecture(path):
     """dog.architecture of the exported model at `path`, or None when it cannot be read."""
     try:
         model = onnx.load(path)
     except (OSError, ValueError, DecodeError):
         return None
-    return {p.key: p.value for p in model.metadata_props}.get("dog.architecture")
+    return metadata_of(model).get("dog.architecture")
 
 
 def check_compatible(model, cfg, path):
     """Raises ValueError naming the first metadata key of `model` that the run config `cfg`
     (train.py arguments) contradicts, with both values. Returns whether the start is incremental
     (a coarser architecture of the run's family)."""
-    props = {p.key: p.value for p in model.metadata_props}
+    props = metadata_of(model)
     try:
         incremental = is_incremental(props.get("dog.architecture"), cfg["arch"])
     except ValueError as e:
