@@ -33,8 +33,10 @@ model-defaults:
   wait-when-idle: false          # true: a lone frame of an idle model waits the delay too
   queue-size: 64                 # frames waiting per model; beyond: UNAVAILABLE (retry hint)
 models:
-  - name: vgg_fcn32s             # the shipped VGG model, when present
+  - name: vgg_fcn8s              # the shipped VGG model (first CNN: the default), when present
     optional: true               # missing: a log line, not an error
+  - name: vgg_fcn32s             # the VGG FCN-32s it was trained from, when present
+    optional: true
   - name: alex_fcn32s            # the shipped AlexNet model, when present
     optional: true
 

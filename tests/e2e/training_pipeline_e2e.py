@@ -49,10 +49,11 @@ def main():
 
         with open(os.path.join(work, "shards", "manifest.json"), encoding="utf-8") as f:
             recordings = json.load(f)["recordings"]
-        # 5 families x (1 train + 4 validation + 1 test) seeds: four validation seeds by default.
+        # 5 families x (1 train + 4 validation + 4 test) seeds: four validation and four test
+        # seeds per family by default.
         splits = [r["split"] for r in recordings]
         assert (splits.count("train"), splits.count("validation"), splits.count("test")) == (
-            5, 20, 5), recordings
+            5, 20, 20), recordings
         for r in recordings:
             with open(os.path.join(work, "shards", r["name"], "objects.json"),
                       encoding="utf-8") as f:

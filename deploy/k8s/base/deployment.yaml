@@ -85,7 +85,7 @@ spec:
           resources:
             requests:
               cpu: "2"
-              memory: 512Mi
+              memory: 768Mi
             limits:
               memory: 2Gi
           securityContext:

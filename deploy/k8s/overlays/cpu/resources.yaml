@@ -11,6 +11,6 @@ spec:
           resources:
             requests:
               cpu: "2"
-              memory: 512Mi
+              memory: 768Mi
             limits:
               memory: 2Gi
