@@ -1,3 +1,4 @@
+import math
 import tempfile
 import unittest
 
@@ -61,6 +62,22 @@ class EvaluateHeadingCellsTest(unittest.TestCase):
         self.assertEqual(fast_count([listed(6.5, 7.0, 2.5), far_car]), 1)
         self.assertEqual(fast_count([listed(6.0, 7.0, 0.0, moving=False), far_car]), 1)
         self.assertEqual(fast_count(None), 0)  # a shard without objects.json has no fast objects
+
+    def test_cnn_heading_is_the_circular_mean_of_the_cells_headings(self):
+        # Three cells: one answers 0 rad with a long (sin, cos) output, two answer pi/2 with short
+        # ones. Each cell's heading counts once, as in dogctl eval: the object points at
+        # atan2(2/3, 1/3), not near 0 as the mean of the raw outputs would have it.
+        planes = np.zeros((ch.NUM_CHANNELS, 4, 4), np.float32)
+        labels = np.zeros((4, 4), np.uint8)
+        labels[1, 1:4] = ch.DYNAMIC
+        heading = np.where(labels == ch.DYNAMIC, np.pi / 4, 0).astype(np.float32)
+        sin = np.zeros((4, 4), np.float32)
+        cos = np.zeros((4, 4), np.float32)
+        cos[1, 1], sin[1, 2], sin[1, 3] = 10.0, 0.1, 0.1  # 0, pi/2, pi/2
+        found = evaluate.object_headings(planes, labels, heading, labels == ch.DYNAMIC,
+                                         (sin, cos))
+        self.assertEqual(len(found), 1)
+        self.assertAlmostEqual(found[0]["cnn"], math.atan2(2.0, 1.0), places=5)
 
 
 if __name__ == "__main__":

@@ -86,7 +86,11 @@ def object_headings(planes, labels, heading, pred_dynamic, sincos, objects=None)
         row = {"truth": gt, "velocity": math.atan2(vy, vx), "speed": math.hypot(vx, vy),
                "truth_speed": nearest_speed(centres, *centroids[k - 1])}
         if sincos is not None:
-            row["cnn"] = math.atan2(sincos[0][cells].mean(), sincos[1][cells].mean())
+            # Each cell's heading first, as the server's Orient answers it, then their circular
+            # mean: every cell counts once, whatever the length of its (sin, cos) output
+            # (core/eval's ObjectHeadings does the same).
+            angle = np.arctan2(sincos[0][cells], sincos[1][cells])
+            row["cnn"] = math.atan2(np.sin(angle).mean(), np.cos(angle).mean())
         rows.append(row)
     return rows
 
