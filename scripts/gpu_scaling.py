@@ -98,7 +98,8 @@ def main():
     p.add_argument("--backend", default="cuda")
     p.add_argument("--precision", default="", help="model precision (\"\": the backend's)")
     p.add_argument("--models-dir", default="models")
-    p.add_argument("--model", default="vgg_fcn8s", help="model to place (default: the default VGG model)")
+    p.add_argument("--model", default="vgg_fcn8s",
+                   help="model to place (default: the default VGG model)")
     p.add_argument("--generate", default="600x600", help="grid size of the generated frames")
     p.add_argument("--sessions", type=int, default=2, help="sessions per device")
     p.add_argument("--max-batch", type=int, default=8)
