@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Every GPU figure of docs/performance.md and the gpu-labelled tests in one run on a GPU machine:
 # the CUDA tests, engine_bench (cuda backend, batch 1 and 16) with PyTorch on the same card, and
-# dogctl bench against dogserve serving the shipped models. Writes logs and JSON to OUT and
-# prints a short summary; each part has a time limit so that the whole run stays bounded.
+# dogctl bench against dogserve serving the shipped models (the default vgg_fcn8s, vgg_fcn32s and
+# alex_fcn32s). Writes logs and JSON to OUT and prints a short summary; each part has a time limit
+# so that the whole run stays bounded.
 set -uo pipefail
 
 usage() {
@@ -103,6 +104,12 @@ if [[ ,$parts, == *,serve,* ]]; then
         >"$out/serve_$tag.txt" 2>&1 || failed=1
       echo "$tag: $(grep -E '^conc' "$out/serve_$tag.txt" | head -1)"
     }
+    # The default model (the first CNN of configs/dogserve.yaml), then vgg_fcn32s as the earlier
+    # tables of docs/performance.md measured it.
+    load vgg8s_uint8_c1 --task segment --model vgg_fcn8s --plane-dtype uint8 --concurrency 1
+    load vgg8s_uint8_c16 --task segment --model vgg_fcn8s --plane-dtype uint8 --concurrency 16 \
+      --connections 4
+    load vgg8s_orient_c1 --task orient --model vgg_fcn8s --plane-dtype uint8 --concurrency 1
     load vgg_uint8_c1 --task segment --model vgg_fcn32s --plane-dtype uint8 --concurrency 1
     load vgg_uint8_c16 --task segment --model vgg_fcn32s --plane-dtype uint8 --concurrency 16 \
       --connections 4
