@@ -30,6 +30,12 @@ class MetricsTest(unittest.TestCase):
         self.assertAlmostEqual(m["recall"], 2 / 3)
         self.assertAlmostEqual(m["f1"], 2 / 3)
 
+    def test_circular_mean_wraps_and_counts_each_angle_once(self):
+        # 179 and -179 degrees point almost the same way: their mean is 180, not 0.
+        self.assertAlmostEqual(abs(metrics.circular_mean(np.radians([179.0, -179.0]))), math.pi)
+        self.assertAlmostEqual(metrics.circular_mean([0.0, math.pi / 2, math.pi / 2]),
+                               math.atan2(2.0, 1.0))
+
     def test_angle_difference_wraps(self):
         d = metrics.angle_difference(math.radians(179), math.radians(-179))
         self.assertAlmostEqual(math.degrees(float(d)), 2.0, places=6)

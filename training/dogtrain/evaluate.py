@@ -81,7 +81,7 @@ def object_headings(planes, labels, heading, pred_dynamic, sincos, objects=None)
         cells = (comps == k) & pred_dynamic
         if cells.sum() < 3:
             continue
-        gt = math.atan2(np.sin(heading[cells]).mean(), np.cos(heading[cells]).mean())
+        gt = metrics.circular_mean(heading[cells])
         vx, vy = planes[ch.VEL_X][cells].mean(), planes[ch.VEL_Y][cells].mean()
         row = {"truth": gt, "velocity": math.atan2(vy, vx), "speed": math.hypot(vx, vy),
                "truth_speed": nearest_speed(centres, *centroids[k - 1])}
@@ -89,8 +89,7 @@ def object_headings(planes, labels, heading, pred_dynamic, sincos, objects=None)
             # Each cell's heading first, as the server's Orient answers it, then their circular
             # mean: every cell counts once, whatever the length of its (sin, cos) output
             # (core/eval's ObjectHeadings does the same).
-            angle = np.arctan2(sincos[0][cells], sincos[1][cells])
-            row["cnn"] = math.atan2(np.sin(angle).mean(), np.cos(angle).mean())
+            row["cnn"] = metrics.circular_mean(np.arctan2(sincos[0][cells], sincos[1][cells]))
         rows.append(row)
     return rows
 

@@ -69,6 +69,12 @@ def angle_difference(a, b):
     return np.abs(np.arctan2(np.sin(d), np.cos(d)))
 
 
+def circular_mean(angles):
+    """Mean direction in radians, (-pi, pi], of angles in radians: each angle counts once."""
+    angles = np.asarray(angles)
+    return math.atan2(np.sin(angles).mean(), np.cos(angles).mean())
+
+
 def heading_error_stats(pred, truth):
     """Mean and standard deviation of |pred - truth| in degrees."""
     if len(pred) == 0:
