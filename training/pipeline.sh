@@ -6,7 +6,8 @@
 #
 #   BIN=build/bin WORK=/tmp/dogtrain MODELS=models training/pipeline.sh
 #
-# Knobs (environment): FRAMES, TRAIN_SEEDS, VAL_SEEDS, TEST_SEEDS, SIM_THREADS, PARTICLES,
+# Knobs (environment): FRAMES, TRAIN_SEEDS, VAL_SEEDS, TEST_SEEDS, BASE_SEED (first seed of each
+# split and family, dogsim dataset --base-seed; default 1), SIM_THREADS, PARTICLES,
 # NEWBORN, ROWS, COLS, ITERS, BATCH, CROP, ARCHS ("vgg_fcn32s alex_fcn32s"), VGG_WIDTH,
 # ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set:
 # bf16 autocast on CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL
@@ -29,6 +30,7 @@ FRAMES=${FRAMES:-80}
 TRAIN_SEEDS=${TRAIN_SEEDS:-4}
 VAL_SEEDS=${VAL_SEEDS:-4}
 TEST_SEEDS=${TEST_SEEDS:-4}
+BASE_SEED=${BASE_SEED:-1}
 SIM_THREADS=${SIM_THREADS:-$(nproc)}
 ROWS=${ROWS:-600}
 COLS=${COLS:-600}
@@ -70,8 +72,9 @@ mkdir -p "$WORK"
 if [[ ! -f $WORK/recordings/manifest.json ]]; then
   step "simulate: ${FRAMES} frames x (${TRAIN_SEEDS}+${VAL_SEEDS}+${TEST_SEEDS}) seeds x 5 families"
   "$BIN/dogsim" dataset --out "$WORK/recordings" --frames "$FRAMES" --train-seeds "$TRAIN_SEEDS" \
-    --val-seeds "$VAL_SEEDS" --test-seeds "$TEST_SEEDS" --threads "$SIM_THREADS" \
-    --rows "$ROWS" --cols "$COLS" --particles "$PARTICLES" --newborn "$NEWBORN"
+    --val-seeds "$VAL_SEEDS" --test-seeds "$TEST_SEEDS" --base-seed "$BASE_SEED" \
+    --threads "$SIM_THREADS" --rows "$ROWS" --cols "$COLS" --particles "$PARTICLES" \
+    --newborn "$NEWBORN"
 fi
 if [[ ! -f $WORK/shards/manifest.json ]]; then
   step "shard recordings into NPY"
@@ -127,7 +130,7 @@ model_pipeline() {
   step "export $arch"
   "$PYTHON" -m dogtrain.export --checkpoint "$run/checkpoint.pt" --out "$out" --rows "$ROWS" \
     --cols "$COLS" --metrics "$run/eval/report.json" \
-    --training-data "dogsim dataset: 5 families, ${TRAIN_SEEDS}/${VAL_SEEDS}/${TEST_SEEDS} seeds per family (train/val/test), ${FRAMES} frames each, ${ROWS}x${COLS}"
+    --training-data "dogsim dataset: 5 families, ${TRAIN_SEEDS}/${VAL_SEEDS}/${TEST_SEEDS} seeds per family (train/val/test) from base seed ${BASE_SEED}, ${FRAMES} frames each, ${ROWS}x${COLS}"
   "$PYTHON" -m dogtrain.card --run "$run" --model "$out"
 }
 

@@ -31,7 +31,8 @@ def main():
                    PYTHON=sys.executable, DEVICE="cpu", ARCHS="alex_fcn32s", ROWS="96", COLS="96",
                    PARTICLES="20000", NEWBORN="2000", FRAMES="4", TRAIN_SEEDS="1", ITERS="4",
                    BATCH="2", CROP="64", WORKERS="0", ROTATION_STEP="0", ALEX_WIDTH="8",
-                   FC_SIZE="16", ERROR_FRAME_STEP="2", VERSION="7", SIM_THREADS="2")
+                   FC_SIZE="16", ERROR_FRAME_STEP="2", VERSION="7", SIM_THREADS="2",
+                   BASE_SEED="3")
         pipeline = ["bash", os.path.join(a.source, "training", "pipeline.sh")]
         # A first slice stops after its first iteration: a resumable checkpoint, nothing exported.
         first = dog_e2e.run(pipeline, timeout_s=240, env=dict(env, STOP_AFTER="0.001"))
@@ -54,6 +55,11 @@ def main():
         splits = [r["split"] for r in recordings]
         assert (splits.count("train"), splits.count("validation"), splits.count("test")) == (
             5, 20, 20), recordings
+        # BASE_SEED is the first seed of every split and family (dogsim's seed plan: base +
+        # 1 000 000 per split + 1 000 per family + k).
+        seeds = {(r["split"], r["seed"] % 1000) for r in recordings}
+        assert seeds == {("train", 3)} | {(s, 3 + k) for s in ("validation", "test")
+                                          for k in range(4)}, seeds
         for r in recordings:
             with open(os.path.join(work, "shards", r["name"], "objects.json"),
                       encoding="utf-8") as f:
