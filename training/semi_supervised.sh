@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Semi-supervised comparison (thesis §3.3 and §5.3, issue 7): does adding CNN-labelled data help?
 #
-#   BIN=build/bin DATA=SHARDS CHECKPOINT=runs/alex/checkpoint.pt MODEL=models/alex_fcn32s/3 \
+#   BIN=build/bin DATA=SHARDS CHECKPOINT=runs/alex/checkpoint.pt MODEL=models/alex_fcn32s/4 \
 #     WORK=/tmp/semi training/semi_supervised.sh
 #
 # 1. Simulates recordings that no split of DATA contains (seeds from BASE_SEED; their ground truth
