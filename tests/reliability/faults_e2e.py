@@ -60,6 +60,41 @@ def wait_idle(server, timeout_s=15):
     dog_e2e.wait_until(idle, timeout_s, "stream, in-flight and queue gauges back to 0")
 
 
+def process_stopped(pid):
+    """True once every thread of `pid` is in the stopped state (SIGSTOP took effect)."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] in ("T", "t")
+    except FileNotFoundError:
+        return True  # gone: nothing left running
+
+
+def start_stepped(cmd, answered, count, slice_s=0.005, timeout_s=30):
+    """Starts `cmd` stopped and lets it run in slices of `slice_s` until answered() >= count.
+
+    Returns the client process, stopped (SIGSTOP) and still alive, or None when it exited on its
+    own first. The client only runs while the answers are counted, so however fast the machine
+    replays, it is caught in the middle: a slice of 5 ms is a few frames, not a whole replay.
+    """
+    client = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    client.send_signal(signal.SIGSTOP)
+    deadline = time.monotonic() + timeout_s
+    while True:
+        dog_e2e.wait_until(lambda: process_stopped(client.pid), 10, "the client to stop",
+                           interval_s=0.001)
+        if client.poll() is not None:
+            return None
+        if answered() >= count:
+            return client
+        if time.monotonic() > deadline:
+            client.kill()
+            client.wait(10)
+            raise TimeoutError(f"{count} answers not reached in {timeout_s} s of slices")
+        client.send_signal(signal.SIGCONT)
+        time.sleep(slice_s)
+        client.send_signal(signal.SIGSTOP)
+
+
 def make_recording(path, frames, rows, cols, seed=3, period_ms=100):
     dog_e2e.run([A.make_recording, "--out", path, "--frames", str(frames), "--rows", str(rows),
                  "--cols", str(cols), "--seed", str(seed), "--period-ms", str(period_ms)])
@@ -145,8 +180,8 @@ def kill_server_under_replay(server, rec, mode):
 def check_client_killed(tmp):
     rec = os.path.join(tmp, "client.dogrec")
     make_recording(rec, 60, 96, 128)
-    # The killed clients replay a longer recording: at --rate max a 60-frame replay can finish
-    # between "3 frames answered" and the kill on a loaded machine, and then nothing was tested.
+    # The killed clients run in slices (start_stepped): a 240-frame replay at --rate max takes
+    # 70 ms on a fast machine, less than one poll of the metrics.
     long_rec = os.path.join(tmp, "client_long.dogrec")
     make_recording(long_rec, 240, 96, 128)
     lines = []
@@ -155,36 +190,37 @@ def check_client_killed(tmp):
         # frozen: the server is stopped (SIGSTOP) while the client sends, the client is killed,
         # and the server resumes to find frames of a client that is gone.
         for variant in ("paced", "max", "frozen"):
-            for attempt in range(3):
+            for _ in range(3):
                 before = metrics_value(server, "dog_requests_total", rpc="Stream") or 0
-                client = subprocess.Popen(
+                client = start_stepped(
                     [A.dogctl, "replay", long_rec, "--task", "baseline", "--stream", "--server",
                      server.address] + (["--rate", "realtime"] if variant == "paced" else []),
-                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                dog_e2e.wait_until(lambda: (metrics_value(server, "dog_requests_total",
-                                                          rpc="Stream") or 0) >= before + 3,
-                                   20, "3 stream frames answered")
-                if variant == "frozen":
-                    server.proc.send_signal(signal.SIGSTOP)
-                    time.sleep(0.5)
-                    client.kill()
-                    client.wait(10)
-                    server.proc.send_signal(signal.SIGCONT)
-                    state = "killed while the server was stopped"
-                else:
-                    active = metrics_value(server, "dog_stream_active")
-                    inflight = metrics_value(server, "dog_inflight_requests")
-                    client.kill()
-                    client.wait(10)
-                    state = f"killed with {active:.0f} stream open, {inflight:.0f} frames in flight"
-                start = time.monotonic()
-                wait_idle(server)
-                if client.returncode == -signal.SIGKILL:
+                    lambda: metrics_value(server, "dog_requests_total", rpc="Stream") or 0,
+                    before + 3)
+                if client is not None:
                     break
-                # The replay ended on its own before the kill: try again (a fresh stream).
-                assert client.returncode == 0, (variant, client.returncode)
-            assert client.returncode == -signal.SIGKILL, (
+                # The replay ended on its own within a slice: try again (a fresh stream).
+            assert client is not None, (
                 f"{variant}: the replay finished before the kill in 3 attempts")
+            if variant == "frozen":
+                server.proc.send_signal(signal.SIGSTOP)
+                client.send_signal(signal.SIGCONT)  # it sends on to a server that is stopped
+                time.sleep(0.5)
+                client.kill()
+                client.wait(10)
+                server.proc.send_signal(signal.SIGCONT)
+                state = "killed while the server was stopped"
+            else:
+                client.send_signal(signal.SIGCONT)
+                active = metrics_value(server, "dog_stream_active")
+                inflight = metrics_value(server, "dog_inflight_requests")
+                client.kill()
+                client.wait(10)
+                assert active == 1, (variant, "the stream is not open at the kill", active)
+                state = f"killed with {active:.0f} stream open, {inflight:.0f} frames in flight"
+            assert client.returncode == -signal.SIGKILL, (variant, client.returncode)
+            start = time.monotonic()
+            wait_idle(server)
             lines.append(f"{variant}: {state}; gauges back to 0 after "
                          f"{time.monotonic() - start:.2f} s")
         proc = dog_e2e.run([A.dogctl, "replay", rec, "--task", "baseline", "--stream",
@@ -303,8 +339,9 @@ def check_atomic_outputs(tmp):
     make_recording(many, 300, 32, 32, period_ms=20)
     lines = []
     with dog_e2e.DogServe(A.dogserve) as server:
-        # Killed mid-run: the server is frozen (SIGSTOP) after a few answers, so the client is
-        # certainly in the middle of its work when it is killed.
+        # Killed mid-run: the client runs in slices until a few frames are answered, then the
+        # server is frozen (SIGSTOP), so the client is certainly in the middle of its work when
+        # it is killed.
         for name, cmd, final in (
                 ("replay --out", ["replay", many, "--task", "baseline", "--rate", "realtime",
                                   "--out", os.path.join(tmp, "r", "results.dogrec")],
@@ -315,13 +352,13 @@ def check_atomic_outputs(tmp):
                   os.path.join("l", "cvat", "annotations.xml")])):
             os.makedirs(os.path.join(tmp, "r"), exist_ok=True)
             before = metrics_value(server, "dog_requests_total", model="nuss_baseline") or 0
-            client = subprocess.Popen([A.dogctl] + cmd + ["--server", server.address,
-                                                          "--deadline-ms", "60000"],
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            dog_e2e.wait_until(lambda: (metrics_value(
-                server, "dog_requests_total", model="nuss_baseline") or 0) >= before + 5, 20,
-                f"{name}: 5 frames answered", interval_s=0.01)
+            client = start_stepped(
+                [A.dogctl] + cmd + ["--server", server.address, "--deadline-ms", "60000"],
+                lambda: metrics_value(server, "dog_requests_total", model="nuss_baseline") or 0,
+                before + 5)
+            assert client is not None, f"{name} finished within a 5 ms slice"
             server.proc.send_signal(signal.SIGSTOP)
+            client.send_signal(signal.SIGCONT)
             try:
                 time.sleep(0.3)
                 client.kill()
