@@ -9,8 +9,8 @@
 # Knobs (environment): FRAMES, TRAIN_SEEDS, VAL_SEEDS, TEST_SEEDS, BASE_SEED (first seed of each
 # split and family, dogsim dataset --base-seed; default 1), SIM_THREADS, PARTICLES,
 # NEWBORN, ROWS, COLS, ITERS, BATCH, CROP, ARCHS ("vgg_fcn32s alex_fcn32s"), VGG_WIDTH,
-# ALEX_WIDTH, FC_SIZE, ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set:
-# bf16 autocast on CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL
+# ALEX_WIDTH, ALEX_CONV1_STRIDE (4, or 2: dogtrain.train --alex-conv1-stride), FC_SIZE,
+# ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set: bf16 autocast on CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL
 # (set: train, evaluate and export the ARCHS concurrently, one log per arch under $WORK/runs),
 # ROTATION_STEP (rotation invariance on every n-th test frame; 0: skip), ERROR_FRAME_STEP (where
 # the false positives are, dogtrain.error_analysis on every n-th test frame; 0: skip), RESIDENT
@@ -42,6 +42,7 @@ CROP=${CROP:-320}
 ARCHS=${ARCHS-"vgg_fcn32s alex_fcn32s"}  # set but empty: data only (simulate + shard)
 VGG_WIDTH=${VGG_WIDTH:-16}
 ALEX_WIDTH=${ALEX_WIDTH:-32}
+ALEX_CONV1_STRIDE=${ALEX_CONV1_STRIDE:-4}
 FC_SIZE=${FC_SIZE:-256}
 ENCODING=${ENCODING:-2}
 RANGE=${RANGE:-20}
@@ -84,7 +85,8 @@ fi
 
 model_pipeline() {
   local arch=$1 width=$VGG_WIDTH run=$WORK/runs/$1 out=$MODELS/$1/$VERSION
-  [[ $arch == alex_* ]] && width=$ALEX_WIDTH
+  local conv1=()
+  [[ $arch == alex_* ]] && width=$ALEX_WIDTH && conv1=(--alex-conv1-stride "$ALEX_CONV1_STRIDE")
   local rotations=()
   [[ $ROTATION_STEP != 0 ]] && rotations=(--rotations --rotation-frame-step "$ROTATION_STEP")
   if ! finished "$run"; then
@@ -112,6 +114,7 @@ model_pipeline() {
       --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
       --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
       --time-budget-s "$TIME_BUDGET" --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp} \
+      "${conv1[@]}" \
       ${RESIDENT:+--resident} --stop-after-s "${STOP_AFTER:-0}" "${init[@]}" "${resume[@]}"
     if ! finished "$run"; then
       echo "$arch: training not finished yet; run the pipeline again with WORK=$WORK to go on"

@@ -68,6 +68,9 @@ class RecalibrateTest(unittest.TestCase):
                          ("alex_fcn32s", 8, 16, 3, True, 2, 20.0, False))
         with self.assertRaisesRegex(ValueError, "dog.fc"):
             recalibrate.config_from_metadata({"dog.architecture": "alex_fcn32s"})
+        self.assertEqual(metadata(os.path.join(self.src, "model.onnx"))["dog.conv1"], "11x11/4")
+        fine = dict(metadata(os.path.join(self.src, "model.onnx")), **{"dog.conv1": "11x11/2"})
+        self.assertEqual(recalibrate.config_from_metadata(fine)["alex_conv1_stride"], 2)
 
     def test_the_card_names_the_source_and_both_thresholds(self):
         with open(os.path.join(self.out, "model.md"), encoding="utf-8") as f:

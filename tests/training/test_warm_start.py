@@ -93,6 +93,28 @@ class WarmStartTest(unittest.TestCase):
         self.assertTrue(warm_start.is_incremental("vgg_fcn32s", "vgg_fcn8s"))
         self.assertFalse(warm_start.is_incremental("alex_fcn16s", "alex_fcn16s"))
 
+    def test_a_stride_2_alexnet_starts_from_a_stride_4_export(self):
+        first, cfg = self.trained_first_net()
+        self.assertIsNone(warm_start.conv1_change(self.onnx, cfg))
+        fine_cfg = dict(cfg, alex_conv1_stride=2)
+        fine = nets.from_config(fine_cfg)
+        self.assertGreater(warm_start.load_onnx_weights(fine, self.onnx, fine_cfg), 10)
+        self.assertEqual(warm_start.conv1_change(self.onnx, fine_cfg), ("11x11/4", "11x11/2"))
+        exported = nets.fold_batch_norm(first).state_dict()
+        torch.testing.assert_close(fine.state_dict()["stages.0.0.weight"],
+                                   exported["stages.0.0.weight"])
+        self.assertEqual(fine.stages[0][0].stride, (2, 2))
+        # The run records it, and its export says so (dog.conv1), so that the net is rebuilt
+        # as it was trained.
+        run = os.path.join(self.tmp.name, "fine")
+        train.train(train_args(self.data, run, "--iters", "2", "--init-onnx", self.onnx,
+                               "--alex-conv1-stride", "2"))
+        state = torch.load(os.path.join(run, "checkpoint.pt"))
+        self.assertEqual(state["config"]["alex_conv1_stride"], 2)
+        self.assertEqual(nets.from_config(state["config"]).stages[0][0].stride, (2, 2))
+        self.assertIn("first convolution 11×11/2, then a 3×3/2 max pool",
+                      card.recipe_architecture(state["config"]))
+
     def test_a_finer_export_or_another_family_is_refused(self):
         with self.assertRaisesRegex(ValueError, "'alex_fcn4s'; this run needs 'alex_fcn32s' or "
                                                 "a coarser net of its family"):

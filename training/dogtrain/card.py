@@ -107,6 +107,20 @@ def errors_section(errors):
     return text + "\n![false positives](errors.png)\n"
 
 
+def recipe_architecture(cfg):
+    """The recipe's architecture cell: the net, its first convolution (nets.conv1_description,
+    here without torch), width, fc6 and heads."""
+    if cfg["arch"].startswith("vgg"):
+        conv1 = "3×3/1"
+    elif cfg.get("alex_conv1_stride", 4) == 2:
+        conv1 = "11×11/2, then a 3×3/2 max pool"
+    else:
+        conv1 = "11×11/4"
+    heads = "sin/cos (linear)" if cfg["heads"] else "none"
+    return (f"{cfg['arch']}, first convolution {conv1}, width {cfg['width']}, fc6 "
+            f"{cfg['fc6_kernel']}×{cfg['fc6_kernel']}×{cfg['fc_size']}, orientation heads: {heads}")
+
+
 def warm_start_row(cfg):
     """The recipe row naming the exported model the run continued from (its last three path
     components, models/<name>/<version>), or nothing."""
@@ -157,7 +171,7 @@ recordings; exported to `model.onnx` with the metadata of docs/model-format.md.
 
 | parameter | value |
 |---|---|
-| architecture | {cfg['arch']}, width {cfg['width']}, fc6 {cfg['fc6_kernel']}×{cfg['fc6_kernel']}×{cfg['fc_size']}, orientation heads: {'sin/cos (linear)' if cfg['heads'] else 'none'} |
+| architecture | {recipe_architecture(cfg)} |
 | input | thesis combination {cfg['encoding']}, range [−{cfg['range_t']:g}, {cfg['range_t']:g}], 8-bit: {not cfg['no_discretize']} |
 | loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
 | optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg.get('iterations_done', cfg['iters'])} iterations (of {cfg['iters']}{time_budget(cfg)}), batch {cfg['batch']}, batch norm in training (folded into the convolutions at export): {cfg.get('batch_norm', False)} |

@@ -24,7 +24,7 @@ def round_up(value, multiple):
 
 
 def metadata(arch, encoding, range_t, discretized, rows, cols, orientation, threshold,
-             training_data, metrics, width, fc_kernel, fc_size):
+             training_data, metrics, width, fc_kernel, fc_size, conv1="3x3/1"):
     """dog.* metadata_props, exactly as docs/model-format.md defines them."""
     return {
         "dog.format_version": "1",
@@ -42,6 +42,7 @@ def metadata(arch, encoding, range_t, discretized, rows, cols, orientation, thre
         "dog.metrics": metrics,
         "dog.width": str(width),
         "dog.fc": f"{fc_kernel}x{fc_kernel}x{fc_size}",
+        "dog.conv1": conv1,
     }
 
 
@@ -107,7 +108,7 @@ def main(argv=None):
     props = metadata(cfg["arch"], cfg["encoding"], cfg["range_t"], not cfg["no_discretize"],
                      args.rows, args.cols, "linear" if cfg["heads"] else "none", threshold,
                      args.training_data, summary, cfg["width"], cfg["fc6_kernel"],
-                     cfg["fc_size"])
+                     cfg["fc_size"], nets.conv1_description(cfg))
     path = os.path.join(args.out, "model.onnx")
     ops = export_onnx(wrapper, wrapper.output_names(), args.rows, args.cols, path, props,
                       "dogserve dogtrain.export")

@@ -15,6 +15,7 @@ from torch import nn
 VGG_ARCHS = ("vgg_fcn32s", "vgg_fcn16s", "vgg_fcn8s")
 ALEX_ARCHS = ("alex_fcn32s", "alex_fcn16s", "alex_fcn4s")
 ARCHS = VGG_ARCHS + ALEX_ARCHS
+ALEX_CONV1_STRIDES = (4, 2)  # AlexNet's first convolution: the original, or finer (see _alex)
 NUM_CLASSES = 2
 
 
@@ -80,17 +81,22 @@ class FCN(nn.Module):
     """Backbone stages + fc6/fc7 as convolutions + one Branch per output."""
 
     def __init__(self, arch, width=64, fc_size=512, fc6_kernel=3, orientation_heads=False,
-                 dropout=0.5, batch_norm=False):
+                 dropout=0.5, batch_norm=False, alex_conv1_stride=4):
         super().__init__()
         if arch not in ARCHS:
             raise ValueError(f"arch: expected one of {', '.join(ARCHS)}, got {arch!r}")
+        if alex_conv1_stride not in ALEX_CONV1_STRIDES or \
+                (arch in VGG_ARCHS and alex_conv1_stride != 4):
+            raise ValueError(f"alex_conv1_stride: expected 4 or 2 (AlexNet only), got "
+                             f"{alex_conv1_stride!r} for {arch}")
         self.arch = arch
+        self.alex_conv1_stride = alex_conv1_stride
         self.orientation_heads = orientation_heads
         if arch in VGG_ARCHS:
             stages, skip_points = self._vgg(width, batch_norm)
             skip_count = {"vgg_fcn32s": 0, "vgg_fcn16s": 1, "vgg_fcn8s": 2}[arch]
         else:
-            stages, skip_points = self._alex(width, batch_norm)
+            stages, skip_points = self._alex(width, batch_norm, alex_conv1_stride)
             skip_count = {"alex_fcn32s": 0, "alex_fcn16s": 1, "alex_fcn4s": 2}[arch]
         self.stages = nn.ModuleList(stages)
         self.skip_points = skip_points[:skip_count]  # (stage index, channels, stride)
@@ -133,11 +139,14 @@ class FCN(nn.Module):
         return stages, [(3, 8 * w, 16), (2, 4 * w, 8)]
 
     @staticmethod
-    def _alex(w, bn):
+    def _alex(w, bn, conv1_stride):
         c1, c2, c3 = int(1.5 * w), 4 * w, 6 * w  # 96, 256, 384 at w = 64
         pool = lambda: nn.MaxPool2d(3, 2, padding=1, ceil_mode=False)  # noqa: E731
+        # conv1 at stride 4 (AlexNet), or at stride 2 followed by a pool back to stride 4: the
+        # same weights, every cell's neighbourhood seen (a pedestrian is about 3 x 3 cells).
+        conv1 = conv_relu(3, c1, 11, stride=conv1_stride, padding=5, batch_norm=bn)
         stages = [
-            nn.Sequential(*conv_relu(3, c1, 11, stride=4, padding=5, batch_norm=bn)),  # stride 4
+            nn.Sequential(*conv1, *([pool()] if conv1_stride == 2 else [])),  # stride 4
             nn.Sequential(pool(), *conv_relu(c1, c2, 5, batch_norm=bn), pool()),     # stride 16
             nn.Sequential(*conv_relu(c2, c3, batch_norm=bn), *conv_relu(c3, c3, batch_norm=bn),
                           *conv_relu(c3, c2, batch_norm=bn), pool()),
@@ -189,7 +198,16 @@ def from_config(cfg):
     """The network a training run's config (train.py arguments) describes."""
     return FCN(cfg["arch"], width=cfg["width"], fc_size=cfg["fc_size"],
                fc6_kernel=cfg["fc6_kernel"], orientation_heads=cfg["heads"],
-               batch_norm=cfg.get("batch_norm", False))
+               batch_norm=cfg.get("batch_norm", False),
+               alex_conv1_stride=cfg.get("alex_conv1_stride", 4))
+
+
+def conv1_description(cfg):
+    """The first convolution as `KxK/stride` (metadata dog.conv1): AlexNet's 11x11 at the run's
+    stride, VGG's 3x3/1."""
+    if cfg["arch"] in VGG_ARCHS:
+        return "3x3/1"
+    return f"11x11/{cfg.get('alex_conv1_stride', 4)}"
 
 
 def fold_batch_norm(net):

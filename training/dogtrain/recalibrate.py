@@ -45,6 +45,9 @@ def config_from_metadata(props):
     except (KeyError, ValueError) as e:
         raise ValueError(f"model metadata: needs dog.architecture, dog.width, dog.fc (KxKxN), "
                          f"dog.input_encoding and dog.input_range ({e!r})") from None
+    conv1 = props.get("dog.conv1", "")  # absent in older exports: AlexNet's stride 4
+    if conv1.startswith("11x11/"):
+        argv += ["--alex-conv1-stride", conv1.split("/", 1)[1]]
     if props.get("dog.orientation_heads") == "linear":
         argv.append("--heads")
     if props.get("dog.discretized_8bit") == "false":

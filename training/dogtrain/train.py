@@ -33,6 +33,10 @@ def parse_args(argv=None):
     p.add_argument("--width", type=int, default=16, help="channels of the first stage (VGG: 64)")
     p.add_argument("--fc-size", type=int, default=256, help="channels of fc6/fc7 (VGG: 4096)")
     p.add_argument("--fc6-kernel", type=int, default=3, help="fc6 kernel size (VGG: 7)")
+    p.add_argument("--alex-conv1-stride", type=int, default=4, choices=nets.ALEX_CONV1_STRIDES,
+                   help="AlexNet's first convolution (11x11): stride 4 as in AlexNet, or 2 "
+                        "followed by a 3x3/2 max pool (the same weights; finer for objects of a "
+                        "few cells, docs/training.md)")
     p.add_argument("--heads", action="store_true", help="add the sin/cos orientation heads")
     p.add_argument("--no-batch-norm", dest="batch_norm", action="store_false",
                    help="train without batch normalisation (the thesis' pre-trained nets had "
@@ -167,6 +171,10 @@ def train(args):
         print(f"initialised {load_init(net, args.init)} tensors from {args.init}", flush=True)
     if args.init_onnx and not args.resume:  # a resumed run's weights come from its checkpoint
         copied = warm_start.load_onnx_weights(net, args.init_onnx, vars(args))
+        change = warm_start.conv1_change(args.init_onnx, vars(args))
+        if change:
+            print(f"warm start: conv1 {change[0]} in the export, {change[1]} in this run (the "
+                  "same weights, sampled at the new stride)", flush=True)
         print(f"warm start: {copied} tensors from {args.init_onnx}, batch norms frozen",
               flush=True)
     if args.optimizer == "adam":
