@@ -10,8 +10,9 @@
 # split and family, dogsim dataset --base-seed; default 1), SIM_THREADS, PARTICLES,
 # NEWBORN, ROWS, COLS, ITERS, BATCH, CROP, ARCHS ("vgg_fcn32s alex_fcn32s"), VGG_WIDTH,
 # ALEX_WIDTH, ALEX_CONV1_STRIDE (4, or 2: dogtrain.train --alex-conv1-stride), FC_SIZE,
-# ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set: bf16 autocast on CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL
-# (set: train, evaluate and export the ARCHS concurrently, one log per arch under $WORK/runs),
+# ENCODING, RANGE, WEIGHT, LR, DEVICE, WORKERS, VERSION, PYTHON, AMP (set: bf16 autocast on
+# CUDA), TIME_BUDGET (seconds of training per model, 0: ITERS only), PARALLEL (set: train,
+# evaluate and export the ARCHS concurrently, one log per arch under $WORK/runs),
 # ROTATION_STEP (rotation invariance on every n-th test frame; 0: skip), ERROR_FRAME_STEP (where
 # the false positives are, dogtrain.error_analysis on every n-th test frame; 0: skip), RESIDENT
 # (set: training frames held in device memory, batches assembled there), STOP_AFTER (seconds of
