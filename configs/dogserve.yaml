@@ -19,8 +19,8 @@ clustering:
 
 # Models (docs/serving.md): <models-dir>/<name>/<version>/model.onnx, warmed up before SERVING.
 # With model-scan every model folder found is served (newest version) with model-defaults; a
-# `models:` entry names a model explicitly and overrides the defaults. Until trained models ship,
-# models/ holds none and the server serves the baseline only (one log line says so).
+# `models:` entry names a model explicitly and overrides the defaults. A models-dir without any
+# model serves the baseline only (one log line says so).
 models-dir: models               # ':'-separated list of repositories, first match wins
 backend: auto                    # auto (cuda when a GPU is visible, else cpu) | cpu | cuda
 default-model: ""                # Segment/Orient without model_name: "" = first CNN loaded
