@@ -9,7 +9,7 @@ target_link_libraries(dogctl_support PUBLIC absl::status PRIVATE absl::strings a
 add_library(dog_render dog_render.cc)
 target_include_directories(dog_render PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dog_render PUBLIC dog_core_grid opencv_core absl::status absl::statusor
-                      PRIVATE dog_core_io opencv_imgproc opencv_imgcodecs absl::strings)
+                      PRIVATE dog_core_io opencv_imgproc absl::strings)
 
 add_library(dogctl_lib
   client_flags.cc
@@ -61,6 +61,6 @@ target_include_directories(dogctl_tools PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dogctl_tools
   PUBLIC dogctl_lib dog_core_eval dog_core_grid dog_core_io dog_core_objects
          nlohmann_json::nlohmann_json
-  PRIVATE dog_wire dog_render tinyxml2::tinyxml2 gRPC::grpc++ Threads::Threads opencv_core opencv_imgproc opencv_imgcodecs
+  PRIVATE dog_wire dog_render tinyxml2::tinyxml2 gRPC::grpc++ Threads::Threads opencv_core opencv_imgproc
           absl::strings absl::str_format)
 target_link_libraries(dogctl PRIVATE dogctl_tools)

@@ -5,6 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/strings/str_join.h"
+#include "client/dogctl/dog_render.h"
 #include "client/dogctl/line_plot.h"
 
 namespace dog::dogctl {
@@ -124,7 +125,7 @@ absl::StatusOr<std::string> BenchPlotPng(const std::vector<StepResult>& steps,
   }
   auto image = DrawLinePlot(plot);
   if (!image.ok()) return image.status();
-  return EncodePng(*image);
+  return render::EncodePng(*image);
 }
 
 }  // namespace dog::dogctl

@@ -9,7 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
 #include "core/io/atomic_file.h"
-#include "opencv2/imgcodecs.hpp"
+#include "core/io/png_writer.h"
 #include "opencv2/imgproc.hpp"
 
 namespace dog::render {
@@ -169,20 +169,26 @@ absl::StatusOr<cv::Mat> RenderDog(const Grid& grid, const RenderOptions& options
   return image;
 }
 
+absl::StatusOr<std::string> EncodePng(const cv::Mat& image, int compression_level) {
+  if (image.depth() != CV_8U) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("PNG image: depth is ", image.depth(), "; expected 8-bit (CV_8U)"));
+  }
+  return io::EncodePng(
+      {image.data, image.cols, image.rows, image.channels(), image.step[0], io::ChannelOrder::kBgr},
+      compression_level);
+}
+
 absl::Status WritePng(const cv::Mat& image, const std::string& path) {
   // Encoded in memory and written through AtomicFile (temp file, fsync, rename): cv::imwrite
   // wrote the final path directly, so a full disk or a killed dogctl left a truncated PNG that
   // looked like a finished render (found by tests/reliability/faults_e2e.py).
-  std::vector<uint8_t> png;
-  try {
-    if (!cv::imencode(".png", image, png)) {
-      return absl::InternalError(absl::StrCat("cannot encode PNG for '", path, "'"));
-    }
-  } catch (const cv::Exception& e) {
-    return absl::InternalError(absl::StrCat("cannot encode PNG for '", path, "': ", e.what()));
+  auto png = EncodePng(image);
+  if (!png.ok()) {
+    return absl::Status(png.status().code(), absl::StrCat("cannot encode PNG for '", path,
+                                                          "': ", png.status().message()));
   }
-  return io::WriteFileAtomic(
-      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  return io::WriteFileAtomic(path, *png);
 }
 
 }  // namespace dog::render

@@ -65,7 +65,11 @@ cv::Vec3b MotionColour(double direction_rad, double strength);
 absl::StatusOr<cv::Mat> RenderDog(const Grid& grid, const RenderOptions& options,
                                   const RenderOverlay& overlay = {});
 
-// Writes `image` as PNG. INTERNAL/PERMISSION_DENIED style errors name the path.
+// The PNG bytes of an 8-bit gray, BGR or BGRA image (core/io/png_writer.h; no image codec
+// library). INVALID_ARGUMENT for another depth or channel count.
+absl::StatusOr<std::string> EncodePng(const cv::Mat& image, int compression_level = 6);
+
+// Writes `image` as PNG through io::WriteFileAtomic. Errors name the path.
 absl::Status WritePng(const cv::Mat& image, const std::string& path);
 
 }  // namespace dog::render

@@ -6,6 +6,7 @@
 #include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "client/dogctl/dog_render.h"
 #include "client/dogctl/line_plot.h"
 #include "client/dogctl/output_files.h"
 
@@ -74,7 +75,7 @@ absl::StatusOr<std::string> RocPng(const eval::Evaluation& e, const EvalRunSetti
   }
   auto image = DrawLinePlot(plot);
   if (!image.ok()) return image.status();
-  return EncodePng(*image);
+  return render::EncodePng(*image);
 }
 
 std::string HtmlEscape(const std::string& s) {

@@ -9,7 +9,6 @@
 #include "client/dogctl/label_truth.h"
 #include "client/dogctl/output_files.h"
 #include "core/io/record_log.h"
-#include "opencv2/imgcodecs.hpp"
 #include "wire/grid_codec.h"
 #include "wire/response_codec.h"
 
@@ -38,12 +37,7 @@ absl::Status WriteFramePng(const Grid& grid, const std::string& path) {
   options.legend = false;  // the wheel would hide cells; one pixel is one cell
   auto image = render::RenderDog(grid, options);
   if (!image.ok()) return image.status();
-  std::vector<uint8_t> png;
-  if (!cv::imencode(".png", *image, png)) {
-    return absl::InternalError(absl::StrCat("cannot encode PNG for ", path));
-  }
-  return io::WriteFileAtomic(
-      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  return render::WritePng(*image, path);
 }
 
 // --auto: re-clusters the response's labels with the same parameters as the server, drops

@@ -5,7 +5,6 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
-#include "opencv2/imgcodecs.hpp"
 #include "opencv2/imgproc.hpp"
 
 namespace dog::dogctl {
@@ -118,12 +117,6 @@ absl::StatusOr<cv::Mat> DrawLinePlot(const LinePlot& plot) {
     cv::putText(image, s.name, legend + cv::Point(32, 5), font, 0.45, black, 1, cv::LINE_AA);
   }
   return image;
-}
-
-absl::StatusOr<std::string> EncodePng(const cv::Mat& image) {
-  std::vector<uint8_t> png;
-  if (!cv::imencode(".png", image, png)) return absl::InternalError("PNG encoding failed");
-  return std::string(png.begin(), png.end());
 }
 
 }  // namespace dog::dogctl

@@ -36,9 +36,6 @@ struct LinePlot {
 // size is outside 200..4000 px.
 absl::StatusOr<cv::Mat> DrawLinePlot(const LinePlot& plot);
 
-// PNG bytes of an image (for atomic writes and HTML embedding).
-absl::StatusOr<std::string> EncodePng(const cv::Mat& image);
-
 }  // namespace dog::dogctl
 
 #endif  // DOG_CLIENT_DOGCTL_LINE_PLOT_H_

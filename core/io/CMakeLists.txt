@@ -1,8 +1,9 @@
-# Recording files (.dogrec framed log), NPY export and shared-memory files. No protobuf here:
+# Recording files (.dogrec framed log), NPY export, PNG encoding and shared-memory files. No protobuf here:
 # payloads are opaque bytes.
 add_library(dog_core_io
   atomic_file.cc
   npy_writer.cc
+  png_writer.cc
   record_framing.cc
   record_log.cc
   shared_memory.cc

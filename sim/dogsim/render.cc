@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <string_view>
 #include <vector>
@@ -11,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/grid/derived.h"
 #include "core/io/atomic_file.h"
+#include "core/io/png_writer.h"
 
 namespace dog::sim {
 namespace {
@@ -123,19 +123,19 @@ cv::Mat RenderPanel(const Grid& grid, std::span<const uint8_t> baseline,
 }
 
 absl::Status WritePng(const std::string& path, const cv::Mat& image) {
-  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 9};
-  std::vector<uint8_t> png;
-  try {
-    if (!cv::imencode(".png", image, png, params)) {
-      return absl::InternalError(absl::StrCat("encoding ", path, " failed"));
-    }
-  } catch (const cv::Exception& e) {
-    return absl::InternalError(absl::StrCat("writing ", path, ": ", e.what()));
+  if (image.depth() != CV_8U) {
+    return absl::InvalidArgumentError(absl::StrCat("encoding ", path, ": not an 8-bit image"));
+  }
+  auto png = io::EncodePng(
+      {image.data, image.cols, image.rows, image.channels(), image.step[0], io::ChannelOrder::kBgr},
+      /*compression_level=*/9);
+  if (!png.ok()) {
+    return absl::Status(png.status().code(),
+                        absl::StrCat("encoding ", path, ": ", png.status().message()));
   }
   // Through AtomicFile (temp file + rename), so an interrupted run never leaves a truncated PNG
   // under the final name.
-  return io::WriteFileAtomic(
-      path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+  return io::WriteFileAtomic(path, *png);
 }
 
 }  // namespace dog::sim
