@@ -89,6 +89,34 @@ class RecalibrateTest(unittest.TestCase):
             recalibrate.main(["--model", self.src, "--data", self.data, "--out", missing,
                               "--work", self.work, "--val-split", "val", "--device", "cpu"])
 
+    def test_a_given_threshold_is_used_and_the_source_recipe_carried(self):
+        src = os.path.join(self.tmp.name, "models", "alex_fcn32s", "1")
+        with open(os.path.join(src, "model.md"), "w", encoding="utf-8") as f:
+            f.write("# alex_fcn32s — model card\n\n## Recipe\n\n| parameter | value |\n"
+                    "|---|---|\n| optimiser | adam |\n\n## Test split\n\nold numbers\n")
+        out = os.path.join(self.tmp.name, "models", "alex_fcn32s", "3")
+        try:
+            report = recalibrate.main(["--model", src, "--data", self.data, "--out", out,
+                                       "--work", os.path.join(self.tmp.name, "work3"),
+                                       "--threshold", "0.37", "--val-split", "none",
+                                       "--device", "cpu"])
+        finally:
+            os.remove(os.path.join(src, "model.md"))
+        self.assertEqual(report["cnn_threshold"], 0.37)
+        props = metadata(os.path.join(out, "model.onnx"))
+        self.assertEqual(float(props["dog.decision_threshold"]), 0.37)
+        self.assertEqual(props["dog.training_data"], "demo data; decision threshold set to 0.37 "
+                         "(dogtrain.recalibrate --threshold)")
+        with open(os.path.join(out, "model.md"), encoding="utf-8") as f:
+            text = f.read()
+        self.assertIn("0.37 (was 0.50): given with `--threshold`.", text)
+        self.assertIn("## Recipe (of `models/alex_fcn32s/1`)\n\n| parameter | value |", text)
+        self.assertIn("| optimiser | adam |", text)
+        self.assertNotIn("old numbers", text)
+        with self.assertRaisesRegex(SystemExit, r"--threshold 1.5: expected a number in \(0, 1\]"):
+            recalibrate.main(["--model", src, "--data", self.data, "--out", out + "x",
+                              "--work", self.work, "--threshold", "1.5", "--device", "cpu"])
+
     def test_an_existing_version_is_not_overwritten(self):
         with self.assertRaisesRegex(SystemExit, "holds a model.onnx already"):
             recalibrate.main(["--model", self.src, "--data", self.data, "--out", self.src,

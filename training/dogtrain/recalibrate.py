@@ -7,9 +7,12 @@ metrics and card of an evaluation at that threshold.
 
 The threshold is chosen as a training run chooses it (dogtrain.evaluate: the F1-best of 0.00,
 0.01, ..., 1.00 on the validation split's occupied cells), here on whatever validation split
-SHARDS holds, e.g. more seeds than the training run had. The network is rebuilt in PyTorch from
-model.onnx (dogtrain.warm_start) for the evaluation; the new model.onnx is the old one with only
-its dog.decision_threshold, dog.metrics and dog.training_data metadata replaced.
+SHARDS holds, e.g. more seeds than the training run had; or it is given (--threshold, e.g. one
+chosen on validation shards kept elsewhere), and SHARDS needs only the test split. The network
+is rebuilt in PyTorch from model.onnx (dogtrain.warm_start) for the evaluation; the new
+model.onnx is the old one with only its dog.decision_threshold, dog.metrics and
+dog.training_data metadata replaced. The new card carries the source card's recipe section, so
+the recipe survives when the source version is removed.
 """
 import argparse
 import json
@@ -90,27 +93,49 @@ def write_model(src_onnx, out_dir, threshold, metrics, training_data):
     return path
 
 
-def card_text(src_dir, out_dir, report, errors, old_threshold, val_counts, note):
-    """The model card of a recalibrated model: where it comes from, then the test tables of
-    dogtrain.card."""
+def source_recipe(src_dir):
+    """The recipe section of the source model's card (from its "## Recipe" heading to the next
+    section), or "" when the source has no card or the card no recipe."""
+    try:
+        with open(os.path.join(src_dir, "model.md"), encoding="utf-8") as f:
+            lines = f.read().splitlines()
+    except OSError:
+        return ""
+    start = next((i for i, line in enumerate(lines) if line.startswith("## Recipe")), None)
+    if start is None:
+        return ""
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")),
+               len(lines))
+    return "\n".join(lines[start + 1:end]).strip()
+
+
+def card_text(src_dir, out_dir, report, errors, old_threshold, val_counts, note, given=False):
+    """The model card of a recalibrated model: where it comes from, its threshold, the source
+    card's recipe, then the test tables of dogtrain.card. `given`: the threshold came from
+    --threshold, not from `val_counts`' validation recordings."""
     src = "/".join(os.path.normpath(src_dir).split(os.sep)[-3:])
     name = os.path.basename(os.path.dirname(os.path.normpath(out_dir)))
     seeds = ", ".join(f"{k} {v}" for k, v in val_counts.items())
+    how = ("given with `--threshold`." if given else
+           f"""the F1-best of 0.00, 0.01, …, 1.00 on
+the occupied cells of the validation split.
+
+Validation recordings per family: {seeds}.""")
+    recipe = source_recipe(src_dir)
+    recipe = f"## Recipe (of `{src}`)\n\n{recipe}\n\n" if recipe else ""
+    occupied = f"occupied cells only (BetP(O) ≥ {report['occupancy_threshold']})"
     return f"""# {name} — model card
 
-`{src}` with its decision threshold chosen again on a validation split
+`{src}` with its decision threshold {'set anew' if given else 'chosen again on a validation split'}
 (`dogtrain.recalibrate`). The graph and the weights are those of `{src}` (its card gives the
-recipe, the training data and the learning curve); only the metadata `dog.decision_threshold`,
-`dog.metrics` and `dog.training_data` differ.
+training data and the learning curve{'' if recipe else ', and the recipe'}); only the metadata
+`dog.decision_threshold`, `dog.metrics` and `dog.training_data` differ.
 {(chr(10) + '**Status.** ' + note + chr(10)) if note else ''}
 ## Decision threshold
 
-{card.num(report['cnn_threshold'], '{:.2f}')} (was {card.num(old_threshold, '{:.2f}')}): the F1-best of 0.00, 0.01, …, 1.00 on
-the occupied cells of the validation split.
+{card.num(report['cnn_threshold'], '{:.2f}')} (was {card.num(old_threshold, '{:.2f}')}): {how}
 
-Validation recordings per family: {seeds}.
-
-## Test split ({report['split']}), occupied cells only (BetP(O) ≥ {report['occupancy_threshold']})
+{recipe}## Test split ({report['split']}), {occupied}
 
 Baseline at Mahalanobis distance ≥ {report['baseline_mahalanobis_threshold']:g}.
 
@@ -143,6 +168,9 @@ def main(argv=None):
     p.add_argument("--rotation-frame-step", type=int, default=5)
     p.add_argument("--error-frame-step", type=int, default=0,
                    help="dogtrain.error_analysis on every n-th test frame (0: none)")
+    p.add_argument("--threshold", type=float, default=None,
+                   help="use this decision threshold in (0, 1] instead of choosing one on the "
+                        "validation split (which then need not exist)")
     p.add_argument("--note", default="", help="a paragraph on the model's status for the card")
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     args = p.parse_args(argv)
@@ -153,9 +181,12 @@ def main(argv=None):
     if not os.path.isfile(src_onnx):
         raise SystemExit(f"--model {args.model}: no model.onnx there (expected "
                          "models/<name>/<version>)")
+    if args.threshold is not None and not 0.0 < args.threshold <= 1.0:
+        raise SystemExit(f"--threshold {args.threshold}: expected a number in (0, 1]")
     val_counts = seeds_per_family(args.data, args.val_split)
-    if not val_counts:
-        raise SystemExit(f"--data {args.data}: no recordings in split {args.val_split!r}")
+    if not val_counts and args.threshold is None:
+        raise SystemExit(f"--data {args.data}: no recordings in split {args.val_split!r} (or "
+                         "give --threshold)")
     _, props = read_metadata(src_onnx)
     os.makedirs(args.work, exist_ok=True)
     checkpoint = os.path.join(args.work, "checkpoint.pt")
@@ -163,6 +194,8 @@ def main(argv=None):
     eval_dir = os.path.join(args.work, "eval")
     eval_args = ["--data", args.data, "--checkpoint", checkpoint, "--out", eval_dir,
                  "--split", args.split, "--val-split", args.val_split, "--device", args.device]
+    if args.threshold is not None:
+        eval_args += ["--threshold", repr(args.threshold)]
     if args.rotations:
         eval_args += ["--rotations", "--rotation-frame-step", str(args.rotation_frame_step)]
     report = evaluate.main(eval_args)
@@ -177,9 +210,10 @@ def main(argv=None):
             errors = json.load(f)
     per_family = sorted(set(val_counts.values()))
     described = "/".join(str(n) for n in per_family)
-    training_data = (f"{props.get(TRAINING_DATA_KEY) or 'not described'}; decision threshold "
-                     f"chosen on validation recordings, {described} per family "
-                     "(dogtrain.recalibrate)")
+    how = (f"set to {args.threshold:g} (dogtrain.recalibrate --threshold)"
+           if args.threshold is not None else
+           f"chosen on validation recordings, {described} per family (dogtrain.recalibrate)")
+    training_data = f"{props.get(TRAINING_DATA_KEY) or 'not described'}; decision threshold {how}"
     path = write_model(src_onnx, args.out, report["cnn_threshold"],
                        export.metrics_summary(report), training_data)
     for src in (os.path.join(eval_dir, "roc.png"), os.path.join(eval_dir, "rotation.png"),
@@ -188,7 +222,7 @@ def main(argv=None):
             shutil.copy(src, os.path.join(args.out, os.path.basename(src)))
     old = props.get(THRESHOLD_KEY)
     text = card_text(args.model, args.out, report, errors, float(old) if old else None,
-                     val_counts, args.note)
+                     val_counts, args.note, given=args.threshold is not None)
     with open(os.path.join(args.out, "model.md"), "w", encoding="utf-8") as f:
         f.write(text)
     print(json.dumps({"model": path, "threshold": report["cnn_threshold"], "was": old,
