@@ -4,7 +4,7 @@ import unittest
 import torch
 from torch import nn
 
-from dogtrain import nets
+from dogtrain import conv1, nets
 
 
 class NetsTest(unittest.TestCase):
@@ -34,9 +34,9 @@ class NetsTest(unittest.TestCase):
         self.assertTrue(torch.all(b >= a - 1e-6))
         self.assertTrue(torch.any(b > a + 1e-3))
         self.assertEqual(fine.stages[0][0].stride, (2, 2))
-        self.assertEqual(nets.conv1_description({"arch": "alex_fcn4s", "alex_conv1_stride": 2}),
+        self.assertEqual(conv1.of_config({"arch": "alex_fcn4s", "alex_conv1_stride": 2}),
                          "11x11/2")
-        self.assertEqual(nets.conv1_description({"arch": "vgg_fcn8s"}), "3x3/1")
+        self.assertEqual(conv1.of_config({"arch": "vgg_fcn8s"}), "3x3/1")
 
     def test_the_conv1_stride_is_refused_where_it_does_not_apply(self):
         with self.assertRaisesRegex(ValueError, "expected 4 or 2 \\(AlexNet only\\), got 2 for "

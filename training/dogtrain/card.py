@@ -8,6 +8,8 @@ import json
 import os
 import shutil
 
+from . import conv1
+
 
 def pct(x):
     return "—" if x is None else f"{100 * x:.2f} %"
@@ -108,16 +110,14 @@ def errors_section(errors):
 
 
 def recipe_architecture(cfg):
-    """The recipe's architecture cell: the net, its first convolution (nets.conv1_description,
-    here without torch), width, fc6 and heads."""
-    if cfg["arch"].startswith("vgg"):
-        conv1 = "3×3/1"
-    elif cfg.get("alex_conv1_stride", 4) == 2:
-        conv1 = "11×11/2, then a 3×3/2 max pool"
-    else:
-        conv1 = "11×11/4"
+    """The recipe's architecture cell: the net, its first convolution (dogtrain.conv1), width,
+    fc6 and heads."""
+    described = conv1.of_config(cfg)
+    first = described.replace("x", "×")
+    if conv1.alex_stride(described) == 2:
+        first += ", then a 3×3/2 max pool"
     heads = "sin/cos (linear)" if cfg["heads"] else "none"
-    return (f"{cfg['arch']}, first convolution {conv1}, width {cfg['width']}, fc6 "
+    return (f"{cfg['arch']}, first convolution {first}, width {cfg['width']}, fc6 "
             f"{cfg['fc6_kernel']}×{cfg['fc6_kernel']}×{cfg['fc_size']}, orientation heads: {heads}")
 
 

@@ -12,7 +12,7 @@ import os
 import onnx
 import torch
 
-from . import nets
+from . import conv1, nets
 
 OPSET = 13
 CLASSES = ("static", "dynamic")
@@ -108,7 +108,7 @@ def main(argv=None):
     props = metadata(cfg["arch"], cfg["encoding"], cfg["range_t"], not cfg["no_discretize"],
                      args.rows, args.cols, "linear" if cfg["heads"] else "none", threshold,
                      args.training_data, summary, cfg["width"], cfg["fc6_kernel"],
-                     cfg["fc_size"], nets.conv1_description(cfg))
+                     cfg["fc_size"], conv1.of_config(cfg))
     path = os.path.join(args.out, "model.onnx")
     ops = export_onnx(wrapper, wrapper.output_names(), args.rows, args.cols, path, props,
                       "dogserve dogtrain.export")

@@ -12,10 +12,11 @@ stride s, so the skip branches align without crops. Outputs: `score` [N, 2, H, W
 import torch
 from torch import nn
 
+from . import conv1
+
 VGG_ARCHS = ("vgg_fcn32s", "vgg_fcn16s", "vgg_fcn8s")
 ALEX_ARCHS = ("alex_fcn32s", "alex_fcn16s", "alex_fcn4s")
 ARCHS = VGG_ARCHS + ALEX_ARCHS
-ALEX_CONV1_STRIDES = (4, 2)  # AlexNet's first convolution: the original, or finer (see _alex)
 NUM_CLASSES = 2
 
 
@@ -85,7 +86,7 @@ class FCN(nn.Module):
         super().__init__()
         if arch not in ARCHS:
             raise ValueError(f"arch: expected one of {', '.join(ARCHS)}, got {arch!r}")
-        if alex_conv1_stride not in ALEX_CONV1_STRIDES or \
+        if alex_conv1_stride not in conv1.ALEX_STRIDES or \
                 (arch in VGG_ARCHS and alex_conv1_stride != 4):
             raise ValueError(f"alex_conv1_stride: expected 4 or 2 (AlexNet only), got "
                              f"{alex_conv1_stride!r} for {arch}")
@@ -144,9 +145,9 @@ class FCN(nn.Module):
         pool = lambda: nn.MaxPool2d(3, 2, padding=1, ceil_mode=False)  # noqa: E731
         # conv1 at stride 4 (AlexNet), or at stride 2 followed by a pool back to stride 4: the
         # same weights, every cell's neighbourhood seen (a pedestrian is about 3 x 3 cells).
-        conv1 = conv_relu(3, c1, 11, stride=conv1_stride, padding=5, batch_norm=bn)
+        first = conv_relu(3, c1, 11, stride=conv1_stride, padding=5, batch_norm=bn)
         stages = [
-            nn.Sequential(*conv1, *([pool()] if conv1_stride == 2 else [])),  # stride 4
+            nn.Sequential(*first, *([pool()] if conv1_stride == 2 else [])),  # stride 4
             nn.Sequential(pool(), *conv_relu(c1, c2, 5, batch_norm=bn), pool()),     # stride 16
             nn.Sequential(*conv_relu(c2, c3, batch_norm=bn), *conv_relu(c3, c3, batch_norm=bn),
                           *conv_relu(c3, c2, batch_norm=bn), pool()),
@@ -200,14 +201,6 @@ def from_config(cfg):
                fc6_kernel=cfg["fc6_kernel"], orientation_heads=cfg["heads"],
                batch_norm=cfg.get("batch_norm", False),
                alex_conv1_stride=cfg.get("alex_conv1_stride", 4))
-
-
-def conv1_description(cfg):
-    """The first convolution as `KxK/stride` (metadata dog.conv1): AlexNet's 11x11 at the run's
-    stride, VGG's 3x3/1."""
-    if cfg["arch"] in VGG_ARCHS:
-        return "3x3/1"
-    return f"11x11/{cfg.get('alex_conv1_stride', 4)}"
 
 
 def fold_batch_norm(net):

@@ -23,7 +23,7 @@ from collections import Counter
 import onnx
 import torch
 
-from . import card, data, error_analysis, evaluate, export, nets, train, warm_start
+from . import card, conv1, data, error_analysis, evaluate, export, nets, train, warm_start
 
 # The metadata a recalibration rewrites; every other key and the graph are copied as they are.
 THRESHOLD_KEY = "dog.decision_threshold"
@@ -48,9 +48,9 @@ def config_from_metadata(props):
     except (KeyError, ValueError) as e:
         raise ValueError(f"model metadata: needs dog.architecture, dog.width, dog.fc (KxKxN), "
                          f"dog.input_encoding and dog.input_range ({e!r})") from None
-    conv1 = props.get("dog.conv1", "")  # absent in older exports: AlexNet's stride 4
-    if conv1.startswith("11x11/"):
-        argv += ["--alex-conv1-stride", conv1.split("/", 1)[1]]
+    stride = conv1.alex_stride(conv1.of_metadata(props))
+    if stride is not None:
+        argv += ["--alex-conv1-stride", str(stride)]
     if props.get("dog.orientation_heads") == "linear":
         argv.append("--heads")
     if props.get("dog.discretized_8bit") == "false":

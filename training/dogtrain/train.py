@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
-from . import data, losses, nets, plots, resident, warm_start
+from . import conv1, data, losses, nets, plots, resident, warm_start
 
 
 def parse_args(argv=None):
@@ -33,7 +33,7 @@ def parse_args(argv=None):
     p.add_argument("--width", type=int, default=16, help="channels of the first stage (VGG: 64)")
     p.add_argument("--fc-size", type=int, default=256, help="channels of fc6/fc7 (VGG: 4096)")
     p.add_argument("--fc6-kernel", type=int, default=3, help="fc6 kernel size (VGG: 7)")
-    p.add_argument("--alex-conv1-stride", type=int, default=4, choices=nets.ALEX_CONV1_STRIDES,
+    p.add_argument("--alex-conv1-stride", type=int, default=4, choices=conv1.ALEX_STRIDES,
                    help="AlexNet's first convolution (11x11): stride 4 as in AlexNet, or 2 "
                         "followed by a 3x3/2 max pool (the same weights; finer for objects of a "
                         "few cells, docs/training.md)")

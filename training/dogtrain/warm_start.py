@@ -18,7 +18,7 @@ from google.protobuf.message import DecodeError
 from onnx import numpy_helper
 from torch import nn
 
-from . import nets
+from . import conv1, nets
 
 # Metadata of the exported model (docs/model-format.md) that must match the run's configuration,
 # as (key, run config -> the value the key must have); dog.architecture is checked apart.
@@ -63,18 +63,12 @@ def exported_architecture(path):
     return metadata_of(model).get("dog.architecture")
 
 
-def exported_conv1(props):
-    """dog.conv1 of an export's metadata; older exports lack it and hold the original layers."""
-    arch = props.get("dog.architecture", "")
-    return props.get("dog.conv1", "3x3/1" if arch in nets.VGG_ARCHS else "11x11/4")
-
-
 def conv1_change(path, cfg):
     """`(exported, run)` first convolutions (`KxK/stride`) when the run changes AlexNet's conv1
     stride against the export at `path` (its weights still fit: same kernel, finer sampling);
     None when both are the same."""
-    exported = exported_conv1(metadata_of(onnx.load(path)))
-    run = nets.conv1_description(cfg)
+    exported = conv1.of_metadata(metadata_of(onnx.load(path)))
+    run = conv1.of_config(cfg)
     return None if exported == run else (exported, run)
 
 
@@ -92,8 +86,9 @@ def check_compatible(model, cfg, path):
         if props.get(key) != want:
             raise ValueError(f"--init-onnx {path}: metadata {key} is {props.get(key)!r}; this "
                              f"run needs {want!r} (train with the exported model's settings)")
-    exported, run = exported_conv1(props), nets.conv1_description(cfg)
-    if exported != run and not (exported.startswith("11x11/") and run.startswith("11x11/")):
+    exported, run = conv1.of_metadata(props), conv1.of_config(cfg)
+    if exported != run and (conv1.alex_stride(exported) is None or
+                            conv1.alex_stride(run) is None):
         raise ValueError(f"--init-onnx {path}: metadata dog.conv1 is {exported!r}; this run "
                          f"needs {run!r}")
     return incremental
