@@ -61,7 +61,7 @@ def wait_idle(server, timeout_s=15):
 
 
 def process_stopped(pid):
-    """True once every thread of `pid` is in the stopped state (SIGSTOP took effect)."""
+    """True once `pid` shows the stopped state in /proc (SIGSTOP took effect), or is gone."""
     try:
         with open(f"/proc/{pid}/stat") as f:
             return f.read().rsplit(")", 1)[1].split()[0] in ("T", "t")
