@@ -227,18 +227,28 @@ void Register(Fixtures& f, int iterations) {
   }
 }
 
-// Collects every run's time and prints, per model and batch, each peer's time over ours.
+// Collects every run's time and prints, per model and batch, each peer's time over ours. With
+// --benchmark_repetitions a benchmark's time is the median of its repetitions (its "median"
+// aggregate, or the median of the repetitions when aggregates are not reported); the other
+// aggregates (mean, stddev, cv) are not times of a run and are left out.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
-    for (const Run& r : runs) times_[r.benchmark_name()] = r.GetAdjustedRealTime();
+    for (const Run& r : runs) {
+      const std::string& name = r.run_name.function_name;
+      if (r.run_type == Run::RT_Aggregate) {
+        if (r.aggregate_name == "median") medians_[name] = r.GetAdjustedRealTime();
+      } else if (!r.error_occurred) {
+        repetitions_[name].push_back(r.GetAdjustedRealTime());
+      }
+    }
     ConsoleReporter::ReportRuns(runs);
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
     // name = kind/model/bN/impl
     std::map<std::string, std::map<std::string, double>> groups;
-    for (const auto& [name, t] : times_) {
+    for (const auto& [name, t] : Times()) {
       std::vector<std::string> parts = absl::StrSplit(name, '/');
       if (parts.size() < 4 || parts[0] != "engine") continue;
       groups[parts[1] + "/" + parts[2]][parts[3]] = t;
@@ -257,7 +267,20 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
 
  private:
-  std::map<std::string, double> times_;
+  // One time per benchmark: the median aggregate where there is one, else the median of the
+  // repetitions (the upper one of an even count).
+  std::map<std::string, double> Times() const {
+    std::map<std::string, double> times = medians_;
+    for (auto [name, values] : repetitions_) {
+      if (times.contains(name) || values.empty()) continue;
+      std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+      times[name] = values[values.size() / 2];
+    }
+    return times;
+  }
+
+  std::map<std::string, double> medians_;
+  std::map<std::string, std::vector<double>> repetitions_;
 };
 
 // Per node: device milliseconds and share of the nodes' sum, for every device/... row.
