@@ -65,6 +65,13 @@ add_test(NAME e2e.train_export_engine
 set_tests_properties(e2e.train_export_engine PROPERTIES
   LABELS "e2e;training" TIMEOUT 400 FIXTURES_REQUIRED dog_python_stubs
   ENVIRONMENT "DOG_PY_GEN=${DOG_PY_GEN};PYTHONDONTWRITEBYTECODE=1")
+# The same with the shipped AlexNet's first layer (stride 2, then a 3 x 3/2 max pool; D20).
+add_test(NAME e2e.train_export_engine_conv1_stride2
+         COMMAND ${DOG_PYTHON3} ${_e2e}/train_engine_e2e.py ${_dog_bins}
+                 --training ${CMAKE_SOURCE_DIR}/training --alex-conv1-stride 2)
+set_tests_properties(e2e.train_export_engine_conv1_stride2 PROPERTIES
+  LABELS "e2e;training" TIMEOUT 400 FIXTURES_REQUIRED dog_python_stubs
+  ENVIRONMENT "DOG_PY_GEN=${DOG_PY_GEN};PYTHONDONTWRITEBYTECODE=1")
 # Issue 5: training/pipeline.sh at toy sizes (simulate, shard, train, evaluate, error analysis,
 # export, card), each step's artefacts checked.
 add_test(NAME e2e.training_pipeline

@@ -10,9 +10,12 @@ dogserve serving the exported ONNX) must agree.
   3. dogserve loads the exported model (cpu backend); `dogctl eval --models baseline,M`.
 Cell counts must be equal and accuracy, precision, recall and F1 of the CNN within 0.1
 percentage points, overall and per scenario; the model must label some cells dynamic and some
-static (a model stuck at one class would make the comparison vacuous).
+static (a model stuck at one class would make the comparison vacuous). With
+--alex-conv1-stride 2 the net is the shipped AlexNet's variant (first convolution at stride 2,
+then a 3 x 3/2 max pool; export metadata dog.conv1 = 11x11/2).
 
   train_engine_e2e.py --dogserve BIN --dogctl BIN --make-recording BIN --training DIR
+      [--alex-conv1-stride 4|2]
 """
 
 import argparse
@@ -39,6 +42,7 @@ def main():
     p.add_argument("--dogctl", required=True)
     p.add_argument("--make-recording", required=True)
     p.add_argument("--training", required=True, help="folder holding the dogtrain package")
+    p.add_argument("--alex-conv1-stride", default="4", choices=("4", "2"))
     a = p.parse_args()
     env = dict(os.environ, PYTHONPATH=a.training, PYTHONDONTWRITEBYTECODE="1")
     py = [sys.executable, "-m"]
@@ -58,7 +62,8 @@ def main():
         dog_e2e.run(py + ["dogtrain.train", "--data", train_shards, "--out", run, "--arch",
                           "alex_fcn32s", "--width", "8", "--fc-size", "16", "--heads", "--iters",
                           "30", "--batch", "2", "--crop", "0", "--lr", "3e-3", "--workers", "0",
-                          "--log-every", "10", "--device", "cpu"], timeout_s=180, env=env)
+                          "--log-every", "10", "--device", "cpu", "--alex-conv1-stride",
+                          a.alex_conv1_stride], timeout_s=180, env=env)
         checkpoint = os.path.join(run, "checkpoint.pt")
         py_dir = os.path.join(tmp, "py")
         dog_e2e.run(py + ["dogtrain.evaluate", "--data", test_shards, "--checkpoint", checkpoint,
@@ -72,6 +77,13 @@ def main():
                                  str(COLS), "--threshold", THRESHOLD], timeout_s=120, env=env)
         ops = json.loads(proc.stdout.strip().splitlines()[-1])["ops"]
         assert "BatchNormalization" not in ops, f"batch norm not folded: {ops}"
+        import onnx  # only here: the engine side of the test needs no Python ONNX
+        exported = onnx.load(os.path.join(models, MODEL, "1", "model.onnx"))
+        conv1 = {p.key: p.value for p in exported.metadata_props}.get("dog.conv1")
+        assert conv1 == f"11x11/{a.alex_conv1_stride}", f"dog.conv1 is {conv1!r}"
+        first = next(n for n in exported.graph.node if n.op_type == "Conv")
+        strides = next(list(x.ints) for x in first.attribute if x.name == "strides")
+        assert strides == [int(a.alex_conv1_stride)] * 2, f"first Conv strides {strides}"
 
         args = ["--models-dir", models, "--model-scan", "true", "--backend", "cpu"]
         cpp_dir = os.path.join(tmp, "cpp")
