@@ -85,7 +85,7 @@ spec:
           resources:
             requests:
               cpu: "2"
-              memory: 768Mi
+              memory: 896Mi
             limits:
               memory: 2Gi
           securityContext:

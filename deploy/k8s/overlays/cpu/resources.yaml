@@ -11,6 +11,6 @@ spec:
           resources:
             requests:
               cpu: "2"
-              memory: 768Mi
+              memory: 896Mi
             limits:
               memory: 2Gi
