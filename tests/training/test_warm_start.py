@@ -31,7 +31,7 @@ class WarmStartTest(unittest.TestCase):
     def test_the_warm_net_computes_the_exported_function(self):
         first, cfg = self.trained_first_net()
         warm = nets.from_config(cfg)
-        copied = warm_start.load_onnx_weights(warm, self.onnx, cfg)
+        copied = warm_start.load_onnx_weights(warm, self.onnx, cfg).copied
         self.assertGreater(copied, 10)
         x = torch.rand(2, 3, 64, 64)
         with torch.no_grad():
@@ -76,7 +76,7 @@ class WarmStartTest(unittest.TestCase):
         finer_cfg = dict(cfg, arch="alex_fcn4s")
         finer = nets.from_config(finer_cfg)
         fresh = nets.from_config(finer_cfg).state_dict()
-        copied = warm_start.load_onnx_weights(finer, self.onnx, finer_cfg)
+        copied = warm_start.load_onnx_weights(finer, self.onnx, finer_cfg).copied
         exported = nets.fold_batch_norm(first).state_dict()
         state = finer.state_dict()
         self.assertGreater(copied, 10)
@@ -95,11 +95,13 @@ class WarmStartTest(unittest.TestCase):
 
     def test_a_stride_2_alexnet_starts_from_a_stride_4_export(self):
         first, cfg = self.trained_first_net()
-        self.assertIsNone(warm_start.conv1_change(self.onnx, cfg))
+        same = warm_start.load_onnx_weights(nets.from_config(cfg), self.onnx, cfg)
+        self.assertIsNone(same.conv1_change)
         fine_cfg = dict(cfg, alex_conv1_stride=2)
         fine = nets.from_config(fine_cfg)
-        self.assertGreater(warm_start.load_onnx_weights(fine, self.onnx, fine_cfg), 10)
-        self.assertEqual(warm_start.conv1_change(self.onnx, fine_cfg), ("11x11/4", "11x11/2"))
+        loaded = warm_start.load_onnx_weights(fine, self.onnx, fine_cfg)
+        self.assertGreater(loaded.copied, 10)
+        self.assertEqual(loaded.conv1_change, ("11x11/4", "11x11/2"))
         exported = nets.fold_batch_norm(first).state_dict()
         torch.testing.assert_close(fine.state_dict()["stages.0.0.weight"],
                                    exported["stages.0.0.weight"])

@@ -170,12 +170,12 @@ def train(args):
     if args.init:
         print(f"initialised {load_init(net, args.init)} tensors from {args.init}", flush=True)
     if args.init_onnx and not args.resume:  # a resumed run's weights come from its checkpoint
-        copied = warm_start.load_onnx_weights(net, args.init_onnx, vars(args))
-        change = warm_start.conv1_change(args.init_onnx, vars(args))
-        if change:
-            print(f"warm start: conv1 {change[0]} in the export, {change[1]} in this run (the "
-                  "same weights, sampled at the new stride)", flush=True)
-        print(f"warm start: {copied} tensors from {args.init_onnx}, batch norms frozen",
+        loaded = warm_start.load_onnx_weights(net, args.init_onnx, vars(args))
+        if loaded.conv1_change:
+            exported, run = loaded.conv1_change
+            print(f"warm start: conv1 {exported} in the export, {run} in this run (the same "
+                  "weights, sampled at the new stride)", flush=True)
+        print(f"warm start: {loaded.copied} tensors from {args.init_onnx}, batch norms frozen",
               flush=True)
     if args.optimizer == "adam":
         opt = torch.optim.Adam(net.parameters(), lr=args.lr)

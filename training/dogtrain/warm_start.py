@@ -12,6 +12,8 @@ Incremental training (thesis §5.1.4) from an export: a run of a finer net of th
 coarser export's backbone, fc layers and score layers; its skip scores start at zero and its
 upsamplings bilinear, as when it is trained from scratch.
 """
+from typing import NamedTuple
+
 import onnx
 import torch
 from google.protobuf.message import DecodeError
@@ -63,13 +65,19 @@ def exported_architecture(path):
     return metadata_of(model).get("dog.architecture")
 
 
-def conv1_change(path, cfg):
+def conv1_change(props, cfg):
     """`(exported, run)` first convolutions (`KxK/stride`) when the run changes AlexNet's conv1
-    stride against the export at `path` (its weights still fit: same kernel, finer sampling);
-    None when both are the same."""
-    exported = conv1.of_metadata(metadata_of(onnx.load(path)))
-    run = conv1.of_config(cfg)
+    stride against the export whose metadata is `props` (its weights still fit: same kernel,
+    finer sampling); None when both are the same."""
+    exported, run = conv1.of_metadata(props), conv1.of_config(cfg)
     return None if exported == run else (exported, run)
+
+
+class Loaded(NamedTuple):
+    """What load_onnx_weights did: the number of tensors copied, and conv1_change of the run
+    against the export (None: the same first convolution)."""
+    copied: int
+    conv1_change: tuple[str, str] | None
 
 
 def check_compatible(model, cfg, path):
@@ -86,11 +94,10 @@ def check_compatible(model, cfg, path):
         if props.get(key) != want:
             raise ValueError(f"--init-onnx {path}: metadata {key} is {props.get(key)!r}; this "
                              f"run needs {want!r} (train with the exported model's settings)")
-    exported, run = conv1.of_metadata(props), conv1.of_config(cfg)
-    if exported != run and (conv1.alex_stride(exported) is None or
-                            conv1.alex_stride(run) is None):
-        raise ValueError(f"--init-onnx {path}: metadata dog.conv1 is {exported!r}; this run "
-                         f"needs {run!r}")
+    change = conv1_change(props, cfg)
+    if change and any(conv1.alex_stride(c) is None for c in change):
+        raise ValueError(f"--init-onnx {path}: metadata dog.conv1 is {change[0]!r}; this run "
+                         f"needs {change[1]!r}")
     return incremental
 
 
@@ -104,7 +111,8 @@ def freeze_batch_norm(net):
 
 def load_onnx_weights(net, path, cfg):
     """Copies the weights of the exported model at `path` into `net` (built from `cfg` with batch
-    norm) and makes its batch norms the identity. Returns the number of tensors copied. Raises
+    norm) and makes its batch norms the identity. Returns a Loaded (tensors copied, conv1
+    change), from one read of the file. Raises
     ValueError when the model does not fit the configuration or a weight is missing or of
     another shape; from a coarser export (incremental) only the layers the finer net adds or
     resizes (skip scores, upsamplings) may be."""
@@ -143,7 +151,7 @@ def load_onnx_weights(net, path, cfg):
                 module.bias.zero_()
                 module.running_mean.zero_()
                 module.running_var.fill_(1.0 - module.eps)
-    return copied
+    return Loaded(copied, conv1_change(metadata_of(model), cfg))
 
 
 def _added_by_finer_net(name):
