@@ -20,7 +20,9 @@
 # pipeline again with the same WORK continues it, then evaluates and exports once training is
 # finished), WARM_START (a models root: each arch continues from the weights of its highest
 # version there, dogtrain.warm_start; same width, fc, heads and encoding; an arch with no version
-# there, e.g. alex_fcn4s, starts incrementally from its family's fcn32s export).
+# there, e.g. alex_fcn4s, starts incrementally from its family's fcn32s export), TEACHER (an
+# exported model.onnx every arch distils from, dogtrain.distill; same input encoding and range),
+# DISTILL_WEIGHT (share of the distillation loss, default 0.5), DISTILL_TEMPERATURE (default 2).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 BIN=${BIN:-$here/../build/bin}
@@ -110,12 +112,15 @@ model_pipeline() {
         echo "$arch: no export of its own in $WARM_START; starting incrementally from $from"
       init=(--init-onnx "$from")
     fi
+    local teacher=()
+    [[ -n ${TEACHER:-} ]] && teacher=(--teacher "$TEACHER" --distill-weight
+      "${DISTILL_WEIGHT:-0.5}" --distill-temperature "${DISTILL_TEMPERATURE:-2}")
     step "train $arch (width $width, fc $FC_SIZE, encoding $ENCODING, t=$RANGE, weight $WEIGHT)"
     "$PYTHON" -m dogtrain.train --data "$WORK/shards" --out "$run" --arch "$arch" --heads \
       --width "$width" --fc-size "$FC_SIZE" --encoding "$ENCODING" --range "$RANGE" \
       --weight "$WEIGHT" --lr "$LR" --iters "$ITERS" --batch "$BATCH" --crop "$CROP" --rotate \
       --time-budget-s "$TIME_BUDGET" --device "$DEVICE" --workers "$WORKERS" ${AMP:+--amp} \
-      "${conv1[@]}" \
+      "${conv1[@]}" "${teacher[@]}" \
       ${RESIDENT:+--resident} --stop-after-s "${STOP_AFTER:-0}" "${init[@]}" "${resume[@]}"
     if ! finished "$run"; then
       echo "$arch: training not finished yet; run the pipeline again with WORK=$WORK to go on"

@@ -45,6 +45,34 @@ class LossTest(unittest.TestCase):
         none = losses.orientation_loss(sin_pred, cos_pred, heading, torch.zeros_like(mask))
         self.assertEqual(float(none), 0.0)
 
+    def test_distillation_known_answer_and_ignored_cells(self):
+        # Cell 0: teacher (0.5, 0.5) against student (0.8, 0.2) at temperature 1; cell 1 ignored.
+        student = torch.tensor([[[[math.log(0.8), 0.0]], [[math.log(0.2), 9.0]]]],
+                               requires_grad=True)  # [1, 2, 1, 2]
+        teacher = torch.tensor([[[[0.0, -9.0]], [[0.0, 9.0]]]])
+        valid = torch.tensor([[[True, False]]])
+        loss = losses.distillation_loss(student, teacher, valid, temperature=1.0)
+        want = 0.5 * math.log(0.5 / 0.8) + 0.5 * math.log(0.5 / 0.2)
+        self.assertAlmostEqual(float(loss), want, places=5)
+        loss.backward()
+        self.assertEqual(float(student.grad[0, 0, 0, 1]), 0.0)  # the ignored cell
+        # The gradient moves the student's dynamic logit up, towards the teacher's 0.5.
+        self.assertLess(float(student.grad[0, 1, 0, 0]), 0.0)
+
+    def test_distillation_is_zero_at_the_teacher_and_scaled_by_temperature_squared(self):
+        gen = torch.Generator().manual_seed(7)
+        teacher = torch.randn(2, 2, 4, 5, generator=gen)
+        valid = torch.ones(2, 4, 5, dtype=torch.bool)
+        self.assertAlmostEqual(float(losses.distillation_loss(teacher, teacher, valid)), 0.0,
+                               places=6)
+        student = torch.randn(2, 2, 4, 5, generator=gen)
+        t = 3.0
+        soft = losses.distillation_loss(student / t, teacher / t, valid, temperature=1.0)
+        self.assertAlmostEqual(float(losses.distillation_loss(student, teacher, valid, t)),
+                               float(soft) * t * t, places=5)
+        none = losses.distillation_loss(student, teacher, torch.zeros_like(valid))
+        self.assertEqual(float(none), 0.0)
+
 
 if __name__ == "__main__":
     unittest.main()

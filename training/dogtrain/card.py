@@ -121,6 +121,18 @@ def recipe_architecture(cfg):
             f"{cfg['fc6_kernel']}×{cfg['fc6_kernel']}×{cfg['fc_size']}, orientation heads: {heads}")
 
 
+def distillation(cfg):
+    """The loss cell's words on distillation (dogtrain.distill): the teacher (the last three
+    components of its path), the weight and the temperature; nothing without a teacher."""
+    path = cfg.get("teacher")
+    if not path:
+        return ""
+    shown = "/".join(os.path.normpath(path).split(os.sep)[-3:])
+    a = cfg["distill_weight"]
+    return (f", times {1 - a:g}, plus {a:g} × distillation from `{shown}` (temperature "
+            f"{cfg['distill_temperature']:g}, on the same cells)")
+
+
 def warm_start_row(cfg):
     """The recipe row naming the exported model the run continued from (its last three path
     components, models/<name>/<version>), or nothing."""
@@ -173,7 +185,7 @@ recordings; exported to `model.onnx` with the metadata of docs/model-format.md.
 |---|---|
 | architecture | {recipe_architecture(cfg)} |
 | input | thesis combination {cfg['encoding']}, range [−{cfg['range_t']:g}, {cfg['range_t']:g}], 8-bit: {not cfg['no_discretize']} |
-| loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
+| loss | class-weighted multinomial, dynamic weight {cfg['weight']:g}{distillation(cfg)}; orientation MSE on dynamic cells × {cfg['orientation_weight']:g} |
 | optimiser | {cfg['optimizer']}, lr {cfg['lr']:g} ({cfg['lr_policy']} policy), {cfg.get('iterations_done', cfg['iters'])} iterations (of {cfg['iters']}{time_budget(cfg)}), batch {cfg['batch']}, batch norm in training (folded into the convolutions at export): {cfg.get('batch_norm', False)} |
 | augmentation | crops {cfg['crop'] or 'none'}, rotation in 10° steps: {cfg['rotate']}, zoom: {cfg['zoom'] or 'off'}, batches assembled on the device: {cfg.get('resident', False)} |
 {warm_start_row(cfg)}| seed / device | {cfg['seed']} / {cfg['device']}{(' — ' + args.trained_on) if args.trained_on else ''} |

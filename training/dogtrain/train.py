@@ -20,7 +20,7 @@ import numpy as np
 import torch
 from torch.utils.data import DataLoader
 
-from . import conv1, data, losses, nets, plots, resident, warm_start
+from . import conv1, data, distill, losses, nets, plots, resident, warm_start
 
 
 def parse_args(argv=None):
@@ -68,6 +68,14 @@ def parse_args(argv=None):
                    help="exported model.onnx of the same configuration to continue from (its "
                         "weights, batch norms frozen as the identity: dogtrain.warm_start); "
                         "give it again with --resume, which keeps the batch norms frozen")
+    p.add_argument("--teacher", default="",
+                   help="exported model.onnx to distil from (dogtrain.distill): the segmentation "
+                        "loss becomes (1 - a) * hard + a * distillation; same input encoding, "
+                        "range and 8-bit setting as the run; give it again with --resume")
+    p.add_argument("--distill-weight", type=float, default=0.5,
+                   help="a, the share of the distillation loss (0..1) when --teacher is given")
+    p.add_argument("--distill-temperature", type=float, default=2.0,
+                   help="softmax temperature of teacher and student in the distillation loss")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--device", default="cuda" if torch.cuda.is_available() else "cpu")
     p.add_argument("--workers", type=int, default=2)
@@ -84,6 +92,14 @@ def parse_args(argv=None):
     p.add_argument("--amp", action="store_true", help="bf16 autocast on CUDA")
     p.add_argument("--log-every", type=int, default=50)
     return p.parse_args(argv)
+
+
+def check_args(args):
+    """Raises ValueError naming the first argument out of its range."""
+    if not 0.0 <= args.distill_weight <= 1.0:
+        raise ValueError(f"--distill-weight is {args.distill_weight:g}; expected 0..1")
+    if args.distill_temperature <= 0.0:
+        raise ValueError(f"--distill-temperature is {args.distill_temperature:g}; expected > 0")
 
 
 def seed_everything(seed):
@@ -145,10 +161,24 @@ def batches(args, device, seed):
         yield loader
 
 
+def forward(net, teacher, x, amp):
+    """The net's outputs (float32) for batch `x` and the teacher's score logits (None without a
+    teacher), under bf16 autocast when `amp` and `x` is on CUDA."""
+    if amp and x.is_cuda:
+        with torch.autocast(device_type="cuda", dtype=torch.bfloat16):
+            return forward(net, teacher, x, False)
+    out = {k: v.float() for k, v in net(x).items()}
+    if teacher is None:
+        return out, None
+    with torch.no_grad():
+        return out, teacher.net(x)["score"].float()
+
+
 def new_window(device):
     """Running sums since the last log line, kept on the device (no host sync per step)."""
-    return {k: torch.zeros((), device=device, dtype=torch.float64 if k in ("loss", "seg", "ori")
-                           else torch.int64) for k in ("loss", "seg", "ori", "tp", "fp", "fn", "tn")}
+    losses_ = ("loss", "seg", "ori", "distill")
+    return {k: torch.zeros((), device=device, dtype=torch.float64 if k in losses_ else torch.int64)
+            for k in (*losses_, "tp", "fp", "fn", "tn")}
 
 
 def save_checkpoint(args, net, opt, it, elapsed, history, finished):
@@ -163,6 +193,7 @@ def save_checkpoint(args, net, opt, it, elapsed, history, finished):
 
 
 def train(args):
+    check_args(args)
     seed_everything(args.seed)
     os.makedirs(args.out, exist_ok=True)
     torch.backends.cudnn.benchmark = args.device.startswith("cuda")
@@ -177,6 +208,11 @@ def train(args):
                   "weights, sampled at the new stride)", flush=True)
         print(f"warm start: {loaded.copied} tensors from {args.init_onnx}, batch norms frozen",
               flush=True)
+    teacher = None
+    if args.teacher:
+        teacher = distill.load_teacher(args.teacher, vars(args), args.device)
+        print(f"distilling from {args.teacher} ({teacher.architecture}): weight "
+              f"{args.distill_weight:g}, temperature {args.distill_temperature:g}", flush=True)
     if args.optimizer == "adam":
         opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     else:
@@ -220,14 +256,14 @@ def train(args):
             occ = batch["occupied"].to(args.device, non_blocking=True)
             loss_target = target if args.loss_cells == "all" else \
                 torch.where(occ, target, torch.full_like(target, 255))
-            if args.amp and x.is_cuda:
-                with torch.autocast(device_type="cuda", dtype=torch.bfloat16):
-                    out = net(x)
-            else:
-                out = net(x)
-            out = {k: v.float() for k, v in out.items()}
+            out, teacher_score = forward(net, teacher, x, args.amp)
             seg = losses.weighted_segmentation_loss(out["score"], loss_target, args.weight)
             loss = seg
+            dist = torch.zeros((), device=x.device)
+            if teacher:
+                dist = losses.distillation_loss(out["score"], teacher_score, loss_target != 255,
+                                                args.distill_temperature)
+                loss = (1.0 - args.distill_weight) * seg + args.distill_weight * dist
             ori = torch.zeros((), device=x.device)
             if args.heads:
                 ori = losses.orientation_loss(out["sin"][:, 0], out["cos"][:, 0],
@@ -247,6 +283,7 @@ def train(args):
                 window["loss"] += loss.detach()
                 window["seg"] += seg.detach()
                 window["ori"] += ori.detach()
+                window["distill"] += dist.detach()
             window_n += 1
             it += 1
             if it % args.log_every == 0 or it == args.iters:
@@ -280,6 +317,7 @@ def summarise(w, n, it, elapsed):
     total = max(tp + fp + fn + tn, 1)
     return {"iter": it, "seconds": elapsed, "loss": float(w["loss"]) / n,
             "seg_loss": float(w["seg"]) / n, "orientation_loss": float(w["ori"]) / n,
+            "distill_loss": float(w["distill"]) / n,
             "accuracy": (tp + tn) / total, "precision": tp / (tp + fp) if tp + fp else 0.0,
             "recall": tp / (tp + fn) if tp + fn else 0.0}
 
