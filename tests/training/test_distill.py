@@ -81,6 +81,21 @@ class DistillTest(unittest.TestCase):
                                                 r"needs '4'"):
             train.train(args)
 
+    def test_a_resumed_run_keeps_its_teacher(self):
+        run = os.path.join(self.tmp.name, "resumed")
+        checkpoint = os.path.join(run, "checkpoint.pt")
+        train.train(train_args(self.data, run, "--iters", "2", "--teacher", self.onnx))
+        with self.assertRaisesRegex(ValueError, r"trained with --teacher .*model\.onnx'; this "
+                                                r"invocation gives ''"):
+            train.train(train_args(self.data, run, "--iters", "4", "--resume", checkpoint))
+        with self.assertRaisesRegex(ValueError, "trained with --distill-weight 0.5; this "
+                                                "invocation gives 0.25"):
+            train.train(train_args(self.data, run, "--iters", "4", "--resume", checkpoint,
+                                   "--teacher", self.onnx, "--distill-weight", "0.25"))
+        _, history = train.train(train_args(self.data, run, "--iters", "4", "--resume",
+                                            checkpoint, "--teacher", self.onnx))
+        self.assertEqual(history[-1]["iter"], 4)
+
     def test_a_distillation_weight_out_of_range_is_refused(self):
         args = train_args(self.data, os.path.join(self.tmp.name, "w"), "--teacher", self.onnx,
                           "--distill-weight", "1.5")

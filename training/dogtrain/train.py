@@ -102,6 +102,20 @@ def check_args(args):
         raise ValueError(f"--distill-temperature is {args.distill_temperature:g}; expected > 0")
 
 
+def check_same_distillation(args, trained, path):
+    """Raises ValueError when a resumed run would change its distillation (teacher, weight,
+    temperature) against the checkpoint's config `trained`, naming the flag and both values."""
+    for flag, key, default in (("--teacher", "teacher", ""),
+                               ("--distill-weight", "distill_weight", 0.5),
+                               ("--distill-temperature", "distill_temperature", 2.0)):
+        if not (args.teacher or trained.get("teacher", "")) and key != "teacher":
+            continue  # the weight and temperature mean nothing without a teacher
+        before, now = trained.get(key, default), getattr(args, key)
+        if before != now:
+            raise ValueError(f"--resume {path}: trained with {flag} {before!r}; this invocation "
+                             f"gives {now!r} (give the same to continue the run)")
+
+
 def seed_everything(seed):
     random.seed(seed)
     np.random.seed(seed)
@@ -223,6 +237,7 @@ def train(args):
         if "optimizer" not in state:
             raise ValueError(f"--resume {args.resume}: no optimizer state; expected a checkpoint "
                              "written by this version of dogtrain.train")
+        check_same_distillation(args, state["config"], args.resume)
         net.load_state_dict(state["model"])
         opt.load_state_dict(state["optimizer"])
         history = state["history"]
