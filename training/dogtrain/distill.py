@@ -36,11 +36,8 @@ def load_teacher(path, cfg, device):
         props = warm_start.metadata_of(onnx.load(path))
     except (OSError, ValueError, DecodeError) as e:
         raise ValueError(f"--teacher {path}: cannot read the model ({e})") from None
-    for key, expected in _INPUT_METADATA:
-        want = expected(cfg)
-        if props.get(key) != want:
-            raise ValueError(f"--teacher {path}: metadata {key} is {props.get(key)!r}; this run "
-                             f"needs {want!r} (teacher and student see the same input)")
+    warm_start.require_metadata(props, cfg, _INPUT_METADATA, f"--teacher {path}",
+                                "teacher and student see the same input")
     from . import recalibrate  # imports dogtrain.train, which imports this module
     teacher_cfg = recalibrate.config_from_metadata(props)
     net = nets.from_config(teacher_cfg)

@@ -80,6 +80,16 @@ class Loaded(NamedTuple):
     conv1_change: tuple[str, str] | None
 
 
+def require_metadata(props, cfg, checks, source, hint):
+    """Raises ValueError "`source`: metadata KEY is HAVE; this run needs WANT (`hint`)" for the
+    first (key, run config -> value) of `checks` that the metadata `props` contradicts."""
+    for key, expected in checks:
+        want = expected(cfg)
+        if props.get(key) != want:
+            raise ValueError(f"{source}: metadata {key} is {props.get(key)!r}; this run needs "
+                             f"{want!r} ({hint})")
+
+
 def check_compatible(model, cfg, path):
     """Raises ValueError naming the first metadata key of `model` that the run config `cfg`
     (train.py arguments) contradicts, with both values. Returns whether the start is incremental
@@ -89,11 +99,8 @@ def check_compatible(model, cfg, path):
         incremental = is_incremental(props.get("dog.architecture"), cfg["arch"])
     except ValueError as e:
         raise ValueError(f"--init-onnx {path}: {e}") from None
-    for key, expected in _MATCHING_METADATA:
-        want = expected(cfg)
-        if props.get(key) != want:
-            raise ValueError(f"--init-onnx {path}: metadata {key} is {props.get(key)!r}; this "
-                             f"run needs {want!r} (train with the exported model's settings)")
+    require_metadata(props, cfg, _MATCHING_METADATA,
+                     f"--init-onnx {path}", "train with the exported model's settings")
     change = conv1_change(props, cfg)
     if change and any(conv1.alex_stride(c) is None for c in change):
         raise ValueError(f"--init-onnx {path}: metadata dog.conv1 is {change[0]!r}; this run "
