@@ -33,15 +33,16 @@ def load_teacher(path, cfg, device):
     arguments). Raises ValueError naming the file and, for a model that sees other inputs than
     the run, the metadata key with both values."""
     try:
-        props = warm_start.metadata_of(onnx.load(path))
+        model = onnx.load(path)
     except (OSError, ValueError, DecodeError) as e:
         raise ValueError(f"--teacher {path}: cannot read the model ({e})") from None
+    props = warm_start.metadata_of(model)
     warm_start.require_metadata(props, cfg, _INPUT_METADATA, f"--teacher {path}",
                                 "teacher and student see the same input")
     from . import recalibrate  # imports dogtrain.train, which imports this module
     teacher_cfg = recalibrate.config_from_metadata(props)
     net = nets.from_config(teacher_cfg)
-    warm_start.load_onnx_weights(net, path, teacher_cfg)
+    warm_start.load_onnx_weights(net, path, teacher_cfg, model)
     net.to(device).eval()
     for p in net.parameters():
         p.requires_grad_(False)

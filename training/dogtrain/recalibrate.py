@@ -61,10 +61,10 @@ def config_from_metadata(props):
 def write_checkpoint(onnx_path, path):
     """A dogtrain checkpoint ({"config", "model"}) of the exported model's net, for the tools
     that take one (dogtrain.evaluate, dogtrain.error_analysis). Returns the configuration."""
-    _, props = read_metadata(onnx_path)
+    proto, props = read_metadata(onnx_path)
     cfg = config_from_metadata(props)
     net = nets.from_config(cfg)
-    warm_start.load_onnx_weights(net, onnx_path, cfg)
+    warm_start.load_onnx_weights(net, onnx_path, cfg, proto)
     torch.save({"config": cfg, "model": net.state_dict()}, path)
     return cfg
 

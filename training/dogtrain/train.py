@@ -105,11 +105,11 @@ def check_args(args):
 def check_same_distillation(args, trained, path):
     """Raises ValueError when a resumed run would change its distillation (teacher, weight,
     temperature) against the checkpoint's config `trained`, naming the flag and both values."""
-    for flag, key, default in (("--teacher", "teacher", ""),
-                               ("--distill-weight", "distill_weight", 0.5),
-                               ("--distill-temperature", "distill_temperature", 2.0)):
-        if not (args.teacher or trained.get("teacher", "")) and key != "teacher":
-            continue  # the weight and temperature mean nothing without a teacher
+    checks = [("--teacher", "teacher", "")]
+    if args.teacher:  # the weight and temperature mean nothing without a teacher
+        checks += [("--distill-weight", "distill_weight", 0.5),
+                   ("--distill-temperature", "distill_temperature", 2.0)]
+    for flag, key, default in checks:
         before, now = trained.get(key, default), getattr(args, key)
         if before != now:
             raise ValueError(f"--resume {path}: trained with {flag} {before!r}; this invocation "

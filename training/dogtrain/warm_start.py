@@ -116,9 +116,10 @@ def freeze_batch_norm(net):
             module.eval()
 
 
-def load_onnx_weights(net, path, cfg):
+def load_onnx_weights(net, path, cfg, model=None):
     """Copies the weights of the exported model at `path` into `net` (built from `cfg` with batch
-    norm) and makes its batch norms the identity. Returns a Loaded (tensors copied, conv1
+    norm) and makes its batch norms the identity. `model`: the file's ModelProto when the caller
+    has already read it (it is then not read again). Returns a Loaded (tensors copied, conv1
     change), from one read of the file. Raises
     ValueError when the model does not fit the configuration or a weight is missing or of
     another shape; from a coarser export (incremental) only the layers the finer net adds or
@@ -126,7 +127,7 @@ def load_onnx_weights(net, path, cfg):
     if not cfg.get("batch_norm", False):
         raise ValueError(f"--init-onnx {path}: needs batch norm in training (leave out "
                          "--no-batch-norm); the frozen batch norms carry the warm start")
-    model = onnx.load(path)
+    model = model if model is not None else onnx.load(path)
     incremental = check_compatible(model, cfg, path)
     weights = {init.name[len(_PREFIX):]: numpy_helper.to_array(init)
                for init in model.graph.initializer if init.name.startswith(_PREFIX)}
