@@ -58,13 +58,20 @@ def config_from_metadata(props):
     return vars(train.parse_args(argv))
 
 
-def write_checkpoint(onnx_path, path):
-    """A dogtrain checkpoint ({"config", "model"}) of the exported model's net, for the tools
-    that take one (dogtrain.evaluate, dogtrain.error_analysis). Returns the configuration."""
+def load_export(onnx_path, device="cpu"):
+    """(net, configuration): the exported model's network rebuilt in PyTorch from its metadata
+    and weights, on `device`, in eval mode. Raises ValueError naming a missing metadata key."""
     proto, props = read_metadata(onnx_path)
     cfg = config_from_metadata(props)
     net = nets.from_config(cfg)
     warm_start.load_onnx_weights(net, onnx_path, cfg, proto)
+    return net.to(device).eval(), cfg
+
+
+def write_checkpoint(onnx_path, path):
+    """A dogtrain checkpoint ({"config", "model"}) of the exported model's net, for the tools
+    that take one (dogtrain.evaluate, dogtrain.error_analysis). Returns the configuration."""
+    net, cfg = load_export(onnx_path)
     torch.save({"config": cfg, "model": net.state_dict()}, path)
     return cfg
 
