@@ -96,7 +96,8 @@ class ChooseTest(unittest.TestCase):
     def test_the_incumbent_listed_again_gains_nothing_and_does_not_replace_it(self):
         same = self.results["same"]
         self.assertEqual(same["threshold"], self.results["incumbent"]["threshold"])
-        self.assertEqual(same["confirm"]["overall"], self.results["incumbent"]["confirm"]["overall"])
+        self.assertEqual(same["confirm"]["overall"],
+                         self.results["incumbent"]["confirm"]["overall"])
         self.assertEqual(self.verdict, choose.decide(self.results, "incumbent", 0.005))
         alone = choose.decide({k: self.results[k] for k in ("incumbent", "same")}, "incumbent",
                               0.005)

@@ -35,17 +35,17 @@ def parse_candidate(text):
 
 
 def scores(net, cfg, shards_dir, split, device, frame_step):
-    """Per scenario family, the CNN's scores and the truths over the occupied cells of a split."""
+    """Per scenario family, the CNN's scores and the truths over the occupied cells of a split
+    (no headings: the rule reads only the segmentation)."""
     return evaluate.collect(data.open_split(shards_dir, split),
                             lambda planes: evaluate.predict(net, cfg, planes, device),
-                            frame_step=frame_step)
+                            frame_step=frame_step, headings=False)
 
 
 def split_report(per_scenario, threshold):
     """F1, precision, recall, accuracy and AUC at `threshold`, overall and per family."""
     def cnn(entry):
-        return evaluate.scores_report(entry, threshold,
-                                      evaluate.BASELINE_MAHALANOBIS_THRESHOLD)["cnn"]
+        return evaluate.decision_report(entry["cnn"], entry["truth"], threshold)
     return {"overall": cnn(evaluate.merge(per_scenario)),
             "per_scenario": {k: cnn(e) for k, e in sorted(per_scenario.items())}}
 
@@ -88,6 +88,12 @@ def decide(results, incumbent, margin):
             "replace": passes_select and passes_confirm, "reason": reason}
 
 
+def family_f1(report, families):
+    """"0.961 / 0.774 / ..." of a split_report, in the order of `families` ("-" for one absent)."""
+    per = report["per_scenario"]
+    return " / ".join(f"{per[f]['f1']:.3f}" if f in per else "-" for f in families)
+
+
 def table(results):
     """Markdown: one row per model; F1 (threshold) and AUC on both splits, F1 per family."""
     families = sorted(next(iter(results.values()))["select"]["per_scenario"])
@@ -95,13 +101,10 @@ def table(results):
              f"| F1 per family ({', '.join(families)}): selection; confirming |",
              "|---|---|---|---|---|---|---|"]
     for name, r in results.items():
-        per = lambda split: " / ".join(  # noqa: E731
-            f"{r[split]['per_scenario'][f]['f1']:.3f}" if f in r[split]["per_scenario"] else "-"
-            for f in families)
         lines.append(f"| {name} | {r['threshold']:.2f} | {r['select']['overall']['f1']:.4f} | "
                      f"{r['select']['overall']['auc']:.4f} | {r['confirm']['overall']['f1']:.4f} "
-                     f"| {r['confirm']['overall']['auc']:.4f} | {per('select')}; "
-                     f"{per('confirm')} |")
+                     f"| {r['confirm']['overall']['auc']:.4f} | "
+                     f"{family_f1(r['select'], families)}; {family_f1(r['confirm'], families)} |")
     return "\n".join(lines)
 
 

@@ -12,7 +12,7 @@ import onnx
 import torch
 from google.protobuf.message import DecodeError
 
-from . import nets, warm_start
+from . import warm_start
 
 # Metadata keys of the teacher that must match the run, as (key, run config -> value).
 _INPUT_METADATA = (
@@ -40,10 +40,7 @@ def load_teacher(path, cfg, device):
     warm_start.require_metadata(props, cfg, _INPUT_METADATA, f"--teacher {path}",
                                 "teacher and student see the same input")
     from . import recalibrate  # imports dogtrain.train, which imports this module
-    teacher_cfg = recalibrate.config_from_metadata(props)
-    net = nets.from_config(teacher_cfg)
-    warm_start.load_onnx_weights(net, path, teacher_cfg, model)
-    net.to(device).eval()
+    net, teacher_cfg = recalibrate.load_export(path, device, model)
     for p in net.parameters():
         p.requires_grad_(False)
     return Teacher(net, teacher_cfg["arch"])

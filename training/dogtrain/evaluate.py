@@ -94,10 +94,11 @@ def object_headings(planes, labels, heading, pred_dynamic, sincos, objects=None)
     return rows
 
 
-def collect(shards, predictor, rotation=0.0, frame_step=1, dynamic_threshold=0.5):
-    """Scores and truths over occupied cells, per scenario, of every `frame_step`-th frame; the
-    objects' headings over the cells the model calls dynamic at `dynamic_threshold` (the
-    decision threshold, as `dogctl eval` and the server's Orient do)."""
+def collect(shards, predictor, rotation=0.0, frame_step=1, dynamic_threshold=0.5,
+            headings=True):
+    """Scores and truths over occupied cells, per scenario, of every `frame_step`-th frame; with
+    `headings`, the objects' headings over the cells the model calls dynamic at
+    `dynamic_threshold` (the decision threshold, as `dogctl eval` and the server's Orient do)."""
     out = defaultdict(lambda: {"cnn": [], "base": [], "truth": [], "objects": []})
     for shard in shards:
         scenario = shard.meta.get("scenario", "")
@@ -114,6 +115,7 @@ def collect(shards, predictor, rotation=0.0, frame_step=1, dynamic_threshold=0.5
             if predictor is not None:
                 prob, sincos = predictor(planes)
                 entry["cnn"].append(prob[occ])
+            if predictor is not None and headings:
                 entry["objects"] += object_headings(
                     planes, labels, heading, (prob >= dynamic_threshold) & occ, sincos,
                     listed[i] if listed else None)
@@ -150,17 +152,19 @@ def roc_points(fpr, tpr, count=200):
     return [[round(float(fpr[i]), 6), round(float(tpr[i]), 6)] for i in keep]
 
 
+def decision_report(scores, truth, threshold):
+    """Accuracy, precision, recall, F1 and counts of `scores >= threshold`, and the AUC."""
+    fpr, tpr, _ = metrics.roc_curve(scores, truth)
+    return {**metrics.classification_metrics(scores >= threshold, truth),
+            "auc": metrics.auc(fpr, tpr)}
+
+
 def scores_report(entry, cnn_threshold, base_threshold):
     rep = {"occupied_cells": int(entry["truth"].size),
-           "dynamic_cells": int(entry["truth"].sum())}
-    fpr, tpr, _ = metrics.roc_curve(entry["base"], entry["truth"])
-    rep["baseline"] = metrics.classification_metrics(entry["base"] >= base_threshold,
-                                                     entry["truth"])
-    rep["baseline"]["auc"] = metrics.auc(fpr, tpr)
+           "dynamic_cells": int(entry["truth"].sum()),
+           "baseline": decision_report(entry["base"], entry["truth"], base_threshold)}
     if "cnn" in entry and len(entry["cnn"]):
-        fpr, tpr, _ = metrics.roc_curve(entry["cnn"], entry["truth"])
-        rep["cnn"] = metrics.classification_metrics(entry["cnn"] >= cnn_threshold, entry["truth"])
-        rep["cnn"]["auc"] = metrics.auc(fpr, tpr)
+        rep["cnn"] = decision_report(entry["cnn"], entry["truth"], cnn_threshold)
     return rep
 
 

@@ -58,11 +58,13 @@ def config_from_metadata(props):
     return vars(train.parse_args(argv))
 
 
-def load_export(onnx_path, device="cpu"):
+def load_export(onnx_path, device="cpu", model=None):
     """(net, configuration): the exported model's network rebuilt in PyTorch from its metadata
-    and weights, on `device`, in eval mode. Raises ValueError naming a missing metadata key."""
-    proto, props = read_metadata(onnx_path)
-    cfg = config_from_metadata(props)
+    and weights, on `device`, in eval mode. `model`: the file's ModelProto when the caller has
+    already read it (it is then not read again). Raises ValueError naming a missing metadata
+    key."""
+    proto = model if model is not None else onnx.load(onnx_path)
+    cfg = config_from_metadata(warm_start.metadata_of(proto))
     net = nets.from_config(cfg)
     warm_start.load_onnx_weights(net, onnx_path, cfg, proto)
     return net.to(device).eval(), cfg

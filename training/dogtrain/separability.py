@@ -21,7 +21,6 @@ probability's histograms, standing against moving) to DIR and prints a table.
 import argparse
 import json
 import os
-import tempfile
 
 import numpy as np
 import torch
@@ -230,21 +229,19 @@ def main(argv=None):
         if not shards:
             p.error(f"--scenario: no recording of {args.scenario!r} in split {args.split!r}")
     probability = None
-    with tempfile.TemporaryDirectory() as tmp:
-        checkpoint = args.checkpoint
-        if args.model:
-            from . import recalibrate  # needs onnx, only for exported models
-            checkpoint = os.path.join(tmp, "model.pt")
-            recalibrate.write_checkpoint(args.model, checkpoint)
-        if checkpoint:
-            net, cfg = evaluate.load_net(checkpoint, args.device)
-
-            def probability(planes):
-                return evaluate.predict(net, cfg, planes, args.device)[0]
-        try:
-            samples = collect(shards, probability, args.frame_step, args.margin_m)
-        except ValueError as e:
-            p.error(f"--data: {e}")
+    net = None
+    if args.model:
+        from . import recalibrate  # needs onnx, only for exported models
+        net, cfg = recalibrate.load_export(args.model, args.device)
+    elif args.checkpoint:
+        net, cfg = evaluate.load_net(args.checkpoint, args.device)
+    if net is not None:
+        def probability(planes):
+            return evaluate.predict(net, cfg, planes, args.device)[0]
+    try:
+        samples = collect(shards, probability, args.frame_step, args.margin_m)
+    except ValueError as e:
+        p.error(f"--data: {e}")
     report = {"split": args.split, "scenario": args.scenario or None,
               "frame_step": args.frame_step, "margin_m": args.margin_m, "folds": args.folds,
               "model": args.model or args.checkpoint or None, "features": list(FEATURES),
